@@ -1,0 +1,41 @@
+cmake_minimum_required(VERSION 3.25)
+project(kitt VERSION 0.1.0 LANGUAGES CXX)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
+
+if(CMAKE_SOURCE_DIR STREQUAL CMAKE_BINARY_DIR)
+  message(FATAL_ERROR "kitt: in-source builds are not supported; use a preset (cmake --preset release)")
+endif()
+
+option(KITT_BUILD_TESTS "Build the test suite" ON)
+option(KITT_BUILD_BENCH "Build the Google Benchmark suites" ON)
+option(KITT_WERROR "Treat warnings as errors" OFF)
+set(KITT_SANITIZE "" CACHE STRING "Sanitizers to build with: '', 'address', 'thread'")
+
+list(APPEND CMAKE_MODULE_PATH ${CMAKE_CURRENT_SOURCE_DIR}/cmake)
+include(KittWarnings)
+include(KittDependencies)
+include(KittLcmTypes)
+include(KittTesting)
+
+add_subdirectory(lcmtypes)
+add_subdirectory(core)
+
+# Process folders; each owns its CMakeLists.txt.
+foreach(dir IN ITEMS sim controller learner drivers/fri tools)
+  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${dir}/CMakeLists.txt)
+    add_subdirectory(${dir})
+  endif()
+endforeach()
+
+if(KITT_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()
+if(KITT_BUILD_BENCH)
+  add_subdirectory(bench)
+endif()

@@ -1,0 +1,27 @@
+# Warnings and sanitizers as interface targets: every kitt target links kitt_warnings PRIVATE,
+# so no global CMAKE_CXX_FLAGS are touched.
+add_library(kitt_warnings INTERFACE)
+add_library(kitt::warnings ALIAS kitt_warnings)
+target_compile_options(kitt_warnings INTERFACE
+  -Wall -Wextra -Wpedantic -Wshadow -Wnon-virtual-dtor -Wold-style-cast -Wcast-align
+  -Woverloaded-virtual -Wconversion -Wsign-conversion -Wnull-dereference -Wdouble-promotion
+  -Wformat=2 -Wimplicit-fallthrough
+  $<$<BOOL:${KITT_WERROR}>:-Werror>)
+
+add_library(kitt_sanitizers INTERFACE)
+add_library(kitt::sanitizers ALIAS kitt_sanitizers)
+if(KITT_SANITIZE STREQUAL "address")
+  target_compile_options(kitt_sanitizers INTERFACE -fsanitize=address,undefined -fno-omit-frame-pointer
+    -fno-sanitize-recover=undefined)
+  target_link_options(kitt_sanitizers INTERFACE -fsanitize=address,undefined)
+elseif(KITT_SANITIZE STREQUAL "thread")
+  target_compile_options(kitt_sanitizers INTERFACE -fsanitize=thread -fno-omit-frame-pointer)
+  target_link_options(kitt_sanitizers INTERFACE -fsanitize=thread)
+elseif(NOT KITT_SANITIZE STREQUAL "")
+  message(FATAL_ERROR "KITT_SANITIZE: expected '', 'address' or 'thread', got '${KITT_SANITIZE}'")
+endif()
+
+# kitt_options: what every kitt target links (warnings + sanitizers).
+add_library(kitt_options INTERFACE)
+add_library(kitt::options ALIAS kitt_options)
+target_link_libraries(kitt_options INTERFACE kitt_warnings kitt_sanitizers)

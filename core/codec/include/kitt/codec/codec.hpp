@@ -1,0 +1,46 @@
+#pragma once
+/// @file
+/// Conversion between kitt's LCM messages and the core structs, with validation. Decoders never
+/// throw: they return a DecodeStatus, and on anything but kOk leave the output untouched, so the
+/// caller can take its safe action (hold) and count the rejection.
+///
+/// RT-safe: yes, when the message vectors already have their size (encoders resize the message
+/// vectors; a resize to the same size does not allocate).
+
+#include <cstdint>
+
+#include "kitt/core/robot_state.hpp"
+#include "kitt/lwr_command_t.hpp"
+#include "kitt/lwr_status_t.hpp"
+
+namespace kitt::codec {
+
+/// Outcome of validating a decoded message.
+enum class DecodeStatus : uint8_t {
+  kOk = 0,
+  kWrongJointCount,  ///< num_joints (or num_torques) differs from the robot's joint count
+  kSizeMismatch,     ///< an array's length differs from its declared count
+  kNonFinite,        ///< NaN or Inf where a finite value is required
+  kBadTime,          ///< utime < 0 (no valid sample yet)
+  kNoContent,        ///< a command with neither positions nor torques
+};
+
+/// Short stable name of a status, for counters and logs ("ok", "wrong_joint_count", ...).
+const char* toString(DecodeStatus status);
+
+/// Validate @p msg for a robot with @p num_joints joints and fill @p out.
+/// Accepts NaN in joint_position_ipo only (sources without an interpolator publish NaN there).
+DecodeStatus decodeStatus(const kitt::lwr_status_t& msg, int num_joints, core::RobotStatus& out);
+
+/// Fill @p msg from @p status (num_joints = status.numJoints()).
+void encodeStatus(const core::RobotStatus& status, kitt::lwr_status_t& msg);
+
+/// Validate @p msg for a robot with @p num_joints joints and fill @p out. A command carries
+/// positions (num_joints = n), torques (num_torques = n), or both; each count is n or 0.
+DecodeStatus decodeCommand(const kitt::lwr_command_t& msg, int num_joints,
+                           core::JointCommand& out);
+
+/// Fill @p msg from @p command (an array is empty when its has_* flag is false).
+void encodeCommand(const core::JointCommand& command, kitt::lwr_command_t& msg);
+
+}  // namespace kitt::codec

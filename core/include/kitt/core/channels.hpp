@@ -1,0 +1,29 @@
+#pragma once
+/// @file
+/// Every LCM channel name of kitt, in one place. Names carry no regex metacharacters (LCM
+/// subscriptions are anchored GLib regexes).
+
+namespace kitt::channels {
+
+/// kitt::lwr_status_t, 1 kHz, sim or fri -> controller, logger.
+inline constexpr const char* kLwrStatus = "LWR_STATUS";
+/// kitt::lwr_command_t, one per status, controller -> sim or fri.
+inline constexpr const char* kLwrCommand = "LWR_COMMAND";
+/// kitt::lwr_fri_state_t, 10-100 Hz, fri (sim emulates) -> spy, logger.
+inline constexpr const char* kLwrFriState = "LWR_FRI_STATE";
+/// kitt::sim_push_t, event, any -> sim.
+inline constexpr const char* kSimPush = "SIM_PUSH";
+/// kitt::sim_world_t, 10 Hz, sim -> reports, monitors.
+inline constexpr const char* kSimWorld = "SIM_WORLD";
+/// kitt::teach_command_t, event, tools/operator -> controller, learner.
+inline constexpr const char* kTeachCommand = "TEACH_COMMAND";
+/// kitt::ttc_status_t, 1 kHz or decimated, controller.
+inline constexpr const char* kTtcStatus = "TTC_STATUS";
+/// kitt::demonstration_t, event, controller -> learner.
+inline constexpr const char* kDemonstration = "DEMONSTRATION";
+/// kitt::primitive_t, event, learner -> controller.
+inline constexpr const char* kPrimitive = "PRIMITIVE";
+/// kitt::learner_status_t, 1 Hz + events, learner.
+inline constexpr const char* kLearnerStatus = "LEARNER_STATUS";
+
+}  // namespace kitt::channels

@@ -1,0 +1,4 @@
+add_subdirectory(support)
+foreach(layer IN ITEMS unit replay integration)
+  add_subdirectory(${layer})
+endforeach()

@@ -1,0 +1,15 @@
+# lcm-spy loads the project's jar and finds every message type (headless: it then stops at the
+# missing display, which the script tolerates).
+add_test(NAME tools_spy_loads_types
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/spy_loads_types.sh ${CMAKE_SOURCE_DIR}/tools/spy.sh
+          ${CMAKE_BINARY_DIR}/kitt_types.jar ${CMAKE_SOURCE_DIR}/lcmtypes)
+set_tests_properties(tools_spy_loads_types PROPERTIES LABELS integration TIMEOUT 60)
+
+add_test(NAME tools_kitt_info_lwr
+  COMMAND ${CMAKE_BINARY_DIR}/bin/kitt-info --urdf ${CMAKE_SOURCE_DIR}/robots/lwr4plus.urdf)
+set_tests_properties(tools_kitt_info_lwr PROPERTIES LABELS integration TIMEOUT 30
+  PASS_REGULAR_EXPRESSION "joints: 7.*tip position at home.*1.1785")
+add_test(NAME tools_kitt_info_bad_urdf
+  COMMAND ${CMAKE_BINARY_DIR}/bin/kitt-info --urdf /nonexistent.urdf)
+set_tests_properties(tools_kitt_info_bad_urdf PROPERTIES LABELS integration TIMEOUT 30
+  WILL_FAIL TRUE)
