@@ -33,7 +33,7 @@ int main(int argc, char** argv) {
     }
     kitt::core::KinematicData data(model);
     kitt::core::forwardKinematics(model, data, Eigen::VectorXd::Zero(model.numJoints()));
-    const auto p = kitt::core::tipPose(model, data).translation();
+    const kitt::core::Vector3 p = kitt::core::tipPose(model, data).translation();
     std::printf("tip position at home (q = 0): [%.4f, %.4f, %.4f] m\n", p.x(), p.y(), p.z());
   } catch (const std::exception& e) {
     std::fprintf(stderr, "kitt-info: %s\n", e.what());
