@@ -1,0 +1,1 @@
+kitt_add_test(NAME fri_protocol_test LABEL unit SOURCES protocol_test.cpp LIBS kitt::fri_protocol)
