@@ -1,12 +1,13 @@
 # kitt_lcm_types(TARGET <name> JAR <jar path> FILES <.lcm files>)
 # Runs lcm-gen into the build tree (never the source tree): C++ headers for an INTERFACE target
-# that needs only lcm_coretypes.h, and, when a JDK is present, Java classes packed into a jar for
-# lcm-spy.
+# that needs only lcm_coretypes.h, pure-Python classes for the report tools, and, when a JDK is
+# present, Java classes packed into a jar for lcm-spy.
 function(kitt_lcm_types)
   cmake_parse_arguments(ARG "" "TARGET;JAR;PACKAGE" "FILES" ${ARGN})
   set(cpp_dir ${CMAKE_BINARY_DIR}/lcmtypes/cpp)
   set(java_dir ${CMAKE_BINARY_DIR}/lcmtypes/java)
   set(class_dir ${CMAKE_BINARY_DIR}/lcmtypes/classes)
+  set(python_dir ${CMAKE_BINARY_DIR}/lcmtypes/python)
   set(headers "")
   set(java_sources "")
   foreach(file IN LISTS ARG_FILES)
@@ -26,6 +27,18 @@ function(kitt_lcm_types)
   add_dependencies(${ARG_TARGET} ${ARG_TARGET}_gen)
   target_include_directories(${ARG_TARGET} SYSTEM INTERFACE ${cpp_dir})
   target_include_directories(${ARG_TARGET} SYSTEM INTERFACE ${LCM_INCLUDE_DIRS})
+
+  # Pure-Python classes (lcm-gen -p needs no lcm module) for the report tools that read logs.
+  set(python_stamp ${python_dir}/${ARG_PACKAGE}/__init__.py)
+  add_custom_command(
+    OUTPUT ${python_stamp}
+    COMMAND ${CMAKE_COMMAND} -E rm -rf ${python_dir}
+    COMMAND ${KITT_LCM_GEN} -p --ppath ${python_dir} ${ARG_FILES}
+    DEPENDS ${ARG_FILES}
+    WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR}
+    COMMENT "lcm-gen: Python types of package ${ARG_PACKAGE} (for reports)"
+    VERBATIM)
+  add_custom_target(${ARG_TARGET}_py ALL DEPENDS ${python_stamp})
 
   if(Java_JAVAC_EXECUTABLE AND Java_JAR_EXECUTABLE)
     execute_process(COMMAND ${PKG_CONFIG_EXECUTABLE} --variable=classpath lcm-java

@@ -1,10 +1,11 @@
 # Warnings and sanitizers as interface targets: every kitt target links kitt_warnings PRIVATE,
-# so no global CMAKE_CXX_FLAGS are touched.
+# so no global CMAKE_CXX_FLAGS are touched. (-Wnull-dereference is left out: GCC 12 reports false
+# positives in inlined std::string code of CLI11 and yaml-cpp.)
 add_library(kitt_warnings INTERFACE)
 add_library(kitt::warnings ALIAS kitt_warnings)
 target_compile_options(kitt_warnings INTERFACE
   -Wall -Wextra -Wpedantic -Wshadow -Wnon-virtual-dtor -Wold-style-cast -Wcast-align
-  -Woverloaded-virtual -Wconversion -Wsign-conversion -Wnull-dereference -Wdouble-promotion
+  -Woverloaded-virtual -Wconversion -Wsign-conversion -Wdouble-promotion
   -Wformat=2 -Wimplicit-fallthrough
   $<$<BOOL:${KITT_WERROR}>:-Werror>)
 

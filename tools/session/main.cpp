@@ -1,0 +1,108 @@
+// kitt-session: runs teaching scenarios end to end (sim, controller, learner, LCM logger).
+
+#include <CLI/CLI.hpp>
+#include <unistd.h>
+
+#include <chrono>
+#include <cstdio>
+#include <cstdlib>
+#include <ctime>
+#include <exception>
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include "multicast.hpp"
+#include "session.hpp"
+
+namespace fs = std::filesystem;
+
+namespace {
+std::string selfDir() {
+  std::error_code ec;
+  const fs::path exe = fs::read_symlink("/proc/self/exe", ec);
+  return ec ? std::string(".") : exe.parent_path().string();
+}
+
+std::string timestamp() {
+  const std::time_t now = std::time(nullptr);
+  char buf[32];
+  std::strftime(buf, sizeof buf, "%Y%m%d-%H%M%S", std::localtime(&now));
+  return buf;
+}
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"kitt-session: run teaching scenarios end to end (kitt-sim in lockstep, "
+               "kitt-controller, kitt-learner, lcm-logger), one LCM log per scenario"};
+  std::vector<std::string> scenarios;
+  const char* env_url = std::getenv("LCM_DEFAULT_URL");
+  std::string url = (env_url != nullptr && *env_url != '\0') ? env_url
+                                                             : "udpm://239.255.76.67:7667?ttl=0";
+  std::string run_dir;
+  std::string store_dir;
+  std::string bin_dir = selfDir();
+  std::string source_dir = KITT_SOURCE_DIR;
+  bool netns = false;
+  bool no_logger = false;
+  app.add_option("scenarios", scenarios, "scenario files, run in order")->required();
+  app.add_option("--lcm-url", url, "LCM bus (default: $LCM_DEFAULT_URL, else udpm ttl=0)");
+  app.add_option("--run-dir", run_dir, "where logs go (default: logs/<timestamp>)");
+  app.add_option("--store", store_dir, "learner store shared by the scenarios (default: RUN/store)");
+  app.add_option("--bin-dir", bin_dir, "directory of the kitt executables")->capture_default_str();
+  app.add_option("--source-dir", source_dir, "project root for relative paths")
+      ->capture_default_str();
+  app.add_flag("--netns", netns, "always run inside a private network namespace (root)");
+  app.add_flag("--no-logger", no_logger, "do not record LCM logs");
+  CLI11_PARSE(app, argc, argv);
+
+  try {
+    if (url.rfind("udpm://", 0) != 0) {
+      std::fprintf(stderr, "kitt-session: the processes need a shared bus; '%s' is not udpm://\n",
+                   url.c_str());
+      return 2;
+    }
+    const std::vector<std::string> self(argv, argv + argc);
+    if (!kitt::tools::inPrivateNetns()) {
+      if (netns || !kitt::tools::multicastWorks(url, 500)) {
+        if (!netns) std::printf("kitt-session: multicast does not work here; using a private network namespace\n");
+        const std::string why = kitt::tools::reexecInPrivateNetns(self);
+        std::fprintf(stderr, "kitt-session: %s\n%s\n", why.c_str(),
+                     kitt::tools::multicastHelp().c_str());
+        return 2;
+      }
+    } else if (!kitt::tools::multicastWorks(url, 1000)) {
+      std::fprintf(stderr, "kitt-session: multicast fails even in the private namespace\n");
+      return 2;
+    }
+
+    std::vector<kitt::tools::ScenarioSpec> specs;
+    for (const std::string& s : scenarios) specs.push_back(kitt::tools::loadScenario(s));
+    if (run_dir.empty()) run_dir = (fs::path(source_dir) / "logs" / timestamp()).string();
+    if (store_dir.empty()) store_dir = (fs::path(run_dir) / "store").string();
+    kitt::tools::SessionOptions options{source_dir, bin_dir, run_dir, store_dir, url, !no_logger};
+    const auto t0 = std::chrono::steady_clock::now();
+    for (const auto& spec : specs) {
+      std::printf("[%s] %s\n", spec.name.c_str(), spec.description.c_str());
+      std::fflush(stdout);
+      const kitt::tools::ScenarioResult r = kitt::tools::runScenario(spec, options);
+      if (!r.ok) {
+        std::fprintf(stderr, "kitt-session: scenario '%s' failed: %s\n", spec.name.c_str(),
+                     r.error.c_str());
+        std::fprintf(stderr, "kitt-session: logs so far in %s\n", run_dir.c_str());
+        return 1;
+      }
+      std::printf("[%s] done: %.1f s wall, %.1f s simulated, log %s\n", spec.name.c_str(),
+                  r.wall_s, r.sim_s, r.log_path.c_str());
+      std::fflush(stdout);
+    }
+    const double total =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    std::printf("kitt-session: %zu scenario(s) in %.1f s; logs in %s\n", specs.size(), total,
+                run_dir.c_str());
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "kitt-session: %s\n", e.what());
+    return 1;
+  }
+  return 0;
+}

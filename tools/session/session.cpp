@@ -1,0 +1,458 @@
+#include "session.hpp"
+
+#include <lcm/lcm-cpp.hpp>
+#include <yaml-cpp/yaml.h>
+
+#include <chrono>
+#include <csignal>
+#include <cstdio>
+#include <filesystem>
+#include <map>
+
+#include "kitt/core/channels.hpp"
+#include "kitt/core/check.hpp"
+#include "kitt/demonstration_t.hpp"
+#include "kitt/learner_status_t.hpp"
+#include "kitt/lwr_status_t.hpp"
+#include "kitt/primitive_t.hpp"
+#include "kitt/sim_world_t.hpp"
+#include "kitt/teach_command_t.hpp"
+#include "kitt/ttc_status_t.hpp"
+#include "process_group.hpp"
+
+namespace kitt::tools {
+
+namespace fs = std::filesystem;
+using core::ConfigError;
+
+int8_t commandFromName(const std::string& name) {
+  static const std::map<std::string, int8_t> kNames = {
+      {"TEACH", kitt::teach_command_t::TEACH},
+      {"RECORD_START", kitt::teach_command_t::RECORD_START},
+      {"RECORD_STOP", kitt::teach_command_t::RECORD_STOP},
+      {"EXECUTE", kitt::teach_command_t::EXECUTE},
+      {"STOP", kitt::teach_command_t::STOP},
+      {"HOME", kitt::teach_command_t::HOME},
+      {"SET_PARAMS", kitt::teach_command_t::SET_PARAMS},
+      {"CLEAR_TARGETS", kitt::teach_command_t::CLEAR_TARGETS},
+      {"FIT", kitt::teach_command_t::FIT},
+      {"RESET", kitt::teach_command_t::RESET}};
+  const auto it = kNames.find(name);
+  return it == kNames.end() ? int8_t{-1} : it->second;
+}
+
+int8_t modeFromName(const std::string& name) {
+  static const std::map<std::string, int8_t> kNames = {
+      {"IDLE", kitt::ttc_status_t::MODE_IDLE},
+      {"TEACH", kitt::ttc_status_t::MODE_TEACH},
+      {"WAIT_GRASP", kitt::ttc_status_t::MODE_WAIT_GRASP},
+      {"WAIT_RELEASE", kitt::ttc_status_t::MODE_WAIT_RELEASE},
+      {"EXECUTE", kitt::ttc_status_t::MODE_EXECUTE},
+      {"HOME", kitt::ttc_status_t::MODE_HOME},
+      {"IMPEDANCE", kitt::ttc_status_t::MODE_IMPEDANCE},
+      {"FAULT", kitt::ttc_status_t::MODE_FAULT}};
+  const auto it = kNames.find(name);
+  return it == kNames.end() ? int8_t{-1} : it->second;
+}
+
+namespace {
+
+[[noreturn]] void bad(const std::string& path, const std::string& where, const std::string& what) {
+  throw ConfigError(path + ": " + where + ": " + what);
+}
+
+UntilSpec parseUntil(const std::string& path, const std::string& where, const YAML::Node& n) {
+  UntilSpec u;
+  if (!n) return u;
+  if (!n.IsMap()) bad(path, where, "'until' must be a map of conditions");
+  for (const auto& kv : n) {
+    const std::string key = kv.first.as<std::string>();
+    const YAML::Node& v = kv.second;
+    const std::string at = where + ".until." + key;
+    if (key == "sim_time") {
+      u.sim_time = v.as<double>();
+      if (!(*u.sim_time >= 0.0)) bad(path, at, "must be >= 0 s");
+    } else if (key == "command_taken") {
+      u.command_taken = v.as<std::string>();
+      if (*u.command_taken != "controller" && *u.command_taken != "learner" &&
+          *u.command_taken != "both") {
+        bad(path, at, "expected controller, learner or both, got '" + *u.command_taken + "'");
+      }
+    } else if (key == "controller_mode") {
+      const int8_t m = modeFromName(v.as<std::string>());
+      if (m < 0) bad(path, at, "unknown mode '" + v.as<std::string>() + "'");
+      u.controller_mode = m;
+    } else if (key == "execution_finished") {
+      u.execution_finished = v.as<bool>();
+    } else if (key == "human_idle") {
+      u.human_idle = v.as<bool>();
+    } else if (key == "primitive_version") {
+      if (!v["name"]) bad(path, at, "needs 'name'");
+      u.version_name = v["name"].as<std::string>();
+      u.version_at_least = v["at_least"] ? v["at_least"].as<int>() : 0;
+      u.version_increase = v["increase"] ? v["increase"].as<int>() : 0;
+      if (u.version_at_least <= 0 && u.version_increase <= 0) {
+        bad(path, at, "needs 'at_least' or 'increase' > 0");
+      }
+    } else if (key == "demonstrations") {
+      if (!v["primitive"] || !v["count"]) bad(path, at, "needs 'primitive' and 'count'");
+      u.demonstrations_primitive = v["primitive"].as<std::string>();
+      u.demonstrations_count = v["count"].as<int>();
+    } else {
+      bad(path, at, "unknown condition");
+    }
+  }
+  return u;
+}
+
+}  // namespace
+
+ScenarioSpec loadScenario(const std::string& path) {
+  YAML::Node root;
+  try {
+    root = YAML::LoadFile(path);
+  } catch (const YAML::BadFile&) {
+    throw ConfigError(path + ": cannot open scenario file");
+  } catch (const YAML::Exception& e) {
+    throw ConfigError(path + ": YAML error at line " + std::to_string(e.mark.line + 1) + ": " +
+                      e.msg);
+  }
+  ScenarioSpec s;
+  s.path = path;
+  try {
+    if (!root.IsMap()) bad(path, "top level", "must be a map");
+    if (!root["name"]) bad(path, "top level", "missing 'name'");
+    s.name = root["name"].as<std::string>();
+    s.description = root["description"] ? root["description"].as<std::string>() : "";
+    for (const char* proc : {"sim", "controller", "learner"}) {
+      if (root[proc]) s.process_args[proc] = root[proc].as<std::vector<std::string>>();
+    }
+    if (!root["phases"] || !root["phases"].IsSequence() || root["phases"].size() == 0) {
+      bad(path, "top level", "'phases' must be a non-empty list");
+    }
+    int index = 0;
+    for (const auto& p : root["phases"]) {
+      const std::string where = "phases[" + std::to_string(index++) + "]";
+      PhaseSpec phase;
+      phase.name = p["name"] ? p["name"].as<std::string>() : where;
+      phase.repeat = p["repeat"] ? p["repeat"].as<int>() : 1;
+      if (phase.repeat < 1) bad(path, where + ".repeat", "must be >= 1");
+      phase.timeout = p["timeout"] ? p["timeout"].as<double>() : 60.0;
+      if (!(phase.timeout > 0.0)) bad(path, where + ".timeout", "must be > 0 s");
+      int ci = 0;
+      for (const auto& c : p["send"]) {
+        const std::string at = where + ".send[" + std::to_string(ci++) + "]";
+        if (!c["command"]) bad(path, at, "missing 'command'");
+        CommandSpec cmd;
+        cmd.command = commandFromName(c["command"].as<std::string>());
+        if (cmd.command < 0) bad(path, at, "unknown command '" + c["command"].as<std::string>() + "'");
+        cmd.primitive = c["primitive"] ? c["primitive"].as<std::string>() : "";
+        if (c["params"]) {
+          for (const auto& kv : c["params"]) {
+            cmd.params.emplace_back(kv.first.as<std::string>(), kv.second.as<double>());
+          }
+        }
+        phase.send.push_back(cmd);
+      }
+      phase.until = parseUntil(path, where, p["until"]);
+      s.phases.push_back(phase);
+    }
+  } catch (const YAML::Exception& e) {
+    throw ConfigError(path + ": line " + std::to_string(e.mark.line + 1) + ": " + e.msg);
+  }
+  return s;
+}
+
+namespace {
+
+// What the session has seen on the bus.
+class BusWatcher {
+ public:
+  explicit BusWatcher(lcm::LCM& lcm) : lcm_(lcm) {
+    lcm_.subscribe(channels::kLwrStatus, &BusWatcher::onStatus, this);
+    lcm_.subscribe(channels::kTtcStatus, &BusWatcher::onTtc, this);
+    lcm_.subscribe(channels::kLearnerStatus, &BusWatcher::onLearner, this);
+    lcm_.subscribe(channels::kPrimitive, &BusWatcher::onPrimitive, this);
+    lcm_.subscribe(channels::kDemonstration, &BusWatcher::onDemonstration, this);
+    lcm_.subscribe(channels::kSimWorld, &BusWatcher::onWorld, this);
+  }
+
+  // Phase-relative state.
+  void startPhase() {
+    phase_start_utime_ = utime_;
+    saw_execute_ = false;
+    execution_finished_ = false;
+    saw_human_ = false;
+    human_idle_ = false;
+    demos_in_phase_.clear();
+    versions_at_phase_start_ = versions_;
+  }
+
+  bool holds(const UntilSpec& u, int32_t last_sequence) const {
+    if (u.sim_time && (utime_ < 0 || static_cast<double>(utime_ - phase_start_utime_) * 1e-6 <
+                                         *u.sim_time)) {
+      return false;
+    }
+    if (u.command_taken) {
+      const bool c = controller_sequence_ >= last_sequence;
+      const bool l = learner_sequence_ >= last_sequence;
+      if (*u.command_taken == "controller" && !c) return false;
+      if (*u.command_taken == "learner" && !l) return false;
+      if (*u.command_taken == "both" && !(c && l)) return false;
+    }
+    if (u.controller_mode && mode_ != *u.controller_mode) return false;
+    if (u.execution_finished && !execution_finished_) return false;
+    if (u.human_idle && !human_idle_) return false;
+    if (u.version_name) {
+      const int have = version(versions_, *u.version_name);
+      if (u.version_at_least > 0 && have < u.version_at_least) return false;
+      if (u.version_increase > 0 &&
+          have < version(versions_at_phase_start_, *u.version_name) + u.version_increase) {
+        return false;
+      }
+    }
+    if (u.demonstrations_primitive) {
+      const auto it = demos_in_phase_.find(*u.demonstrations_primitive);
+      if (it == demos_in_phase_.end() || it->second < u.demonstrations_count) return false;
+    }
+    return true;
+  }
+
+  int64_t utime() const { return utime_; }
+  bool sawStatus() const { return utime_ >= 0; }
+  bool sawController() const { return saw_ttc_; }
+  bool sawLearner() const { return saw_learner_; }
+  int primitiveVersion(const std::string& name) const { return version(versions_, name); }
+
+ private:
+  static int version(const std::map<std::string, int>& m, const std::string& name) {
+    const auto it = m.find(name);
+    return it == m.end() ? 0 : it->second;
+  }
+
+  void onStatus(const lcm::ReceiveBuffer* rbuf, const std::string& /*channel*/) {
+    // Only utime is needed: read it without decoding the arrays (8-byte hash, then int64 BE).
+    if (rbuf->data_size < 16) return;
+    const auto* b = static_cast<const uint8_t*>(rbuf->data);
+    uint64_t v = 0;
+    for (int i = 8; i < 16; ++i) v = (v << 8) | b[i];
+    utime_ = static_cast<int64_t>(v);
+  }
+
+  void onTtc(const lcm::ReceiveBuffer* rbuf, const std::string& /*channel*/) {
+    kitt::ttc_status_t m;
+    if (m.decode(rbuf->data, 0, static_cast<int>(rbuf->data_size)) < 0) return;
+    saw_ttc_ = true;
+    controller_sequence_ = m.last_command_sequence;
+    if (m.mode == kitt::ttc_status_t::MODE_EXECUTE) saw_execute_ = true;
+    if (saw_execute_ && m.mode != kitt::ttc_status_t::MODE_EXECUTE) execution_finished_ = true;
+    mode_ = m.mode;
+  }
+
+  void onLearner(const lcm::ReceiveBuffer* rbuf, const std::string& /*channel*/) {
+    kitt::learner_status_t m;
+    if (m.decode(rbuf->data, 0, static_cast<int>(rbuf->data_size)) < 0) return;
+    saw_learner_ = true;
+    learner_sequence_ = m.last_command_sequence;
+    for (const auto& p : m.primitives) {
+      versions_[p.name] = std::max(version(versions_, p.name), static_cast<int>(p.version));
+    }
+  }
+
+  void onPrimitive(const lcm::ReceiveBuffer* rbuf, const std::string& /*channel*/) {
+    kitt::primitive_t m;
+    if (m.decode(rbuf->data, 0, static_cast<int>(rbuf->data_size)) < 0) return;
+    versions_[m.name] = std::max(version(versions_, m.name), static_cast<int>(m.version));
+  }
+
+  void onDemonstration(const lcm::ReceiveBuffer* rbuf, const std::string& /*channel*/) {
+    kitt::demonstration_t m;
+    if (m.decode(rbuf->data, 0, static_cast<int>(rbuf->data_size)) < 0) return;
+    ++demos_in_phase_[m.primitive];
+  }
+
+  void onWorld(const lcm::ReceiveBuffer* rbuf, const std::string& /*channel*/) {
+    kitt::sim_world_t m;
+    if (m.decode(rbuf->data, 0, static_cast<int>(rbuf->data_size)) < 0) return;
+    if (m.human_active) saw_human_ = true;
+    if (saw_human_ && !m.human_active) human_idle_ = true;
+  }
+
+  lcm::LCM& lcm_;
+  int64_t utime_ = -1;
+  int64_t phase_start_utime_ = 0;
+  bool saw_ttc_ = false;
+  bool saw_learner_ = false;
+  int32_t controller_sequence_ = -1;
+  int32_t learner_sequence_ = -1;
+  int8_t mode_ = -1;
+  bool saw_execute_ = false;
+  bool execution_finished_ = false;
+  bool saw_human_ = false;
+  bool human_idle_ = false;
+  std::map<std::string, int> versions_;
+  std::map<std::string, int> versions_at_phase_start_;
+  std::map<std::string, int> demos_in_phase_;
+};
+
+std::string resolve(const std::string& source_dir, const std::string& arg) {
+  // Arguments that name files of the project (relative, existing) become absolute.
+  if (arg.empty() || arg[0] == '-' || fs::path(arg).is_absolute()) return arg;
+  const fs::path p = fs::path(source_dir) / arg;
+  return fs::exists(p) ? p.string() : arg;
+}
+
+double secondsSince(std::chrono::steady_clock::time_point t0) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+}
+
+}  // namespace
+
+ScenarioResult runScenario(const ScenarioSpec& scenario, const SessionOptions& options) {
+  ScenarioResult result;
+  const auto t0 = std::chrono::steady_clock::now();
+  fs::create_directories(options.run_dir);
+  fs::create_directories(options.store_dir);
+  result.log_path = (fs::path(options.run_dir) / (scenario.name + ".lcmlog")).string();
+
+  lcm::LCM lcm(options.lcm_url);
+  if (!lcm.good()) {
+    result.error = "cannot open the LCM bus " + options.lcm_url;
+    return result;
+  }
+  BusWatcher bus(lcm);
+
+  ProcessGroup group;
+  auto args = [&](const std::string& name) {
+    std::vector<std::string> out;
+    const auto it = scenario.process_args.find(name);
+    if (it != scenario.process_args.end()) {
+      for (const std::string& a : it->second) out.push_back(resolve(options.source_dir, a));
+    }
+    return out;
+  };
+  auto spec = [&](const std::string& name, const std::string& exe,
+                  std::vector<std::string> argv) {
+    ChildSpec c;
+    c.name = name;
+    c.argv.push_back(exe);
+    for (std::string& a : argv) c.argv.push_back(std::move(a));
+    c.log_path = (fs::path(options.run_dir) / (scenario.name + "." + name + ".log")).string();
+    return c;
+  };
+  try {
+    if (options.logger) {
+      group.start(spec("lcm-logger", "/usr/bin/lcm-logger",
+                       {"-f", "-q", "--lcm-url=" + options.lcm_url, result.log_path}));
+    }
+    std::vector<std::string> learner = {"--lcm-url", options.lcm_url, "--store",
+                                        options.store_dir};
+    for (std::string& a : args("learner")) learner.push_back(std::move(a));
+    group.start(spec("kitt-learner", options.bin_dir + "/kitt-learner", learner));
+    std::vector<std::string> controller = {"--lcm-url", options.lcm_url};
+    for (std::string& a : args("controller")) controller.push_back(std::move(a));
+    group.start(spec("kitt-controller", options.bin_dir + "/kitt-controller", controller));
+    std::vector<std::string> sim = {"--lcm-url", options.lcm_url, "--lockstep", "--rate", "0"};
+    for (std::string& a : args("sim")) sim.push_back(std::move(a));
+    group.start(spec("kitt-sim", options.bin_dir + "/kitt-sim", sim));
+  } catch (const std::exception& e) {
+    result.error = e.what();
+    group.stopAll(2.0, {"lcm-logger"});
+    return result;
+  }
+
+  auto fail = [&](const std::string& why) {
+    result.error = why;
+    group.stopAll(3.0, {"lcm-logger"});
+    result.wall_s = secondsSince(t0);
+    return result;
+  };
+  // Waits until @p done holds, a process dies, the bus fails or the deadline passes.
+  auto waitFor = [&](const auto& done, double timeout_s, const std::string& what,
+                     std::string& error) {
+    const auto start = std::chrono::steady_clock::now();
+    while (!done()) {
+      ChildExit exited;
+      if (group.pollExited(exited)) {
+        error = exited.describe() + " during '" + what + "'; last lines of its log:\n" +
+                ProcessGroup::tail((fs::path(options.run_dir) /
+                                    (scenario.name + "." + exited.name + ".log"))
+                                       .string(),
+                                   15);
+        return false;
+      }
+      if (secondsSince(start) > timeout_s) {
+        error = "timeout after " + std::to_string(timeout_s) + " s waiting for '" + what + "'";
+        return false;
+      }
+      if (lcm.handleTimeout(20) < 0) {
+        error = "the LCM bus failed (handle returned an error)";
+        return false;
+      }
+    }
+    return true;
+  };
+
+  std::string error;
+  if (!waitFor([&] { return bus.sawStatus() && bus.sawController() && bus.sawLearner(); },
+               30.0, "start-up: status, controller and learner on the bus", error)) {
+    return fail(error);
+  }
+  int32_t sequence = 0;
+  int phase_number = 0;
+  int phase_total = 0;
+  for (const PhaseSpec& p : scenario.phases) phase_total += p.repeat;
+  for (const PhaseSpec& phase : scenario.phases) {
+    for (int r = 0; r < phase.repeat; ++r) {
+      ++phase_number;
+      const std::string label =
+          phase.repeat > 1 ? phase.name + " (" + std::to_string(r + 1) + "/" +
+                                 std::to_string(phase.repeat) + ")"
+                           : phase.name;
+      const auto phase_t0 = std::chrono::steady_clock::now();
+      const int64_t sim_t0 = bus.utime();
+      bus.startPhase();
+      for (const CommandSpec& c : phase.send) {
+        kitt::teach_command_t m;
+        m.utime = bus.utime();
+        m.sequence = ++sequence;
+        m.command = c.command;
+        m.primitive = c.primitive;
+        m.num_params = static_cast<int32_t>(c.params.size());
+        for (const auto& [name, value] : c.params) {
+          m.param_names.push_back(name);
+          m.param_values.push_back(value);
+        }
+        lcm.publish(channels::kTeachCommand, &m);
+      }
+      if (!waitFor([&] { return bus.holds(phase.until, sequence); }, phase.timeout, label,
+                   error)) {
+        return fail(error);
+      }
+      std::printf("[%s] %d/%d %-40s done in %6.1f s wall, %6.1f s simulated\n",
+                  scenario.name.c_str(), phase_number, phase_total, label.c_str(),
+                  secondsSince(phase_t0), static_cast<double>(bus.utime() - sim_t0) * 1e-6);
+      std::fflush(stdout);
+    }
+  }
+  result.sim_s = static_cast<double>(bus.utime()) * 1e-6;
+  const std::vector<ChildExit> exits = group.stopAll(5.0, {"lcm-logger"});
+  for (const ChildExit& e : exits) {
+    // SIGTERM is how the session stops them; anything else is a failure.
+    if (e.signal != 0 && e.signal != SIGTERM) {
+      result.error = e.describe() + " while stopping";
+      result.wall_s = secondsSince(t0);
+      return result;
+    }
+    if (e.signal == 0 && e.exit_code != 0) {
+      result.error = e.describe() + " while stopping";
+      result.wall_s = secondsSince(t0);
+      return result;
+    }
+  }
+  result.ok = true;
+  result.wall_s = secondsSince(t0);
+  return result;
+}
+
+}  // namespace kitt::tools

@@ -1,0 +1,109 @@
+#pragma once
+/// @file
+/// A teaching session: a scenario file names the processes' arguments and a list of phases; each
+/// phase sends TEACH_COMMANDs and waits, with a deadline, for conditions observed on the bus.
+///
+/// Scenario file (YAML):
+///
+///   name: ee-refine
+///   description: one line
+///   sim: [--scenario, scenarios/sim/ee-refine.yaml]      # extra arguments of each process
+///   controller: []
+///   learner: []
+///   phases:
+///     - name: execute with correction
+///       repeat: 3                                   # optional, default 1
+///       send:                                       # TEACH_COMMANDs, in order
+///         - {command: SET_PARAMS, params: {fi: 5, fs: 15}}
+///         - {command: EXECUTE, primitive: ee}
+///       until:                                      # all must hold; checked as messages arrive
+///         execution_finished: true                  # TTC_STATUS mode left EXECUTE
+///         primitive_version: {name: ee, increase: 1}
+///       timeout: 120                                # wall-clock seconds
+///
+/// Conditions: sim_time (s of simulated time since the phase started), command_taken
+/// (controller and/or learner echoed the last sequence sent: "controller", "learner", "both"),
+/// controller_mode (IDLE, TEACH, WAIT_GRASP, WAIT_RELEASE, EXECUTE, HOME, IMPEDANCE),
+/// execution_finished, primitive_version ({name, at_least} or {name, increase}),
+/// demonstrations ({primitive, count}: DEMONSTRATION messages since the phase started),
+/// human_idle (SIM_WORLD's human became inactive after being active in this phase).
+/// Relative paths in process arguments are taken from the project's source directory.
+
+#include <cstdint>
+#include <map>
+#include <optional>
+#include <string>
+#include <vector>
+
+namespace kitt::tools {
+
+/// One TEACH_COMMAND to send.
+struct CommandSpec {
+  int8_t command = 0;
+  std::string primitive;
+  std::vector<std::pair<std::string, double>> params;
+};
+
+/// What a phase waits for (unset members are not checked).
+struct UntilSpec {
+  std::optional<double> sim_time;
+  std::optional<std::string> command_taken;
+  std::optional<int8_t> controller_mode;
+  bool execution_finished = false;
+  std::optional<std::string> version_name;
+  int version_at_least = 0;
+  int version_increase = 0;
+  std::optional<std::string> demonstrations_primitive;
+  int demonstrations_count = 0;
+  bool human_idle = false;
+};
+
+struct PhaseSpec {
+  std::string name;
+  int repeat = 1;
+  std::vector<CommandSpec> send;
+  UntilSpec until;
+  double timeout = 60.0;
+};
+
+struct ScenarioSpec {
+  std::string name;
+  std::string description;
+  std::string path;
+  std::map<std::string, std::vector<std::string>> process_args;  ///< sim, controller, learner
+  std::vector<PhaseSpec> phases;
+};
+
+/// Parse a scenario file. @throws core::ConfigError naming the file, the key and the problem.
+ScenarioSpec loadScenario(const std::string& path);
+
+/// Name of a teach_command_t command constant ("EXECUTE" -> 4); -1 if unknown.
+int8_t commandFromName(const std::string& name);
+/// Value of a ttc_status_t MODE_* constant ("EXECUTE" -> 4); -1 if unknown.
+int8_t modeFromName(const std::string& name);
+
+/// Where and how a session runs.
+struct SessionOptions {
+  std::string source_dir;  ///< project root (relative scenario paths)
+  std::string bin_dir;     ///< kitt-sim, kitt-controller, kitt-learner
+  std::string run_dir;     ///< logs/<run>/: one LCM log and process logs per scenario
+  std::string store_dir;   ///< the learner's store, shared by the scenarios of one run
+  std::string lcm_url;     ///< the bus (udpm)
+  bool logger = true;      ///< record an LCM log with lcm-logger
+};
+
+/// Result of one scenario.
+struct ScenarioResult {
+  bool ok = false;
+  std::string error;     ///< why it failed
+  std::string log_path;  ///< the LCM log
+  double wall_s = 0.0;
+  double sim_s = 0.0;
+};
+
+/// Run one scenario: start the processes, run its phases, stop everything cleanly (also on
+/// failure). Prints one progress line per phase. Never throws for run-time failures (they go to
+/// the result); throws for setup errors.
+ScenarioResult runScenario(const ScenarioSpec& scenario, const SessionOptions& options);
+
+}  // namespace kitt::tools
