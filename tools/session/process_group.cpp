@@ -53,6 +53,7 @@ void ProcessGroup::start(const ChildSpec& spec) {
     [[maybe_unused]] const ssize_t n = ::write(status_pipe[1], &err, sizeof err);
     ::_exit(127);
   }
+  ::setpgid(pid, pid);  // also in the child: whichever runs first, the group exists
   ::close(out);
   ::close(status_pipe[1]);
   int err = 0;
@@ -88,7 +89,11 @@ bool ProcessGroup::pollExited(ChildExit& exited) {
 
 void ProcessGroup::stopOne(Child& c, double grace_s) {
   if (!c.exit.running) return;
-  ::kill(c.pid, SIGTERM);
+  // The whole process group: a child's own helpers stop with it.
+  auto signalGroup = [&](int sig) {
+    if (::kill(-c.pid, sig) != 0) ::kill(c.pid, sig);
+  };
+  signalGroup(SIGTERM);
   const auto deadline =
       std::chrono::steady_clock::now() + std::chrono::duration<double>(grace_s);
   while (true) {
@@ -101,7 +106,7 @@ void ProcessGroup::stopOne(Child& c, double grace_s) {
       return;
     }
     if (std::chrono::steady_clock::now() > deadline) {
-      ::kill(c.pid, SIGKILL);
+      signalGroup(SIGKILL);
       ::waitpid(c.pid, &status, 0);
       c.exit.running = false;
       c.exit.signal = SIGKILL;
