@@ -8,3 +8,10 @@ add_library(kitt_fri_protocol STATIC
 add_library(kitt::fri_protocol ALIAS kitt_fri_protocol)
 target_include_directories(kitt_fri_protocol PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(kitt_fri_protocol PUBLIC kitt::core PRIVATE kitt::options)
+
+# The driver logic: pure step function, command admission, parameters from the URDF.
+add_library(kitt_fri_driver STATIC
+  src/driver.cpp)
+add_library(kitt::fri_driver ALIAS kitt_fri_driver)
+target_include_directories(kitt_fri_driver PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_link_libraries(kitt_fri_driver PUBLIC kitt::fri_protocol kitt::codec kitt::core PRIVATE kitt::options)

@@ -1,0 +1,411 @@
+#include "kitt/fri/driver.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <numbers>
+#include <sstream>
+#include <string>
+
+#include "kitt/core/check.hpp"
+#include "kitt/fri/conversions.hpp"
+
+namespace kitt::fri {
+
+namespace {
+
+// A KRC timestamp that goes back by more than this is a restarted KRC, not reordering.
+constexpr double kRestartTimeJump = 1.0;  // s
+
+[[noreturn]] void configError(const std::string& field, double value, const std::string& range) {
+  std::ostringstream os;
+  os << "kitt-fri: " << field << " = " << value << " is invalid: expected " << range;
+  throw core::ConfigError(os.str());
+}
+
+double mirrorOf(const MsrData& msr, int j) {
+  // The KRC's total set-point (friRemote): interpolator position plus FRI's offset.
+  return static_cast<double>(msr.data.cmd_jnt_pos[j]) +
+         static_cast<double>(msr.data.cmd_jnt_pos_fri_offset[j]);
+}
+
+void pushEcho(DriverState& s, int64_t utime, double robot_time) {
+  s.echo_utime[static_cast<size_t>(s.echo_head)] = utime;
+  s.echo_time[static_cast<size_t>(s.echo_head)] = robot_time;
+  s.echo_head = (s.echo_head + 1) % kEchoHistory;
+  s.echo_count = std::min(s.echo_count + 1, kEchoHistory);
+}
+
+// Robot time of the published status with this utime, or NaN when none of the recent ones.
+double echoedTime(const DriverState& s, int64_t utime) {
+  for (int i = 0; i < s.echo_count; ++i) {
+    const int k = (s.echo_head - 1 - i + kEchoHistory) % kEchoHistory;
+    if (s.echo_utime[static_cast<size_t>(k)] == utime) return s.echo_time[static_cast<size_t>(k)];
+  }
+  return std::numeric_limits<double>::quiet_NaN();
+}
+
+void startSession(DriverState& s, const MsrData& msr, int64_t host_us) {
+  if (s.session_active) ++s.counters.resyncs;
+  s.session_active = true;
+  s.robot_time = static_cast<double>(msr.intf.timestamp);
+  s.session_start_time = s.robot_time;
+  s.clock_offset = static_cast<double>(host_us) * 1e-6 - s.robot_time;
+  s.echo_count = 0;
+  s.echo_head = 0;
+  s.q_prev = jointsFromKuka(msr.data.msr_jnt_pos);
+  s.qd.setZero(kNumJoints);
+  s.command_valid = false;
+  s.commanding = false;
+  s.following = false;
+  s.tripped = false;
+  s.below_release = false;
+  s.quality_ok = false;
+  for (int j = 0; j < kNumJoints; ++j) s.last_sent(j) = mirrorOf(msr, j);
+  s.last_sent_torque.setZero(kNumJoints);
+}
+
+// Robot time for a datagram `d` cycles after the previous one: the previous time plus the
+// counted cycles, kept within one float ulp of the KRC's float32 timestamp.
+double reconstructTime(const DriverState& s, const MsrData& msr, int d) {
+  const double ts = static_cast<double>(msr.intf.timestamp);
+  const double ulp =
+      static_cast<double>(std::nextafter(std::fabs(msr.intf.timestamp), INFINITY)) - std::fabs(ts);
+  const double predicted =
+      s.robot_time + d * static_cast<double>(msr.intf.desired_msr_sample_time);
+  return std::clamp(predicted, ts - ulp, ts + ulp);
+}
+
+bool drivesOk(const MsrData& msr) {
+  return (msr.robot.power & kAllDrives) == kAllDrives && msr.robot.error == 0;
+}
+
+int32_t handshakeRequest(const DriverParams& p, State fri_state, Quality quality,
+                         DriverState& s) {
+  if (s.shutdown_requested) return kRequestStop;
+  if (!p.auto_command) return kRequestNone;
+  if (fri_state == State::kCmd) return kRequestStart;
+  if (fri_state != State::kMon) {
+    s.quality_ok = false;
+    return kRequestNone;
+  }
+  if (static_cast<int>(quality) >= static_cast<int>(p.min_start_quality)) {
+    if (!s.quality_ok) {
+      s.quality_ok = true;
+      s.quality_ok_since = s.robot_time;
+    }
+  } else {
+    s.quality_ok = false;
+  }
+  const bool settled = s.quality_ok && s.robot_time - s.quality_ok_since >= p.quality_settle;
+  return settled ? kRequestStart : kRequestNone;
+}
+
+void updateTrip(const DriverParams& p, const MsrData& msr, DriverState& s) {
+  bool above = false;
+  bool below_half = true;
+  for (int j = 0; j < kNumJoints; ++j) {
+    const double tau = std::fabs(static_cast<double>(msr.data.est_ext_jnt_trq[j]));
+    if (tau > p.ext_torque_limit(j)) above = true;
+    if (tau >= 0.5 * p.ext_torque_limit(j)) below_half = false;
+  }
+  if (above) {
+    if (!s.tripped) ++s.counters.ext_torque_trips;
+    s.tripped = true;
+    s.below_release = false;
+    return;
+  }
+  if (!s.tripped) return;
+  if (!below_half || p.trip_release <= 0.0) {
+    s.below_release = false;
+    return;
+  }
+  if (!s.below_release) {
+    s.below_release = true;
+    s.below_since = s.robot_time;
+  }
+  if (s.robot_time - s.below_since >= p.trip_release) {
+    s.tripped = false;
+    s.below_release = false;
+  }
+}
+
+}  // namespace
+
+const char* toString(HoldReason reason) {
+  switch (reason) {
+    case HoldReason::kNone: return "following";
+    case HoldReason::kNotCommandMode: return "not_command_mode";
+    case HoldReason::kDrivesOff: return "drives_off";
+    case HoldReason::kNoCommand: return "no_fresh_command";
+    case HoldReason::kNotEngaged: return "not_engaged";
+    case HoldReason::kExtTorqueTrip: return "ext_torque_trip";
+  }
+  return "unknown";
+}
+
+DriverState::DriverState() {
+  q_prev.setZero(kNumJoints);
+  qd.setZero(kNumJoints);
+  command.resize(kNumJoints);
+  last_sent.setZero(kNumJoints);
+  last_sent_torque.setZero(kNumJoints);
+}
+
+DriverOutput::DriverOutput() { status.resize(kNumJoints); }
+
+DriverParams DriverParams::fromModel(const core::KinematicModel& model,
+                                     double ext_torque_fraction) {
+  if (model.numJoints() != kNumJoints) {
+    configError("URDF joint count (" + model.source() + ")", model.numJoints(), "7 (LWR 4+)");
+  }
+  if (!(ext_torque_fraction > 0.0 && ext_torque_fraction <= 1.0)) {
+    configError("ext_torque_fraction", ext_torque_fraction, "(0, 1] of the effort limits");
+  }
+  DriverParams p;
+  p.lower = model.lowerLimits();
+  p.upper = model.upperLimits();
+  p.velocity_limit = model.velocityLimits();
+  p.ext_torque_limit = ext_torque_fraction * model.effortLimits();
+  return p;
+}
+
+void DriverParams::validate() const {
+  if (lower.size() != kNumJoints || upper.size() != kNumJoints ||
+      velocity_limit.size() != kNumJoints || ext_torque_limit.size() != kNumJoints) {
+    configError("limit vector size", static_cast<double>(lower.size()), "7 entries each");
+  }
+  for (int j = 0; j < kNumJoints; ++j) {
+    const std::string idx = "[" + std::to_string(j) + "]";
+    if (!std::isfinite(lower(j)) || !std::isfinite(upper(j)) ||
+        upper(j) - lower(j) <= 2.0 * limit_margin) {
+      configError("joint limits" + idx + " upper - lower", upper(j) - lower(j),
+                  "finite and wider than 2 * limit_margin");
+    }
+    if (!(velocity_limit(j) > 0.0) || !std::isfinite(velocity_limit(j))) {
+      configError("velocity_limit" + idx, velocity_limit(j), "> 0");
+    }
+    if (!(ext_torque_limit(j) > 0.0)) configError("ext_torque_limit" + idx, ext_torque_limit(j), "> 0");
+  }
+  if (!(limit_margin >= 0.0 && limit_margin < 0.5)) configError("limit_margin", limit_margin, "[0, 0.5) rad");
+  if (!(velocity_scale > 0.0 && velocity_scale <= 1.0)) configError("velocity_scale", velocity_scale, "(0, 1]");
+  if (!(start_guard >= 0.0 && start_guard <= 60.0)) configError("start_guard", start_guard, "[0, 60] s");
+  if (!(command_timeout > 0.0 && command_timeout <= 1.0)) configError("command_timeout", command_timeout, "(0, 1] s");
+  if (!(engage_tolerance > 0.0 && engage_tolerance <= 1.0)) configError("engage_tolerance", engage_tolerance, "(0, 1] rad");
+  if (!(trip_release >= 0.0 && trip_release <= 600.0)) configError("trip_release", trip_release, "[0, 600] s");
+  if (ext_torque_sign != 1.0 && ext_torque_sign != -1.0) configError("ext_torque_sign", ext_torque_sign, "+1 or -1");
+  if (static_cast<int>(min_start_quality) < static_cast<int>(Quality::kBad)) {
+    configError("min_start_quality", static_cast<int>(min_start_quality), "BAD (1), OK (2) or PERFECT (3)");
+  }
+  if (!(quality_settle >= 0.0 && quality_settle <= 60.0)) configError("quality_settle", quality_settle, "[0, 60] s");
+  if (!(velocity_cutoff > 0.0)) configError("velocity_cutoff", velocity_cutoff, "> 0 Hz");
+  if (!(clock_filter >= 0.0 && clock_filter < 1.0)) configError("clock_filter", clock_filter, "[0, 1)");
+  if (!(link_timeout > 0.0 && link_timeout <= 10.0)) configError("link_timeout", link_timeout, "(0, 10] s");
+}
+
+double maxStep(const DriverParams& params, int j, double cycle) {
+  return params.velocity_scale * params.velocity_limit(j) * cycle;
+}
+
+void requestShutdown(DriverState& state) { state.shutdown_requested = true; }
+
+Admission admitCommand(const DriverParams& params, codec::DecodeStatus decode,
+                       const core::JointCommand& command, DriverState& state) {
+  ++state.counters.commands_received;
+  if (decode != codec::DecodeStatus::kOk || !command.has_position) {
+    ++state.counters.commands_rejected;
+    return Admission::kRejected;
+  }
+  if (!state.session_active ||
+      state.robot_time - state.session_start_time < params.start_guard) {
+    ++state.counters.commands_guarded;
+    return Admission::kGuarded;
+  }
+  const double t = echoedTime(state, command.utime);
+  if (std::isnan(t)) {
+    ++state.counters.commands_stale;
+    return Admission::kStale;
+  }
+  state.command = command;
+  state.command_valid = true;
+  state.command_time = t;
+  ++state.command_id;
+  ++state.counters.commands_accepted;
+  return Admission::kAccepted;
+}
+
+StepStatus step(const DriverParams& params, const DriverInput& input, DriverState& state,
+                DriverOutput& output) {
+  KITT_DEMAND(input.msr != nullptr);
+  const MsrData& msr = *input.msr;
+  Counters& c = state.counters;
+
+  // ---- sequence and session ------------------------------------------------------------
+  int d = 1;
+  bool new_session = !state.session_active;
+  if (state.session_active) {
+    d = sequenceDistance(state.last_seq, msr.head.send_seq_count);
+    const double host_gap = static_cast<double>(input.host_time_us - state.last_host_us) * 1e-6;
+    const double back = static_cast<double>(state.last_timestamp) -
+                        static_cast<double>(msr.intf.timestamp);
+    if (host_gap > params.link_timeout || back > kRestartTimeJump || d > kMaxSequenceGap ||
+        d < -kReorderWindow) {
+      new_session = true;
+    } else if (d <= 0) {
+      // Duplicate or older datagram: answer it (the KRC expects one answer per datagram) with
+      // the previous answer, which is within one step of the KRC's set-point; do not publish.
+      if (d == 0) {
+        ++c.datagrams_duplicate;
+      } else {
+        ++c.datagrams_late;
+      }
+      output.answer = state.last_answer;
+      return StepStatus::kRepeated;
+    }
+  }
+  if (new_session) {
+    startSession(state, msr, input.host_time_us);
+    d = 1;
+  } else {
+    c.datagrams_lost += d - 1;
+    state.robot_time = reconstructTime(state, msr, d);
+  }
+  state.last_seq = msr.head.send_seq_count;
+  state.last_timestamp = msr.intf.timestamp;
+  state.last_host_us = input.host_time_us;
+
+  // ---- robot clock mapped to host time --------------------------------------------------
+  const double sample = static_cast<double>(input.host_time_us) * 1e-6 - state.robot_time;
+  if (!new_session) {
+    state.clock_offset = params.clock_filter * state.clock_offset + (1.0 - params.clock_filter) * sample;
+  }
+  int64_t utime = std::llround((state.robot_time + state.clock_offset) * 1e6);
+  if (utime <= state.last_utime) utime = state.last_utime + 1;
+  state.last_utime = utime;
+  pushEcho(state, utime, state.robot_time);
+
+  // ---- measurement -> status ------------------------------------------------------------
+  const double msr_dt = d * static_cast<double>(msr.intf.desired_msr_sample_time);
+  const double cycle = static_cast<double>(msr.intf.desired_cmd_sample_time);
+  const double rc = 1.0 / (2.0 * std::numbers::pi * params.velocity_cutoff);
+  const double alpha = msr_dt / (msr_dt + rc);
+  core::RobotStatus& st = output.status;
+  st.resize(kNumJoints);
+  st.utime = utime;
+  for (int j = 0; j < kNumJoints; ++j) {
+    const double q = static_cast<double>(msr.data.msr_jnt_pos[j]);
+    st.q(j) = q;
+    if (!new_session) {
+      const double raw = (q - state.q_prev(j)) / msr_dt;
+      state.qd(j) += alpha * (raw - state.qd(j));
+    }
+    state.q_prev(j) = q;
+    st.qd(j) = state.qd(j);
+    st.q_ipo(j) = static_cast<double>(msr.data.cmd_jnt_pos[j]);
+    st.tau(j) = static_cast<double>(msr.data.msr_jnt_trq[j]);
+    st.tau_ext(j) = params.ext_torque_sign * static_cast<double>(msr.data.est_ext_jnt_trq[j]);
+  }
+
+  // ---- interface state and handshake ----------------------------------------------------
+  const State fri_state = toState(msr.intf.state);
+  const Quality quality = toQuality(msr.intf.quality);
+  state.krl_request = handshakeRequest(params, fri_state, quality, state);
+
+  // ---- command decision -------------------------------------------------------------------
+  const bool commanding = fri_state == State::kCmd && drivesOk(msr);
+  const bool was_following = state.following;
+  core::JointVector target(kNumJoints);
+  for (int j = 0; j < kNumJoints; ++j) target(j) = mirrorOf(msr, j);
+  HoldReason reason = HoldReason::kNone;
+
+  if (!commanding) {
+    reason = fri_state == State::kCmd ? HoldReason::kDrivesOff : HoldReason::kNotCommandMode;
+    state.following = false;
+  } else {
+    updateTrip(params, msr, state);
+    const double max_age = std::max(params.command_timeout, 2.0 * cycle) + 1e-9;
+    if (state.command_valid && state.robot_time - state.command_time > max_age) {
+      state.command_valid = false;
+      ++c.commands_stale;
+    }
+    if (state.tripped) {
+      reason = HoldReason::kExtTorqueTrip;
+      state.following = false;
+    } else if (!state.command_valid) {
+      reason = HoldReason::kNoCommand;
+      state.following = false;
+    } else {
+      core::JointVector wanted(kNumJoints);
+      bool clamped = false;
+      for (int j = 0; j < kNumJoints; ++j) {
+        const double lo = params.lower(j) + params.limit_margin;
+        const double hi = params.upper(j) - params.limit_margin;
+        wanted(j) = std::clamp(state.command.q(j), lo, hi);
+        if (wanted(j) != state.command.q(j)) clamped = true;
+      }
+      if (!state.following) {
+        const double distance = (wanted - target).cwiseAbs().maxCoeff();
+        if (distance <= params.engage_tolerance) {
+          state.following = true;
+        } else if (state.command_id_far != state.command_id) {
+          state.command_id_far = state.command_id;
+          ++c.commands_far;
+        }
+      }
+      if (state.following) {
+        if (clamped && state.command_id_clamped != state.command_id) {
+          state.command_id_clamped = state.command_id;
+          ++c.commands_clamped;
+        }
+        target = wanted;
+      } else {
+        reason = HoldReason::kNotEngaged;
+      }
+    }
+    if (was_following && !state.following) ++c.hold_events;
+
+    // Per-cycle step, measured from the KRC's current set-point (the mirror).
+    bool limited = false;
+    for (int j = 0; j < kNumJoints; ++j) {
+      const double base = mirrorOf(msr, j);
+      const double step_max = maxStep(params, j, cycle);
+      const double v = std::clamp(target(j), base - step_max, base + step_max);
+      if (v != target(j)) limited = true;
+      target(j) = v;
+    }
+    if (limited && state.following && state.command_id_step != state.command_id) {
+      state.command_id_step = state.command_id;
+      ++c.commands_step_limited;
+    }
+  }
+  state.commanding = commanding;
+  state.hold_reason = reason;
+
+  // ---- answer ---------------------------------------------------------------------------------
+  CmdData& a = output.answer;
+  a = CmdData{};
+  a.krl.int_data[kKrlStrategySlot - 1] = kKrlStrategyPosition;
+  a.krl.int_data[kKrlRequestSlot - 1] = state.krl_request;
+  // cmdFlags may change in monitor mode only; position mode uses JNTPOS throughout.
+  a.cmd.cmd_flags = flags::kJntPos;
+  for (int j = 0; j < kNumJoints; ++j) a.cmd.jnt_pos[j] = static_cast<float>(target(j));
+  for (int j = 0; j < kNumJoints; ++j) state.last_sent(j) = static_cast<double>(a.cmd.jnt_pos[j]);
+  state.last_answer = a;
+
+  for (int j = 0; j < kNumJoints; ++j) {
+    // The contract of LWR_STATUS: the KRC's total set-point (cmdJntPos + cmdJntPosFriOffset).
+    st.q_cmd(j) = mirrorOf(msr, j);
+    st.tau_cmd(j) = 0.0;
+  }
+  output.fri_state = fri_state;
+  output.quality = quality;
+  output.cycle = cycle;
+  double min_step = maxStep(params, 0, cycle);
+  for (int j = 1; j < kNumJoints; ++j) min_step = std::min(min_step, maxStep(params, j, cycle));
+  output.max_step = min_step;
+  output.hold_reason = reason;
+  output.holding = reason != HoldReason::kNone;
+  return StepStatus::kAnswered;
+}
+
+}  // namespace kitt::fri
