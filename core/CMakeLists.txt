@@ -2,6 +2,7 @@
 # processes). No LCM, clocks, threads or sockets.
 add_library(kitt_core STATIC
   src/check.cpp
+  src/dynamics.cpp
   src/kinematics.cpp
   src/robot_state.cpp
   src/urdf_chain.cpp)

@@ -1,0 +1,17 @@
+# kitt_sim: the simulated arm + driver (ODE world, safety, momentum observer, simulated human,
+# scenarios) and its LCM node; kitt-sim: the executable.
+add_library(kitt_sim STATIC
+  src/ode_arm.cpp
+  src/robot_config.cpp
+  src/scenario.cpp
+  src/sim_node.cpp
+  src/simulator.cpp)
+add_library(kitt::sim ALIAS kitt_sim)
+target_include_directories(kitt_sim PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_link_libraries(kitt_sim
+  PUBLIC kitt::core kitt::codec kitt::lcmtypes PkgConfig::ODE PkgConfig::LCM
+  PRIVATE yaml-cpp kitt::options)
+
+add_executable(kitt-sim src/main.cpp)
+target_link_libraries(kitt-sim PRIVATE kitt::sim CLI11::CLI11 Threads::Threads kitt::options)
+target_compile_definitions(kitt-sim PRIVATE KITT_SOURCE_DIR="${CMAKE_SOURCE_DIR}")

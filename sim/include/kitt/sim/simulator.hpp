@@ -1,0 +1,222 @@
+#pragma once
+/// @file
+/// The simulated LWR and its driver, without any I/O: the ODE arm, the two FRI-like control
+/// modes, the driver's safety rules, the momentum observer that estimates external torques, the
+/// pushes of the simulated human (SIM_PUSH and scenario interactions) and the obstacles.
+///
+/// One call of Simulator::step is one 1 kHz cycle: it takes the command that answers the
+/// current status (or none), advances the world by dt and returns the next status. Time is the
+/// simulator's own (starts at utime 0, + dt per step); nothing here reads a clock.
+///
+/// Safety (in this order, for a command presented to step()):
+///  1. rejected: wrong joint count for the mode (position mode needs positions, torque mode
+///     needs torques) or a non-finite value; counted, ignored;
+///  2. guarded: simulated time < start_guard; counted, ignored;
+///  3. stale: its utime is in the future or older than stale_timeout; counted, ignored;
+///  4. accepted: clamped to the position limits and, per cycle, to the velocity limits
+///     (positions) or so that gravity compensation + torque stays within the effort limits
+///     (torques); a clamp is counted once per command.
+/// The arm holds (stiff position servo) when no command was accepted within the last
+/// stale_timeout: at the last applied position command (position mode) or at the position
+/// measured when the hold began (torque mode); before the first accepted command it holds the
+/// start pose. Each switch from commanded to holding counts a hold event.
+
+#include <array>
+#include <cstdint>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "kitt/core/dynamics.hpp"
+#include "kitt/core/kinematics.hpp"
+#include "kitt/core/robot_state.hpp"
+#include "kitt/sim/ode_arm.hpp"
+#include "kitt/sim/scenario.hpp"
+
+namespace kitt::sim {
+
+/// FRI-like control mode of the simulated arm (chosen at start, like on the KUKA side).
+enum class ControlMode {
+  kPosition,  ///< joint position: commanded positions tracked by a stiff servo (effort limited)
+  kTorque,    ///< joint impedance with zero stiffness: command torque + gravity compensation
+};
+
+/// "position" / "torque".
+const char* toString(ControlMode mode);
+
+/// Parameters of the simulator (validated by the constructor).
+struct SimParams {
+  ControlMode mode = ControlMode::kPosition;
+  /// Step, s (one FRI cycle).
+  double dt = 1e-3;
+  /// Commands are ignored (and the start pose held) while simulated time < start_guard, s.
+  double start_guard = 0.25;
+  /// Hold when no command was accepted for longer than this, s; also the maximum command age.
+  double stale_timeout = 0.01;
+  /// Momentum observer gain K_O, 1/s (time constant 1/K_O).
+  double observer_gain = 100.0;
+  /// Cut-off of the first-order low pass on the finite-difference velocity published as
+  /// joint_velocity_estimated, Hz (0 = unfiltered).
+  double velocity_filter_hz = 200.0;
+  /// Viscous joint damping in torque mode, Nm s/rad (0 = none); implicit (motor-row CFM), so
+  /// any value is stable. It is part of the measured joint torque.
+  double torque_mode_damping = 0.0;
+  /// Radius of the capsules that approximate the links for obstacle distances, m.
+  double link_radius = 0.06;
+  /// ODE world parameters.
+  OdeArmParams ode;
+};
+
+/// A constant force on a point of a body for a duration (from SIM_PUSH or a test).
+struct Push {
+  int body = 0;                            ///< model body index, 1..n
+  core::Vector3 p_BP = core::Vector3::Zero();  ///< point, body frame, m
+  core::Vector3 f_W = core::Vector3::Zero();   ///< force on the robot, world frame, N
+  double duration = 0.0;                   ///< s
+};
+
+/// Most pushes one step can take in, and most that can be active at once.
+inline constexpr int kMaxPushes = 8;
+
+/// What arrives for one step.
+struct SimInput {
+  /// A command answering the current status was received (the command is then checked).
+  bool has_command = false;
+  core::JointCommand command;
+  /// Commands the caller could not decode or had to drop since the last step (counted as
+  /// rejected / stale).
+  int rejected = 0;
+  int stale = 0;
+  /// Lockstep: the commander did not answer within the timeout (counted as a miss).
+  bool missed = false;
+  /// New pushes starting with this step.
+  int num_pushes = 0;
+  std::array<Push, kMaxPushes> pushes{};
+};
+
+/// What happened to the command of a step.
+enum class CommandOutcome : uint8_t {
+  kNone,      ///< no command
+  kAccepted,  ///< applied as sent
+  kClamped,   ///< applied after clamping
+  kRejected,  ///< wrong size for the mode or non-finite
+  kGuarded,   ///< inside the start-up guard
+  kStale,     ///< utime too old or in the future
+};
+
+/// Counters since start (monotonic), as on LWR_FRI_STATE.
+struct SafetyCounters {
+  int64_t accepted = 0;
+  int64_t rejected = 0;
+  int64_t stale = 0;
+  int64_t guarded = 0;
+  int64_t clamped = 0;
+  int64_t hold_events = 0;
+  int64_t misses = 0;
+  int64_t pushes_dropped = 0;  ///< pushes beyond kMaxPushes active at once
+  int64_t pushes_rejected = 0;  ///< pushes with bad fields (non-finite, duration <= 0)
+};
+
+/// Result of one step: the status to publish and ground truth for tests and reports.
+struct SimOutput {
+  /// LWR_STATUS content at the new time (utime in µs).
+  core::RobotStatus status;
+  /// Ground truth: sum of J_c^T f_c over every force applied during the step (Nm).
+  core::JointVector tau_ext_true;
+  /// Joint velocities reported by ODE after the step, rad/s (ground truth).
+  core::JointVector qd_true;
+  /// Tip (flange) pose in the world frame.
+  core::Isometry3 X_WT = core::Isometry3::Identity();
+  /// External wrench at the tip estimated from tau_ext ([f; m], N and Nm, world frame, moment
+  /// about the tip origin): damped least squares of J_T^T w = tau_ext.
+  core::Vector6 wrench_tip_W = core::Vector6::Zero();
+  CommandOutcome command = CommandOutcome::kNone;
+  SafetyCounters counters;
+  bool holding = true;
+  /// The simulated human.
+  HumanOutput human;
+  /// False when the ODE state turned non-finite (the world is then frozen: every later step
+  /// repeats the last finite status).
+  bool healthy = true;
+};
+
+/// The simulated arm + driver. Construction allocates; step() does not.
+class Simulator {
+ public:
+  /// @param model chain to simulate (copied).
+  /// @param q_start start pose (rad, size n, within limits).
+  /// @param scenario human interactions and obstacles (validated against the model).
+  /// @throws core::ConfigError on bad parameters (field, value, limit named). RT-safe: no.
+  Simulator(const core::KinematicModel& model, const core::JointVector& q_start,
+            const SimParams& params = {}, const Scenario& scenario = {});
+  ~Simulator();
+  Simulator(const Simulator&) = delete;
+  Simulator& operator=(const Simulator&) = delete;
+
+  /// One cycle. RT-safe: yes (no allocation, no locks, no I/O, never throws).
+  const SimOutput& step(const SimInput& in);
+
+  /// The latest output (the initial status, utime 0, before the first step).
+  const SimOutput& output() const { return out_; }
+  /// Current simulated time, µs.
+  int64_t utime() const { return out_.status.utime; }
+
+  const core::KinematicModel& model() const { return model_; }
+  const SimParams& params() const { return params_; }
+  const Scenario& scenario() const { return scenario_; }
+  int numJoints() const { return model_.numJoints(); }
+
+  /// Push from a link name and a point in that link's frame (m); converts to a body Push.
+  /// @return false (and counts the push as rejected) when the link is not on the chain.
+  bool makePush(const std::string& link, const core::Vector3& p_LP, const core::Vector3& f_W,
+                double duration, Push& out) const;
+
+  /// Minimum distance (m) between the capsule of link body @p body (1..n) and obstacle @p o,
+  /// for the current configuration; negative when they overlap.
+  double linkObstacleDistance(int body, int obstacle) const;
+
+ private:
+  void processCommand(const SimInput& in);
+  void actuate();
+  void applyForces();
+  void measure();
+
+  core::KinematicModel model_;
+  SimParams params_;
+  Scenario scenario_;
+  int n_ = 0;
+  int64_t dt_us_ = 1000;
+  std::unique_ptr<OdeArm> arm_;
+  core::DynamicsData dyn_;
+  core::DynamicsData obs_dyn_;
+  core::MomentumObserverParams obs_params_;
+  core::MomentumObserverState obs_;
+  HumanModel human_;
+
+  // Command state.
+  bool commanded_ = false;       // an accepted command is in force
+  int64_t last_accept_us_ = 0;   // sim time of the last accepted command
+  core::JointVector q_target_;   // position the servo tracks (position mode or hold)
+  core::JointVector tau_cmd_;    // applied additional torque (torque mode)
+  core::JointVector q_cmd_pub_;  // published joint_position_commanded
+  core::JointVector q_start_;
+
+  // Pushes in force.
+  std::array<Push, kMaxPushes> pushes_{};
+  std::array<double, kMaxPushes> push_left_{};
+  int num_active_pushes_ = 0;
+
+  // Scratch.
+  ArmActuation act_;
+  core::JointVector g_;
+  core::JointVector qd_raw_;
+  core::JointVector qd_filt_;
+  core::JointVector q_prev_;
+  core::JointVector tau_fb_;
+  core::Jacobian6 J_;
+  core::Jacobian3 Jv_;
+
+  SimOutput out_;
+};
+
+}  // namespace kitt::sim

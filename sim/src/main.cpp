@@ -1,0 +1,151 @@
+// kitt-sim: the simulated LWR 4+ and its driver on LCM (see sim/README.md).
+
+#include <CLI/CLI.hpp>
+
+#include <atomic>
+#include <chrono>
+#include <csignal>
+#include <cstdio>
+#include <exception>
+#include <string>
+
+#include <lcm/lcm-cpp.hpp>
+
+#include "kitt/core/check.hpp"
+#include "kitt/core/kinematics.hpp"
+#include "kitt/sim/robot_config.hpp"
+#include "kitt/sim/scenario.hpp"
+#include "kitt/sim/sim_node.hpp"
+#include "kitt/sim/simulator.hpp"
+
+#ifndef KITT_SOURCE_DIR
+#define KITT_SOURCE_DIR ""
+#endif
+
+namespace {
+
+std::atomic<bool> g_stop{false};
+
+void onSignal(int /*sig*/) { g_stop.store(true); }
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  using kitt::sim::ControlMode;
+  CLI::App app{
+      "kitt-sim: ODE simulation of a 7-joint arm (default KUKA LWR 4+) speaking the driver's LCM "
+      "channels: publishes LWR_STATUS (1 kHz simulated), LWR_FRI_STATE (100 Hz), SIM_WORLD "
+      "(10 Hz); subscribes LWR_COMMAND and SIM_PUSH."};
+  std::string lcm_url;
+  std::string config_path = "robots/lwr4plus.yaml";
+  std::string urdf;
+  std::string base;
+  std::string tip;
+  std::string scenario_path;
+  std::string mode = "position";
+  kitt::sim::SimParams params;
+  kitt::sim::SimNodeConfig node_cfg;
+  app.add_option("--lcm-url", lcm_url, "LCM URL (default: $LCM_DEFAULT_URL or LCM's default)");
+  app.add_option("--config", config_path,
+                 "robot configuration (urdf, base_link, tip_link, home pose)")
+      ->capture_default_str();
+  app.add_option("--urdf", urdf, "URDF of the arm (default: the config's, robots/lwr4plus.urdf)");
+  app.add_option("--base", base, "base link (default: the config's base_link)");
+  app.add_option("--tip", tip, "tip link (default: the config's tip_link)");
+  app.add_option("--scenario", scenario_path, "scenario YAML: obstacles and the simulated human");
+  app.add_option("--rate", node_cfg.rate,
+                 "simulated seconds per wall second (1 = real time, 0 = as fast as possible)")
+      ->capture_default_str();
+  app.add_flag("--lockstep", node_cfg.lockstep,
+               "step only when the command echoing the last status utime arrives");
+  app.add_option("--lockstep-timeout", node_cfg.lockstep_timeout,
+                 "lockstep: wall-clock wait for the answer before counting a miss, s")
+      ->capture_default_str();
+  app.add_option("--duration", node_cfg.duration,
+                 "simulated seconds to run, then exit 0 (0 = until SIGINT/SIGTERM)")
+      ->capture_default_str();
+  app.add_option("--mode", mode, "control mode: position (FRI joint position) or torque "
+                                 "(joint impedance, zero stiffness: torque + gravity comp.)")
+      ->check(CLI::IsMember({"position", "torque"}))
+      ->capture_default_str();
+  app.add_option("--start-guard", params.start_guard,
+                 "commands are ignored for this long after start (simulated s)")
+      ->capture_default_str();
+  app.add_option("--stale-timeout", params.stale_timeout,
+                 "hold position when no valid command came for this long (simulated s)")
+      ->capture_default_str();
+  app.add_option("--observer-gain", params.observer_gain,
+                 "momentum observer gain K_O (1/s) for joint_torque_external")
+      ->capture_default_str();
+  app.add_option("--torque-damping", params.torque_mode_damping,
+                 "viscous joint damping in torque mode (Nm s/rad)")
+      ->capture_default_str();
+  CLI11_PARSE(app, argc, argv);
+
+  try {
+    const std::string src = KITT_SOURCE_DIR;
+    const kitt::sim::RobotConfig rc =
+        kitt::sim::loadRobotConfig(kitt::sim::resolvePath(config_path, src));
+    const std::string urdf_path = urdf.empty() ? rc.urdf : kitt::sim::resolvePath(urdf, src);
+    const kitt::core::KinematicModel model = kitt::core::KinematicModel::fromUrdfFile(
+        urdf_path, base.empty() ? rc.base_link : base, tip.empty() ? rc.tip_link : tip);
+    if (static_cast<int>(rc.home.size()) != model.numJoints()) {
+      throw kitt::core::ConfigError(
+          config_path + ": home has " + std::to_string(rc.home.size()) +
+          " angles but the chain of " + urdf_path + " has " +
+          std::to_string(model.numJoints()) + " joints (pass --config for this robot)");
+    }
+    kitt::core::JointVector q0(model.numJoints());
+    for (int j = 0; j < model.numJoints(); ++j) q0(j) = rc.home[static_cast<size_t>(j)];
+    kitt::sim::Scenario scenario;
+    if (!scenario_path.empty()) {
+      scenario = kitt::sim::loadScenario(kitt::sim::resolvePath(scenario_path, src), model);
+    }
+    params.mode = mode == "torque" ? ControlMode::kTorque : ControlMode::kPosition;
+    kitt::sim::Simulator sim(model, q0, params, scenario);
+
+    lcm::LCM lcm(lcm_url);
+    if (!lcm.good()) {
+      std::fprintf(stderr, "kitt-sim: cannot open LCM (url '%s')\n", lcm_url.c_str());
+      return 1;
+    }
+    kitt::sim::SimNode node(lcm, sim, node_cfg);
+
+    struct sigaction sa {};
+    sa.sa_handler = &onSignal;
+    sigemptyset(&sa.sa_mask);
+    sigaction(SIGINT, &sa, nullptr);
+    sigaction(SIGTERM, &sa, nullptr);
+
+    std::fprintf(stderr,
+                 "kitt-sim: %s (%d joints, %s to %s), mode %s, %s, scenario %s\n",
+                 urdf_path.c_str(), model.numJoints(), model.baseLinkName().c_str(),
+                 model.tipLinkName().c_str(), kitt::sim::toString(params.mode),
+                 node_cfg.lockstep ? "lockstep"
+                                   : (node_cfg.rate > 0 ? "paced to wall clock" : "unpaced"),
+                 scenario_path.empty() ? "(none)" : scenario_path.c_str());
+    const auto wall0 = std::chrono::steady_clock::now();
+    node.run(g_stop);
+    const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0)
+                            .count();
+    const double simulated = static_cast<double>(sim.utime()) * 1e-6;
+    const kitt::sim::SafetyCounters& c = sim.output().counters;
+    std::fprintf(stderr,
+                 "kitt-sim: %.3f s simulated in %.3f s wall (x%.1f); commands accepted %lld, "
+                 "rejected %lld, stale %lld, guarded %lld, clamped %lld; hold events %lld; "
+                 "lockstep misses %lld\n",
+                 simulated, wall, wall > 0 ? simulated / wall : 0.0,
+                 static_cast<long long>(c.accepted), static_cast<long long>(c.rejected),
+                 static_cast<long long>(c.stale), static_cast<long long>(c.guarded),
+                 static_cast<long long>(c.clamped), static_cast<long long>(c.hold_events),
+                 static_cast<long long>(c.misses));
+    if (!sim.output().healthy) {
+      std::fprintf(stderr, "kitt-sim: the simulation became non-finite and was frozen\n");
+      return 2;
+    }
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "kitt-sim: %s\n", e.what());
+    return 1;
+  }
+  return 0;
+}

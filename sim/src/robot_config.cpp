@@ -1,0 +1,64 @@
+#include "kitt/sim/robot_config.hpp"
+
+#include <yaml-cpp/yaml.h>
+
+#include <cmath>
+#include <filesystem>
+
+#include "kitt/core/check.hpp"
+
+namespace kitt::sim {
+
+namespace fs = std::filesystem;
+
+RobotConfig loadRobotConfig(const std::string& path) {
+  YAML::Node root;
+  try {
+    root = YAML::LoadFile(path);
+  } catch (const YAML::BadFile&) {
+    throw core::ConfigError("robot config '" + path + "' cannot be read");
+  } catch (const YAML::Exception& e) {
+    throw core::ConfigError("robot config '" + path + "': not valid YAML: " + e.what());
+  }
+  auto text = [&](const char* key) {
+    const YAML::Node n = root[key];
+    if (!n || !n.IsScalar()) {
+      throw core::ConfigError("robot config '" + path + "': " + key + ": expected a string");
+    }
+    return n.Scalar();
+  };
+  RobotConfig c;
+  const fs::path urdf(text("urdf"));
+  c.urdf = urdf.is_absolute() ? urdf.string() : (fs::path(path).parent_path() / urdf).string();
+  c.base_link = text("base_link");
+  c.tip_link = text("tip_link");
+  const YAML::Node home = root["home"];
+  if (!home || !home.IsSequence()) {
+    throw core::ConfigError("robot config '" + path + "': home: expected a list of joint "
+                            "angles (rad)");
+  }
+  for (size_t i = 0; i < home.size(); ++i) {
+    double v = NAN;
+    try {
+      v = home[i].as<double>();
+    } catch (const YAML::Exception&) {
+      v = NAN;
+    }
+    if (!std::isfinite(v)) {
+      throw core::ConfigError("robot config '" + path + "': home[" + std::to_string(i) +
+                              "]: expected a finite angle (rad)");
+    }
+    c.home.push_back(v);
+  }
+  return c;
+}
+
+std::string resolvePath(const std::string& path, const std::string& source_dir) {
+  const fs::path p(path);
+  if (p.is_absolute() || fs::exists(p) || source_dir.empty()) return path;
+  const fs::path in_source = fs::path(source_dir) / p;
+  if (fs::exists(in_source)) return in_source.string();
+  return path;
+}
+
+}  // namespace kitt::sim

@@ -1,0 +1,320 @@
+#include "kitt/sim/sim_node.hpp"
+
+#include <poll.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <thread>
+
+#include "kitt/codec/codec.hpp"
+#include "kitt/core/channels.hpp"
+#include "kitt/core/check.hpp"
+
+namespace kitt::sim {
+
+namespace {
+
+size_t idx(int i) { return static_cast<size_t>(i); }
+
+double seconds(std::chrono::steady_clock::duration d) {
+  return std::chrono::duration<double>(d).count();
+}
+
+std::chrono::steady_clock::duration toDuration(double s) {
+  return std::chrono::duration_cast<std::chrono::steady_clock::duration>(
+      std::chrono::duration<double>(s));
+}
+
+// Exponential average over about 100 samples (the KRC's statistics window).
+constexpr double kStatsAlpha = 0.01;
+
+}  // namespace
+
+SimNode::SimNode(lcm::LCM& lcm, Simulator& sim, const SimNodeConfig& config)
+    : lcm_(lcm), sim_(sim), config_(config) {
+  if (!(config_.rate >= 0.0) || !std::isfinite(config_.rate)) {
+    throw core::ConfigError("sim node: rate = " + std::to_string(config_.rate) +
+                            ": expected >= 0 (0 = as fast as possible)");
+  }
+  if (!(config_.lockstep_timeout > 0.0)) {
+    throw core::ConfigError("sim node: lockstep_timeout = " +
+                            std::to_string(config_.lockstep_timeout) + ": expected > 0 s");
+  }
+  if (!(config_.republish_period > 0.0)) {
+    throw core::ConfigError("sim node: republish_period = " +
+                            std::to_string(config_.republish_period) + ": expected > 0 s");
+  }
+  if (!(config_.duration >= 0.0)) {
+    throw core::ConfigError("sim node: duration = " + std::to_string(config_.duration) +
+                            ": expected >= 0 s (0 = run until stopped)");
+  }
+  if (config_.fri_state_every < 1 || config_.world_every < 1) {
+    throw core::ConfigError("sim node: fri_state_every / world_every must be >= 1, got " +
+                            std::to_string(config_.fri_state_every) + " / " +
+                            std::to_string(config_.world_every));
+  }
+  input_.command.resize(sim_.numJoints());
+  sub_command_ = lcm_.subscribe(channels::kLwrCommand, &SimNode::onCommand, this);
+  sub_push_ = lcm_.subscribe(channels::kSimPush, &SimNode::onPush, this);
+}
+
+SimNode::~SimNode() {
+  if (sub_command_ != nullptr) lcm_.unsubscribe(sub_command_);
+  if (sub_push_ != nullptr) lcm_.unsubscribe(sub_push_);
+}
+
+bool SimNode::finished() const {
+  return config_.duration > 0.0 &&
+         static_cast<double>(sim_.utime()) >= config_.duration * 1e6 - 0.5;
+}
+
+void SimNode::onCommand(const lcm::ReceiveBuffer* rbuf, const std::string& /*channel*/) {
+  ++stats_.commands_received;
+  if (command_msg_.decode(rbuf->data, 0, static_cast<int>(rbuf->data_size)) < 0) {
+    ++stats_.undecodable;
+    ++input_.rejected;
+    return;
+  }
+  const int64_t t = sim_.utime();
+  if (config_.lockstep) {
+    if (command_msg_.utime != t || matched_) {
+      // A second answer to a re-published status is harmless; anything else is stale.
+      if (command_msg_.utime != last_consumed_utime_ && !(matched_ && command_msg_.utime == t)) {
+        ++input_.stale;
+      }
+      return;
+    }
+    matched_ = true;
+    answered_ever_ = true;
+    const Clock::duration lat = Clock::now() - status_time_;
+    const double lat_s = seconds(lat);
+    jitter_ += kStatsAlpha * (std::abs(lat_s - latency_) - jitter_);
+    latency_ += kStatsAlpha * (lat_s - latency_);
+  }
+  const codec::DecodeStatus st = codec::decodeCommand(command_msg_, sim_.numJoints(),
+                                                      input_.command);
+  if (st != codec::DecodeStatus::kOk) {
+    ++input_.rejected;
+    input_.has_command = false;
+    return;
+  }
+  input_.has_command = true;
+}
+
+void SimNode::onPush(const lcm::ReceiveBuffer* rbuf, const std::string& /*channel*/) {
+  ++stats_.pushes_received;
+  Push p;
+  bool ok = push_msg_.decode(rbuf->data, 0, static_cast<int>(rbuf->data_size)) >= 0;
+  if (ok) {
+    const core::Vector3 point(push_msg_.point[0], push_msg_.point[1], push_msg_.point[2]);
+    const core::Vector3 force(push_msg_.force[0], push_msg_.force[1], push_msg_.force[2]);
+    ok = sim_.makePush(push_msg_.link, point, force, push_msg_.duration, p);
+  }
+  if (!ok) p.body = 0;  // the Simulator counts it as rejected
+  if (input_.num_pushes < kMaxPushes) {
+    input_.pushes[idx(input_.num_pushes)] = p;
+    ++input_.num_pushes;
+  }
+}
+
+void SimNode::waitForTraffic(Clock::time_point until) {
+  const Clock::time_point now = Clock::now();
+  if (until <= now) return;
+  const auto left = std::chrono::duration_cast<std::chrono::nanoseconds>(until - now);
+  pollfd pfd{};
+  pfd.fd = lcm_.getFileno();
+  pfd.events = POLLIN;
+  timespec ts{};
+  ts.tv_sec = static_cast<time_t>(left.count() / 1000000000);
+  ts.tv_nsec = static_cast<long>(left.count() % 1000000000);
+  ppoll(&pfd, 1, &ts, nullptr);
+}
+
+void SimNode::drain() {
+  while (lcm_.handleTimeout(0) > 0) {
+  }
+}
+
+void SimNode::publishStatus() {
+  codec::encodeStatus(sim_.output().status, status_msg_);
+  lcm_.publish(channels::kLwrStatus, &status_msg_);
+  ++stats_.statuses_published;
+  last_publish_ = Clock::now();
+}
+
+void SimNode::publishFriState() {
+  const SimOutput& o = sim_.output();
+  kitt::lwr_fri_state_t& m = fri_msg_;
+  m.utime = o.status.utime;
+  m.fri_state = kitt::lwr_fri_state_t::FRI_STATE_CMD;
+  m.quality = kitt::lwr_fri_state_t::QUALITY_PERFECT;
+  m.control_mode = sim_.params().mode == ControlMode::kPosition
+                       ? kitt::lwr_fri_state_t::CONTROL_POSITION
+                       : kitt::lwr_fri_state_t::CONTROL_JNT_IMP;
+  m.cycle_time = sim_.params().dt;
+  m.answer_rate = answer_rate_;
+  m.latency = latency_;
+  m.jitter = jitter_;
+  m.miss_rate = miss_rate_;
+  m.miss_counter = static_cast<int32_t>(std::min<int64_t>(o.counters.misses, INT32_MAX));
+  const int n = sim_.numJoints();
+  m.drive_power = static_cast<int16_t>((1 << n) - 1);
+  m.drive_error = 0;
+  m.drive_warning = 0;
+  for (int i = 0; i < 6; ++i) m.external_wrench[i] = o.wrench_tip_W(i);
+  m.wrench_frame = sim_.model().baseLinkName();
+  const core::Vector3 p = o.X_WT.translation();
+  const Eigen::Quaterniond qt(o.X_WT.linear());
+  for (int i = 0; i < 3; ++i) m.tcp_position[i] = p(i);
+  m.tcp_orientation[0] = qt.w();
+  m.tcp_orientation[1] = qt.x();
+  m.tcp_orientation[2] = qt.y();
+  m.tcp_orientation[3] = qt.z();
+  m.datagrams_received = 0;
+  m.datagrams_rejected = 0;
+  m.commands_accepted = o.counters.accepted;
+  m.commands_rejected = o.counters.rejected;
+  m.commands_stale = o.counters.stale;
+  m.commands_guarded = o.counters.guarded;
+  m.commands_clamped = o.counters.clamped;
+  m.hold_events = o.counters.hold_events;
+  m.ext_torque_trips = 0;
+  m.holding = o.holding;
+  lcm_.publish(channels::kLwrFriState, &m);
+}
+
+void SimNode::publishWorld() {
+  const SimOutput& o = sim_.output();
+  const Scenario& sc = sim_.scenario();
+  const core::KinematicModel& model = sim_.model();
+  kitt::sim_world_t& m = world_msg_;
+  m.utime = o.status.utime;
+  const int n_obs = static_cast<int>(sc.obstacles.size());
+  m.num_obstacles = n_obs;
+  m.obstacles.resize(idx(n_obs));
+  for (int i = 0; i < n_obs; ++i) {
+    const Obstacle& ob = sc.obstacles[idx(i)];
+    kitt::sim_obstacle_t& mo = m.obstacles[idx(i)];
+    mo.name = ob.name;
+    mo.kind = ob.kind == Obstacle::Kind::kSphere ? kitt::sim_obstacle_t::KIND_SPHERE
+                                                 : kitt::sim_obstacle_t::KIND_CAPSULE;
+    for (int k = 0; k < 3; ++k) {
+      mo.p0[k] = ob.p0(k);
+      mo.p1[k] = ob.p1(k);
+    }
+    mo.radius = ob.radius;
+  }
+  const int n = sim_.numJoints();
+  m.num_links = n;
+  m.link_names.resize(idx(n));
+  m.num_distances = n * n_obs;
+  m.link_obstacle_distance.resize(idx(n * n_obs));
+  for (int b = 1; b <= n; ++b) {
+    m.link_names[idx(b - 1)] = model.bodyName(b);
+    for (int i = 0; i < n_obs; ++i) {
+      m.link_obstacle_distance[idx((b - 1) * n_obs + i)] = sim_.linkObstacleDistance(b, i);
+    }
+  }
+  const HumanOutput& h = o.human;
+  m.human_active = h.active;
+  m.human_link = h.active ? sc.interactions[idx(h.interaction)].link : std::string();
+  for (int k = 0; k < 3; ++k) {
+    m.human_point[k] = h.active ? h.point_W(k) : 0.0;
+    m.human_target[k] = h.active ? h.target_W(k) : 0.0;
+    m.human_force[k] = h.active ? h.force_W(k) : 0.0;
+  }
+  lcm_.publish(channels::kSimWorld, &m);
+}
+
+void SimNode::logRejections(Clock::time_point now) {
+  const int64_t rejected = sim_.output().counters.rejected;
+  if (!config_.log_rejections || rejected == logged_rejected_) return;
+  if (now - last_log_ < std::chrono::seconds(1)) return;
+  std::fprintf(stderr, "kitt-sim: %lld command(s) rejected (wrong size, non-finite or "
+                       "undecodable) so far\n",
+               static_cast<long long>(rejected));
+  logged_rejected_ = rejected;
+  last_log_ = now;
+}
+
+void SimNode::doStep(Clock::time_point now) {
+  const bool answered = input_.has_command || matched_;
+  if (!config_.lockstep || answered_ever_) {
+    answer_rate_ += kStatsAlpha * ((answered ? 1.0 : 0.0) - answer_rate_);
+    miss_rate_ += kStatsAlpha * ((input_.missed ? 1.0 : 0.0) - miss_rate_);
+  }
+  last_consumed_utime_ = sim_.utime();
+  sim_.step(input_);
+  ++stats_.steps;
+  input_.has_command = false;
+  input_.rejected = 0;
+  input_.stale = 0;
+  input_.missed = false;
+  input_.num_pushes = 0;
+  matched_ = false;
+  status_time_ = now;
+  publishStatus();
+  if (stats_.steps % config_.fri_state_every == 0) publishFriState();
+  if (stats_.steps % config_.world_every == 0) publishWorld();
+  logRejections(now);
+}
+
+bool SimNode::spinOnce(int max_wait_ms) {
+  const Clock::time_point entry = Clock::now();
+  if (!started_) {
+    started_ = true;
+    status_time_ = entry;
+    next_step_ = entry;
+    last_log_ = entry - std::chrono::seconds(2);
+    publishStatus();
+    publishFriState();
+    publishWorld();
+    if (config_.rate > 0.0) next_step_ = entry + toDuration(sim_.params().dt / config_.rate);
+  }
+  if (finished()) return false;
+
+  // When is the next thing due without traffic?
+  Clock::time_point due = entry + std::chrono::milliseconds(std::max(0, max_wait_ms));
+  if (config_.lockstep) {
+    const Clock::time_point t_event =
+        answered_ever_ ? status_time_ + toDuration(config_.lockstep_timeout)
+                       : last_publish_ + toDuration(config_.republish_period);
+    due = std::min(due, t_event);
+  } else {
+    due = config_.rate > 0.0 ? std::min(due, next_step_) : entry;
+  }
+  if (!matched_) waitForTraffic(due);
+  drain();
+
+  const Clock::time_point now = Clock::now();
+  if (config_.lockstep) {
+    if (matched_) {
+      doStep(now);
+    } else if (!answered_ever_) {
+      if (now - last_publish_ >= toDuration(config_.republish_period)) {
+        publishStatus();
+        ++stats_.republished;
+      }
+    } else if (now - status_time_ >= toDuration(config_.lockstep_timeout)) {
+      input_.missed = true;
+      ++stats_.misses;
+      doStep(now);
+    }
+  } else if (config_.rate <= 0.0) {
+    doStep(now);
+  } else if (now >= next_step_) {
+    doStep(now);
+    next_step_ += toDuration(sim_.params().dt / config_.rate);
+    // Fell far behind (suspended, overloaded): re-synchronise instead of bursting.
+    if (now - next_step_ > std::chrono::milliseconds(100)) next_step_ = now;
+  }
+  return !finished();
+}
+
+void SimNode::run(const std::atomic<bool>& stop) {
+  while (!stop.load() && spinOnce(10)) {
+  }
+}
+
+}  // namespace kitt::sim
