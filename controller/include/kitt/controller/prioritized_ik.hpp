@@ -1,0 +1,96 @@
+#pragma once
+/// @file
+/// Velocity-level inverse kinematics of one prioritized task stack T_1 > T_2 > ... (strict
+/// priorities by successive null-space projection) with damped least squares near singularities.
+///
+/// For a stack with Jacobians J_k (m_k x n, m_k <= 6) and references x_dot_k, the solution is
+/// built level by level (Siciliano and Slotine 1991; Nakamura 1987):
+///
+///   q_dot_0 = 0,  N_0 = I
+///   Jt_k    = J_k N_{k-1}
+///   q_dot_k = q_dot_{k-1} + Jt_k^# (x_dot_k - J_k q_dot_{k-1})
+///   N_k     = N_{k-1} - Jt_k^# Jt_k
+///
+/// with the damped inverse A^# = A^T U diag(1 / max(sigma_i^2, eps^2)) U^T, where
+/// A A^T = U diag(sigma_i^2) U^T. That is damped least squares with a damping chosen per singular
+/// direction, lambda_i^2 = eps^2 - sigma_i^2 for sigma_i < eps and 0 otherwise:
+/// - directions with sigma_i >= eps are inverted exactly (a feasible, well-conditioned top task is
+///   met exactly, and N_k is there an exact orthogonal projector, so lower levels cannot disturb
+///   it);
+/// - directions with sigma_i < eps get the gain sigma_i / eps^2 <= 1 / eps, which goes to 0 with
+///   sigma_i: every level's contribution is bounded by |residual| / eps at any configuration,
+///   singular or not, and the map is continuous in the Jacobians (no jump at a rank change);
+/// - the projector update uses the same inverse, so a damped direction is only partly removed
+///   from the null space (continuity again, at the price of a small coupling in that direction).
+///
+/// Units: rows of a task are whatever the task uses (m/s for positions, rad/s for orientations);
+/// eps has the units of the Jacobian's singular values (m/rad for positional rows, 1 for
+/// rotational ones).
+
+#include <Eigen/Eigenvalues>
+
+#include "kitt/core/types.hpp"
+
+namespace kitt::controller {
+
+/// Largest task dimension (a 6-D pose task).
+inline constexpr int kMaxTaskDim = 6;
+
+/// Task Jacobian, m x n (m <= 6), world frame rows as defined by the task.
+using TaskJacobian =
+    Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::ColMajor, kMaxTaskDim,
+                  core::kMaxJoints>;
+/// Task-space vector, size m <= 6.
+using TaskVector = Eigen::Matrix<double, Eigen::Dynamic, 1, Eigen::ColMajor, kMaxTaskDim, 1>;
+
+/// What one level of a stack saw: its smallest singular value after projection and whether any
+/// direction was damped.
+struct LevelReport {
+  double sigma_min = 0.0;  ///< smallest singular value of J_k N_{k-1}
+  bool damped = false;     ///< sigma_min < eps
+};
+
+/// Solver state of one stack: the accumulated joint velocity and null-space projector.
+/// Construct once (no allocation: fixed-capacity members), then reset() / addLevel() each cycle.
+/// Copyable without allocation, so stacks that share a prefix can copy a solved prefix.
+class StackSolver {
+ public:
+  /// @param num_joints n, 1..kMaxJoints. @param eps singular-value floor of the damped inverse
+  ///   (> 0). @pre arguments in range (checked: abort on violation, a programmer error).
+  StackSolver(int num_joints, double eps);
+
+  /// Start an empty stack: q_dot = 0, N = I. RT-safe: yes.
+  void reset();
+
+  /// Append the next lower-priority task (J: m x n, x_dot: m, 1 <= m <= 6).
+  /// @return what the level saw. RT-safe: yes (no allocation, no throw).
+  LevelReport addLevel(const TaskJacobian& J, const TaskVector& x_dot);
+
+  /// Joint velocity of the levels added so far, rad/s.
+  const core::JointVector& qdot() const { return qdot_; }
+  /// Remaining null-space projector N_k (n x n, symmetric).
+  const core::JointMatrix& nullspace() const { return N_; }
+
+  void setEps(double eps);
+  double eps() const { return eps_; }
+  int numJoints() const { return n_; }
+
+ private:
+  using Square = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::ColMajor,
+                               kMaxTaskDim, kMaxTaskDim>;
+  int n_;
+  double eps_;
+  core::JointVector qdot_;
+  core::JointMatrix N_;
+  // Scratch, sized per level within capacity.
+  TaskJacobian Jt_;
+  TaskVector residual_;
+  TaskVector y_;
+  Square G_;
+  Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::ColMajor, core::kMaxJoints,
+                kMaxTaskDim>
+      B_;
+  Eigen::SelfAdjointEigenSolver<Square> eig_;
+};
+
+}  // namespace kitt::controller

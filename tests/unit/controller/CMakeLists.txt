@@ -1,0 +1,5 @@
+kitt_add_test(NAME controller_ttc_test LABEL unit SOURCES ttc_test.cpp LIBS kitt::controller)
+kitt_add_test(NAME controller_ik_test LABEL unit SOURCES prioritized_ik_test.cpp
+  LIBS kitt::controller)
+kitt_add_test(NAME controller_force_test LABEL unit SOURCES force_estimation_test.cpp
+  LIBS kitt::controller)

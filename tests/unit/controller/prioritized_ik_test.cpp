@@ -1,0 +1,192 @@
+// Per-stack prioritized IK with damped least squares, on the LWR and on random Jacobians.
+
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <random>
+
+#include "kitt/controller/prioritized_ik.hpp"
+#include "kitt/core/kinematics.hpp"
+#include "kitt/test/allocation_counter.hpp"
+#include "kitt/test/paths.hpp"
+
+namespace kitt::controller {
+namespace {
+
+constexpr double kEps = 0.02;
+
+class LwrIk : public ::testing::Test {
+ protected:
+  LwrIk()
+      : model_(core::KinematicModel::fromUrdfFile(test::lwrUrdfPath(), "link_0", "link_7")),
+        data_(model_) {}
+
+  // A random configuration within 90 % of the limits.
+  Eigen::VectorXd randomQ(std::mt19937& rng) {
+    Eigen::VectorXd q(7);
+    for (int j = 0; j < 7; ++j) {
+      const auto& l = model_.jointLimits(j);
+      q(j) = 0.9 * std::uniform_real_distribution<double>(l.lower, l.upper)(rng);
+    }
+    return q;
+  }
+
+  TaskJacobian eeJacobian() {
+    core::Jacobian6 J;
+    core::tipJacobian(model_, data_, J);
+    return J;
+  }
+
+  TaskJacobian pointJacobian(int body) {
+    core::Jacobian3 J;
+    core::pointPositionJacobian(model_, data_, body, model_.bodyEndPoint(body), J);
+    return J;
+  }
+
+  static double sigmaMin(const TaskJacobian& J) {
+    Eigen::JacobiSVD<Eigen::MatrixXd> svd{Eigen::MatrixXd(J)};
+    return svd.singularValues().minCoeff();
+  }
+
+  static TaskVector randomVector(int m, std::mt19937& rng, double scale) {
+    TaskVector v(m);
+    std::normal_distribution<double> normal(0.0, scale);
+    for (int i = 0; i < m; ++i) v(i) = normal(rng);
+    return v;
+  }
+
+  core::KinematicModel model_;
+  core::KinematicData data_;
+};
+
+// [T_ee, T_ic] and [T_ic, T_ee] on the LWR: the first task is met exactly when its Jacobian is
+// well conditioned, and the second level does not disturb it.
+TEST_F(LwrIk, FirstTaskMetExactlyAndSecondDoesNotDisturbIt) {
+  std::mt19937 rng(42);
+  StackSolver top_only(7, kEps);
+  StackSolver stack(7, kEps);
+  int cases = 0;
+  double worst_first = 0.0;
+  double worst_disturbance = 0.0;
+  while (cases < 1000) {
+    core::forwardKinematics(model_, data_, randomQ(rng));
+    const int contact_body = std::uniform_int_distribution<int>(3, 7)(rng);
+    const TaskJacobian J_ee = eeJacobian();
+    const TaskJacobian J_ic = pointJacobian(contact_body);
+    const bool ee_first = cases % 2 == 0;
+    const TaskJacobian& J1 = ee_first ? J_ee : J_ic;
+    const TaskJacobian& J2 = ee_first ? J_ic : J_ee;
+    if (sigmaMin(J1) < 2.0 * kEps) continue;  // away from singularities
+    ++cases;
+    const TaskVector x1 = randomVector(static_cast<int>(J1.rows()), rng, 0.2);
+    const TaskVector x2 = randomVector(static_cast<int>(J2.rows()), rng, 0.2);
+    top_only.reset();
+    top_only.addLevel(J1, x1);
+    stack.reset();
+    const LevelReport r1 = stack.addLevel(J1, x1);
+    EXPECT_FALSE(r1.damped);
+    stack.addLevel(J2, x2);
+    worst_first = std::max(worst_first, (J1 * stack.qdot() - x1).cwiseAbs().maxCoeff());
+    worst_disturbance =
+        std::max(worst_disturbance, (J1 * (stack.qdot() - top_only.qdot())).cwiseAbs().maxCoeff());
+  }
+  EXPECT_LE(worst_first, 1e-9);
+  EXPECT_LE(worst_disturbance, 1e-9);
+}
+
+// Random feasible stacks (total dimension <= n, well conditioned): every level is met exactly;
+// the projector is symmetric with eigenvalues in [0, 1].
+TEST(StackSolverRandom, FeasibleStacksMeetEveryLevel) {
+  std::mt19937 rng(7);
+  std::normal_distribution<double> normal;
+  StackSolver solver(7, 1e-3);
+  int cases = 0;
+  double worst = 0.0;
+  double worst_projector = 0.0;
+  while (cases < 1000) {
+    const int m1 = std::uniform_int_distribution<int>(1, 4)(rng);
+    const int m2 = std::uniform_int_distribution<int>(1, 7 - m1)(rng);
+    TaskJacobian J1(m1, 7), J2(m2, 7);
+    for (int i = 0; i < J1.size(); ++i) J1.data()[i] = normal(rng);
+    for (int i = 0; i < J2.size(); ++i) J2.data()[i] = normal(rng);
+    Eigen::MatrixXd stacked(m1 + m2, 7);
+    stacked << J1, J2;
+    if (Eigen::JacobiSVD<Eigen::MatrixXd>(stacked).singularValues().minCoeff() < 0.1) continue;
+    ++cases;
+    TaskVector x1(m1), x2(m2);
+    for (int i = 0; i < m1; ++i) x1(i) = normal(rng);
+    for (int i = 0; i < m2; ++i) x2(i) = normal(rng);
+    solver.reset();
+    solver.addLevel(J1, x1);
+    solver.addLevel(J2, x2);
+    worst = std::max(worst, (J1 * solver.qdot() - x1).cwiseAbs().maxCoeff());
+    worst = std::max(worst, (J2 * solver.qdot() - x2).cwiseAbs().maxCoeff());
+    const Eigen::MatrixXd N = solver.nullspace();
+    worst_projector = std::max(worst_projector, (N - N.transpose()).cwiseAbs().maxCoeff());
+    worst_projector = std::max(worst_projector, (N * N - N).cwiseAbs().maxCoeff());
+  }
+  EXPECT_LE(worst, 1e-9);
+  EXPECT_LE(worst_projector, 1e-9);
+}
+
+// At and near singular configurations (stretched arm, aligned wrist), the damped solution stays
+// within the bound |residual| / eps per level, while the exact pseudo-inverse blows up.
+TEST_F(LwrIk, DampedSolutionBoundedAtSingularConfigurations) {
+  std::mt19937 rng(5);
+  StackSolver stack(7, kEps);
+  double worst_ratio = 0.0;
+  double largest_exact = 0.0;
+  for (int trial = 0; trial < 1000; ++trial) {
+    Eigen::VectorXd q = randomQ(rng);
+    // Straight elbow and/or straight wrist, exactly or within 1e-6 rad.
+    const double offset = (trial % 3 == 0) ? 0.0 : 1e-6 * std::uniform_real_distribution<double>(-1, 1)(rng);
+    if (trial % 2 == 0) q(3) = offset;
+    if (trial % 4 < 2) q(5) = offset;
+    if (trial % 5 == 0) { q(1) = 0.0; q(3) = offset; q(5) = 0.0; }  // fully stretched
+    core::forwardKinematics(model_, data_, q);
+    const TaskJacobian J_ee = eeJacobian();
+    const TaskJacobian J_ic = pointJacobian(4);
+    const TaskVector x1 = randomVector(6, rng, 1.0);
+    const TaskVector x2 = randomVector(3, rng, 1.0);
+    stack.reset();
+    stack.addLevel(J_ee, x1);
+    const double level1 = stack.qdot().norm();
+    const double bound1 = x1.norm() / kEps;
+    const core::JointVector after1 = stack.qdot();
+    const double residual2 = (x2 - J_ic * after1).norm();
+    stack.addLevel(J_ic, x2);
+    const double level2 = (stack.qdot() - after1).norm();
+    worst_ratio = std::max({worst_ratio, level1 / bound1, level2 / (residual2 / kEps)});
+    ASSERT_TRUE(stack.qdot().allFinite());
+    if (offset != 0.0) {
+      const Eigen::MatrixXd pinv = Eigen::MatrixXd(J_ee).completeOrthogonalDecomposition().pseudoInverse();
+      largest_exact = std::max(largest_exact, (pinv * Eigen::VectorXd(x1)).norm());
+    }
+  }
+  EXPECT_LE(worst_ratio, 1.0 + 1e-9);
+  // The undamped inverse is not bounded there: the bound above is a real constraint.
+  EXPECT_GT(largest_exact, 100.0 / kEps);
+}
+
+TEST_F(LwrIk, SolverDoesNotAllocate) {
+  std::mt19937 rng(9);
+  core::forwardKinematics(model_, data_, randomQ(rng));
+  const TaskJacobian J_ee = eeJacobian();
+  const TaskJacobian J_ic = pointJacobian(4);
+  const TaskVector x1 = randomVector(6, rng, 0.1);
+  const TaskVector x2 = randomVector(3, rng, 0.1);
+  StackSolver a(7, kEps);
+  StackSolver b(7, kEps);
+  test::AllocationCounter counter;
+  for (int k = 0; k < 1000; ++k) {
+    a.reset();
+    a.addLevel(J_ee, x1);
+    b = a;
+    b.addLevel(J_ic, x2);
+  }
+  EXPECT_EQ(counter.allocations(), 0);
+}
+
+}  // namespace
+}  // namespace kitt::controller
