@@ -84,15 +84,37 @@ void forwardKinematics(const KinematicModel& model, KinematicData& data,
   data.X_WB[0].setIdentity();
   for (int j = 0; j < n; ++j) {
     // X_W(j+1) = X_W(j) * X_(j)J * Rot(axis, q_j): the child frame is the joint frame rotated
-    // about the joint axis (URDF convention).
-    const Isometry3 X_WJ = data.X_WB[idx(j)] * model.jointOrigin(j);
-    const Vector3& axis = model.jointAxis(j);
-    data.p_WJ[idx(j)] = X_WJ.translation();
-    data.axis_W[idx(j)] = X_WJ.linear() * axis;
+    // about the joint axis (URDF convention). Coordinate axes and pure-translation origins (all
+    // of the LWR's) take the short path: two columns of the rotation change.
+    const Isometry3& X_WP = data.X_WB[idx(j)];
+    const Isometry3& X_PJ = model.jointOrigin(j);
+    const Vector3 p_WJ = X_WP.translation() + X_WP.linear() * X_PJ.translation();
+    Matrix3 R_WJ;
+    if (model.originIsTranslation(j)) {
+      R_WJ = X_WP.linear();
+    } else {
+      R_WJ = X_WP.linear() * X_PJ.linear();
+    }
     Isometry3& X_WC = data.X_WB[idx(j + 1)];
-    X_WC.linear() = X_WJ.linear() * Eigen::AngleAxisd(q(j), axis).toRotationMatrix();
-    X_WC.translation() = X_WJ.translation();
-    X_WC.makeAffine();
+    X_WC.translation() = p_WJ;
+    data.p_WJ[idx(j)] = p_WJ;
+    const int kind = model.axisKind(j);
+    if (kind < 3) {
+      const double angle = model.axisSign(j) * q(j);
+      const double c = std::cos(angle);
+      const double s = std::sin(angle);
+      const int a = (kind + 1) % 3;  // the two columns that turn, in right-handed order
+      const int b = (kind + 2) % 3;
+      auto R = X_WC.linear();  // a writable view of the rotation block
+      R.col(kind) = R_WJ.col(kind);
+      R.col(a) = c * R_WJ.col(a) + s * R_WJ.col(b);
+      R.col(b) = c * R_WJ.col(b) - s * R_WJ.col(a);
+      data.axis_W[idx(j)] = model.axisSign(j) * R_WJ.col(kind);
+    } else {
+      const Vector3& axis = model.jointAxis(j);
+      X_WC.linear() = R_WJ * Eigen::AngleAxisd(q(j), axis).toRotationMatrix();
+      data.axis_W[idx(j)] = R_WJ * axis;
+    }
   }
   data.valid = true;
 }

@@ -170,6 +170,7 @@ class UrdfChainBuilder {
       model.limits_.push_back(limitsOf(joint, where));
       model.joint_origins_.push_back(X_BL * X_PJ);
       model.joint_axes_.push_back(axis.normalized());
+      classifyLast(model);
       ++body;
       X_BL.setIdentity();
       model.links_.push_back(LinkFrame{link.name, body, X_BL});
@@ -205,6 +206,24 @@ class UrdfChainBuilder {
       case urdf::Joint::PLANAR: return "planar";
       default: return "unknown";
     }
+  }
+
+  // Records whether the newest joint's axis is a coordinate axis and its origin a pure
+  // translation, so that forward kinematics can skip the general products.
+  static void classifyLast(KinematicModel& model) {
+    const Vector3& a = model.joint_axes_.back();
+    int kind = 3;
+    double sign = 1.0;
+    for (int k = 0; k < 3; ++k) {
+      if (std::abs(std::abs(a(k)) - 1.0) < 1e-15) {
+        kind = k;
+        sign = a(k) > 0.0 ? 1.0 : -1.0;
+      }
+    }
+    model.axis_kinds_.push_back(kind);
+    model.axis_signs_.push_back(sign);
+    model.origin_translations_.push_back(
+        model.joint_origins_.back().linear().isIdentity(0.0));
   }
 
   static JointLimits limitsOf(const urdf::Joint& joint, const std::string& where) {

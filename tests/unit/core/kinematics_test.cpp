@@ -32,11 +32,15 @@ class KinematicsTest : public ::testing::Test {
   }
 };
 
+}  // namespace
+
 // Angular velocity that maps R_minus to R_plus over 2h: log(R_plus R_minus^T) / (2h).
 Vector3 angularRate(const Matrix3& R_plus, const Matrix3& R_minus, double h) {
   const Eigen::AngleAxisd aa(R_plus * R_minus.transpose());
   return aa.axis() * aa.angle() / (2.0 * h);
 }
+
+namespace {
 
 TEST_F(KinematicsTest, ModelHasTheLwrStructure) {
   EXPECT_EQ(model_.numJoints(), 7);
@@ -156,6 +160,70 @@ TEST_F(KinematicsTest, LumpedMassOfTheLwr) {
   for (int b = 0; b < model_.numBodies(); ++b) total += model_.bodyInertial(b).mass;
   EXPECT_NEAR(total, 1.21032 + 4 * 2.3034 + 1.6006 + 1.49302 + 0.10869, 1e-3);
   EXPECT_NEAR(model_.bodyInertial(4).com_B.y(), 0.032744, 1e-12);
+}
+
+}  // namespace
+}  // namespace kitt::core
+
+namespace kitt::core {
+namespace {
+
+// A chain with rotated origins, a skew axis, a negative coordinate axis and a continuous joint:
+// exercises the general path of forwardKinematics as well as the coordinate-axis shortcut.
+constexpr const char* kSkewChain = R"(<?xml version="1.0"?>
+<robot name="skew">
+  <link name="base"/>
+  <joint name="j1" type="revolute"><parent link="base"/><child link="a"/>
+    <origin xyz="0.1 0 0.2" rpy="0.3 -0.2 0.5"/><axis xyz="0.3 0.4 0.866"/>
+    <limit lower="-3" upper="3" effort="1" velocity="1"/></joint>
+  <link name="a"/>
+  <joint name="j2" type="revolute"><parent link="a"/><child link="b"/>
+    <origin xyz="0 0.1 0.3" rpy="0 0.4 0"/><axis xyz="0 0 -1"/>
+    <limit lower="-3" upper="3" effort="1" velocity="1"/></joint>
+  <link name="b"/>
+  <joint name="j3" type="continuous"><parent link="b"/><child link="c"/>
+    <origin xyz="0.2 0 0" rpy="1.0 0 0"/><axis xyz="1 0 0"/>
+    <limit effort="1" velocity="1"/></joint>
+  <link name="c"/>
+  <joint name="flange" type="fixed"><parent link="c"/><child link="tool"/>
+    <origin xyz="0 0 0.15" rpy="0 0 0.7"/></joint>
+  <link name="tool"/>
+</robot>)";
+
+TEST(KinematicsGeneral, JacobianOfASkewChainMatchesFiniteDifferences) {
+  const KinematicModel model = KinematicModel::fromUrdfString(kSkewChain, "base", "tool");
+  ASSERT_EQ(model.axisKind(0), 3);
+  ASSERT_EQ(model.axisKind(1), 2);
+  ASSERT_EQ(model.axisSign(1), -1.0);
+  ASSERT_FALSE(model.originIsTranslation(0));
+  KinematicData data(model);
+  KinematicData plus(model);
+  KinematicData minus(model);
+  Jacobian6 J;
+  std::mt19937 rng(3);
+  std::uniform_real_distribution<double> u(-3.0, 3.0);
+  constexpr double kH = 1e-6;
+  for (int trial = 0; trial < 200; ++trial) {
+    const Eigen::Vector3d q(u(rng), u(rng), u(rng));
+    forwardKinematics(model, data, q);
+    tipJacobian(model, data, J);
+    const Isometry3 X = tipPose(model, data);
+    ASSERT_TRUE(X.linear().isUnitary(1e-12));
+    for (int j = 0; j < 3; ++j) {
+      Eigen::Vector3d qp = q;
+      Eigen::Vector3d qm = q;
+      qp(j) += kH;
+      qm(j) -= kH;
+      forwardKinematics(model, plus, qp);
+      forwardKinematics(model, minus, qm);
+      const Isometry3 Xp = tipPose(model, plus);
+      const Isometry3 Xm = tipPose(model, minus);
+      const Vector3 v = (Xp.translation() - Xm.translation()) / (2 * kH);
+      const Vector3 w = angularRate(Xp.linear(), Xm.linear(), kH);
+      ASSERT_LE((J.block<3, 1>(0, j) - v).norm(), 1e-7) << "trial " << trial << " joint " << j;
+      ASSERT_LE((J.block<3, 1>(3, j) - w).norm(), 1e-7) << "trial " << trial << " joint " << j;
+    }
+  }
 }
 
 }  // namespace

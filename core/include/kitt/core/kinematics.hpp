@@ -85,6 +85,13 @@ class KinematicModel {
   /// Unit rotation axis of joint j in its own frame (= in body j+1's frame).
   const Vector3& jointAxis(int j) const { return joint_axes_.at(static_cast<size_t>(j)); }
 
+  /// How joint j's axis is stored for fast kinematics: 0, 1, 2 for +-x, +-y, +-z (with sign
+  /// axisSign(j)), 3 for a general axis.
+  int axisKind(int j) const { return axis_kinds_[static_cast<size_t>(j)]; }
+  double axisSign(int j) const { return axis_signs_[static_cast<size_t>(j)]; }
+  /// True when joint j's origin has no rotation (a pure translation).
+  bool originIsTranslation(int j) const { return origin_translations_[static_cast<size_t>(j)]; }
+
   /// Lumped inertia of body b (0 = base).
   const BodyInertial& bodyInertial(int b) const { return inertials_.at(static_cast<size_t>(b)); }
 
@@ -117,6 +124,9 @@ class KinematicModel {
   std::vector<JointLimits> limits_;
   std::vector<Isometry3> joint_origins_;
   std::vector<Vector3> joint_axes_;
+  std::vector<int> axis_kinds_;
+  std::vector<double> axis_signs_;
+  std::vector<bool> origin_translations_;
   std::vector<BodyInertial> inertials_;
   std::vector<int> body_links_;  // index into links_ of each body's own link
   std::vector<LinkFrame> links_;
