@@ -48,6 +48,10 @@ double echoedTime(const DriverState& s, int64_t utime) {
 void startSession(DriverState& s, const MsrData& msr, int64_t host_us) {
   if (s.session_active) ++s.counters.resyncs;
   s.session_active = true;
+  s.msr_period = msr.intf.desired_msr_sample_time;
+  s.cmd_period = msr.intf.desired_cmd_sample_time;
+  s.implausible_run = 0;
+  s.trip_run = 0;
   s.robot_time = static_cast<double>(msr.intf.timestamp);
   s.session_start_time = s.robot_time;
   s.clock_offset = static_cast<double>(host_us) * 1e-6 - s.robot_time;
@@ -65,12 +69,13 @@ void startSession(DriverState& s, const MsrData& msr, int64_t host_us) {
   s.last_sent_torque.setZero(kNumJoints);
 }
 
+double floatUlp(float x);
+
 // Robot time for a datagram `d` cycles after the previous one: the previous time plus the
 // counted cycles, kept within one float ulp of the KRC's float32 timestamp.
 double reconstructTime(const DriverState& s, const MsrData& msr, int d) {
   const double ts = static_cast<double>(msr.intf.timestamp);
-  const double ulp =
-      static_cast<double>(std::nextafter(std::fabs(msr.intf.timestamp), INFINITY)) - std::fabs(ts);
+  const double ulp = floatUlp(msr.intf.timestamp);
   const double predicted =
       s.robot_time + d * static_cast<double>(msr.intf.desired_msr_sample_time);
   return std::clamp(predicted, ts - ulp, ts + ulp);
@@ -78,6 +83,41 @@ double reconstructTime(const DriverState& s, const MsrData& msr, int d) {
 
 bool drivesOk(const MsrData& msr) {
   return (msr.robot.power & kAllDrives) == kAllDrives && msr.robot.error == 0;
+}
+
+double floatUlp(float x) {
+  const float a = std::fabs(x);
+  return static_cast<double>(std::nextafter(a, INFINITY)) - static_cast<double>(a);
+}
+
+// Consistency of a decodable datagram `d` sequence steps after the previous one (see the file
+// comment of driver.hpp).
+bool plausible(const DriverParams& p, const MsrData& msr, const DriverState& s, int d) {
+  if (msr.intf.desired_msr_sample_time != s.msr_period ||
+      msr.intf.desired_cmd_sample_time != s.cmd_period) {
+    return false;
+  }
+  const double period = static_cast<double>(s.msr_period);
+  const double ts = static_cast<double>(msr.intf.timestamp);
+  const double ulp = floatUlp(msr.intf.timestamp);
+  if (std::fabs(ts - (s.robot_time + d * period)) > 0.1 + ulp) return false;
+  if (ulp < 0.25 * period) {
+    const double counted = (ts - static_cast<double>(s.last_timestamp)) / period;
+    if (std::fabs(counted - d) > 0.5) return false;
+  }
+  for (int j = 0; j < kNumJoints; ++j) {
+    const double jump = std::fabs(static_cast<double>(msr.data.msr_jnt_pos[j]) - s.q_prev(j));
+    if (jump > 2.0 * p.velocity_limit(j) * d * period + 0.01) return false;
+  }
+  if (s.commanding && toState(msr.intf.state) == State::kCmd && drivesOk(msr)) {
+    const double cycle = static_cast<double>(s.cmd_period);
+    for (int j = 0; j < kNumJoints; ++j) {
+      if (std::fabs(mirrorOf(msr, j) - s.last_sent(j)) > 2.0 * maxStep(p, j, cycle) + 1e-5) {
+        return false;
+      }
+    }
+  }
+  return true;
 }
 
 int32_t handshakeRequest(const DriverParams& p, State fri_state, Quality quality,
@@ -109,12 +149,14 @@ void updateTrip(const DriverParams& p, const MsrData& msr, DriverState& s) {
     if (tau > p.ext_torque_limit(j)) above = true;
     if (tau >= 0.5 * p.ext_torque_limit(j)) below_half = false;
   }
-  if (above) {
+  s.trip_run = above ? s.trip_run + 1 : 0;
+  if (s.trip_run >= kTripCycles) {
     if (!s.tripped) ++s.counters.ext_torque_trips;
     s.tripped = true;
     s.below_release = false;
     return;
   }
+  if (above) return;
   if (!s.tripped) return;
   if (!below_half || p.trip_release <= 0.0) {
     s.below_release = false;
@@ -248,10 +290,10 @@ StepStatus step(const DriverParams& params, const DriverInput& input, DriverStat
     const double host_gap = static_cast<double>(input.host_time_us - state.last_host_us) * 1e-6;
     const double back = static_cast<double>(state.last_timestamp) -
                         static_cast<double>(msr.intf.timestamp);
-    if (host_gap > params.link_timeout || back > kRestartTimeJump || d > kMaxSequenceGap ||
-        d < -kReorderWindow) {
+    bool implausible = false;
+    if (host_gap > params.link_timeout || back > kRestartTimeJump) {
       new_session = true;
-    } else if (d <= 0) {
+    } else if (d <= 0 && d >= -kReorderWindow) {
       // Duplicate or older datagram: answer it (the KRC expects one answer per datagram) with
       // the previous answer, which is within one step of the KRC's set-point; do not publish.
       if (d == 0) {
@@ -261,6 +303,16 @@ StepStatus step(const DriverParams& params, const DriverInput& input, DriverStat
       }
       output.answer = state.last_answer;
       return StepStatus::kRepeated;
+    } else if (d < 0 || d > kMaxSequenceGap || !plausible(params, msr, state, d)) {
+      implausible = true;
+    }
+    if (implausible) {
+      ++c.datagrams_implausible;
+      if (++state.implausible_run < kImplausibleRun) {
+        output.answer = state.last_answer;
+        return StepStatus::kRepeated;
+      }
+      new_session = true;
     }
   }
   if (new_session) {
@@ -270,6 +322,7 @@ StepStatus step(const DriverParams& params, const DriverInput& input, DriverStat
     c.datagrams_lost += d - 1;
     state.robot_time = reconstructTime(state, msr, d);
   }
+  state.implausible_run = 0;
   state.last_seq = msr.head.send_seq_count;
   state.last_timestamp = msr.intf.timestamp;
   state.last_host_us = input.host_time_us;
@@ -364,12 +417,15 @@ StepStatus step(const DriverParams& params, const DriverInput& input, DriverStat
     }
     if (was_following && !state.following) ++c.hold_events;
 
-    // Per-cycle step, measured from the KRC's current set-point (the mirror).
+    // Per-cycle step: within one step of the KRC's set-point and of the previous answer.
     bool limited = false;
     for (int j = 0; j < kNumJoints; ++j) {
-      const double base = mirrorOf(msr, j);
       const double step_max = maxStep(params, j, cycle);
-      const double v = std::clamp(target(j), base - step_max, base + step_max);
+      const double mirror = mirrorOf(msr, j);
+      double lo = std::max(mirror, state.last_sent(j)) - step_max;
+      double hi = std::min(mirror, state.last_sent(j)) + step_max;
+      if (lo > hi) lo = hi = 0.5 * (mirror + state.last_sent(j));
+      const double v = std::clamp(target(j), lo, hi);
       if (v != target(j)) limited = true;
       target(j) = v;
     }

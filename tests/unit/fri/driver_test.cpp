@@ -320,13 +320,17 @@ TEST_F(DriverTest, ExternalTorqueTripHoldsAndReleases) {
   cycle();
   ASSERT_EQ(out_.hold_reason, HoldReason::kNone);
   krc_.msr.data.est_ext_jnt_trq[5] = static_cast<float>(-params_.ext_torque_limit(5) - 1.0);
-  q(5) += 0.001;
+  q(5) += 0.005;
+  ASSERT_EQ(command(q), Admission::kAccepted);
+  cycle();  // one datagram above the limit: debounced, still following
+  EXPECT_EQ(out_.hold_reason, HoldReason::kNone);
+  const double held = sent(5);
   ASSERT_EQ(command(q), Admission::kAccepted);
   cycle();
   EXPECT_EQ(out_.hold_reason, HoldReason::kExtTorqueTrip);
   EXPECT_EQ(state_.counters.ext_torque_trips, 1);
   EXPECT_EQ(state_.counters.hold_events, 1);
-  EXPECT_NEAR(sent(5), 0.7, 1e-6);
+  EXPECT_NEAR(sent(5), held, 1e-6);
   // Below the limit but above half of it: still tripped.
   krc_.msr.data.est_ext_jnt_trq[5] = static_cast<float>(0.6 * params_.ext_torque_limit(5));
   for (int i = 0; i < 1100; ++i) {
@@ -353,6 +357,7 @@ TEST_F(DriverTest, LatchedTripNeverReleases) {
   params_.trip_release = 0.0;
   enterCommandMode();
   krc_.msr.data.est_ext_jnt_trq[0] = 100.0f;
+  cycle();
   cycle();
   krc_.msr.data.est_ext_jnt_trq[0] = 0.0f;
   for (int i = 0; i < 3000; ++i) {
@@ -381,6 +386,54 @@ TEST_F(DriverTest, DuplicatesAndLateDatagramsRepeatTheLastAnswer) {
   EXPECT_EQ(state_.counters.datagrams_late, 1);
   EXPECT_EQ(state_.counters.datagrams_lost, 1);
   EXPECT_EQ(state_.counters.resyncs, 0);
+}
+
+TEST_F(DriverTest, ImplausibleDatagramsAreAnsweredWithThePreviousAnswer) {
+  enterCommandMode();
+  core::JointVector q = home();
+  ASSERT_EQ(command(q), Admission::kAccepted);
+  cycle();
+  ASSERT_EQ(out_.hold_reason, HoldReason::kNone);
+  const CmdData previous = out_.answer;
+  auto expectImplausible = [&](MsrData m, const char* what) {
+    DriverInput in{krc_.host_us, &m};
+    const int64_t before = state_.counters.datagrams_implausible;
+    EXPECT_EQ(step(params_, in, state_, out_), StepStatus::kRepeated) << what;
+    EXPECT_EQ(state_.counters.datagrams_implausible, before + 1) << what;
+    EXPECT_EQ(std::memcmp(&previous, &out_.answer, sizeof(CmdData)), 0) << what;
+    state_.implausible_run = 0;  // each case on its own
+  };
+  MsrData m = krc_.next();
+  m.intf.desired_cmd_sample_time = 0.05f;  // would make the step 50 times larger
+  expectImplausible(m, "sample time changed");
+  m = krc_.msr;
+  m.head.send_seq_count = static_cast<uint16_t>(m.head.send_seq_count + 40);
+  expectImplausible(m, "sequence disagrees with the timestamp");
+  m = krc_.msr;
+  m.intf.timestamp += 0.5f;
+  expectImplausible(m, "timestamp jumps ahead");
+  m = krc_.msr;
+  m.data.msr_jnt_pos[2] += 0.5f;
+  expectImplausible(m, "measured joint jumps");
+  m = krc_.msr;
+  m.data.cmd_jnt_pos[3] += 0.003f;  // the KRC set-point three steps away from the last answer
+  expectImplausible(m, "set-point far from the last answer");
+  m = krc_.msr;
+  m.head.send_seq_count = static_cast<uint16_t>(m.head.send_seq_count + 5000);
+  expectImplausible(m, "sequence jump");
+  // The unmodified datagram is fine.
+  DriverInput in{krc_.host_us, &krc_.msr};
+  EXPECT_EQ(step(params_, in, state_, out_), StepStatus::kAnswered);
+  EXPECT_EQ(state_.counters.resyncs, 0);
+}
+
+TEST_F(DriverTest, ARunOfImplausibleDatagramsStartsANewSession) {
+  enterCommandMode();
+  krc_.seq = static_cast<uint16_t>(krc_.seq + 20000);  // a KRC whose counter jumped for good
+  for (int i = 0; i < kImplausibleRun - 1; ++i) EXPECT_EQ(cycle(), StepStatus::kRepeated);
+  EXPECT_EQ(cycle(), StepStatus::kAnswered);
+  EXPECT_EQ(state_.counters.resyncs, 1);
+  EXPECT_EQ(cycle(), StepStatus::kAnswered);
 }
 
 TEST_F(DriverTest, KrcRestartStartsANewSession) {

@@ -42,11 +42,24 @@
 ///   session ends), and the controller must then re-engage.
 /// - Hold = the KRC's set-point cmdJntPos + cmdJntPosFriOffset, approached with the step limit.
 ///
+/// - External torque is debounced over kTripCycles consecutive datagrams (one corrupted value
+///   does not trip).
+///
 /// Datagrams: duplicates and older datagrams (reordered, within kReorderWindow) are answered
-/// with the previous answer and not published. A datagram after a host-time silence longer than
-/// link_timeout, a KRC timestamp that jumps back by more than 1 s, or a sequence jump outside
-/// [-kReorderWindow, kMaxSequenceGap] starts a new session (KRC restart): clock map, velocity
-/// filter, start guard and command admission start over.
+/// with the previous answer and not published. FRI has no checksum of its own, so a datagram
+/// that decodes but is implausible within the session is treated the same way (and counted):
+/// a changed sample time, a sequence jump outside [-kReorderWindow, kMaxSequenceGap] or one that
+/// disagrees with the timestamp, a timestamp off the predicted robot time by more than 0.1 s,
+/// a measured joint jump beyond twice the velocity limit, or, in command mode, a KRC set-point
+/// more than two steps from the driver's last answer. kImplausibleRun implausible datagrams in a
+/// row, a host-time silence longer than link_timeout, or a KRC timestamp that jumps back by
+/// more than 1 s start a new session (KRC restart): clock map, velocity filter, start guard and
+/// command admission start over.
+///
+/// Step base. In command mode the answer stays within one step of both the KRC's set-point
+/// (mirror) and the driver's previous answer: if the previous answer was lost, the KRC still
+/// sees at most one step, and a slightly corrupted set-point cannot push the answer further than
+/// one step from what the driver sent before.
 
 #include <array>
 #include <cstdint>
@@ -76,7 +89,9 @@ inline constexpr uint16_t kAllDrives = 0x7F;
 
 inline constexpr int kEchoHistory = 128;       ///< published utimes a command may echo
 inline constexpr int kReorderWindow = 32;      ///< older datagrams within this are "late"
-inline constexpr int kMaxSequenceGap = 1000;   ///< larger forward jumps mean a new session
+inline constexpr int kMaxSequenceGap = 1000;   ///< larger forward jumps are implausible
+inline constexpr int kImplausibleRun = 3;      ///< implausible datagrams in a row = new session
+inline constexpr int kTripCycles = 2;          ///< datagrams above the torque limit to trip
 
 /// Driver parameters. Build with fromModel() and adjust; validate() before use.
 struct DriverParams {
@@ -115,6 +130,7 @@ struct Counters {
   int64_t datagrams_duplicate = 0;  ///< same sequence number again
   int64_t datagrams_late = 0;       ///< older sequence number (reordered or delayed)
   int64_t datagrams_lost = 0;       ///< sequence numbers skipped
+  int64_t datagrams_implausible = 0;  ///< decodable but inconsistent with the session
   int64_t answers_sent = 0;         ///< command datagrams sent (node)
   int64_t send_errors = 0;          ///< sendto failures (node)
   int64_t resyncs = 0;              ///< new sessions after the first (KRC restart, silence)
@@ -153,6 +169,10 @@ struct DriverState {
   uint16_t last_seq = 0;
   float last_timestamp = 0.0f;
   int64_t last_host_us = 0;
+  float msr_period = 0.0f;           ///< s, the session's desiredMsrSampleTime
+  float cmd_period = 0.0f;           ///< s, the session's desiredCmdSampleTime
+  int implausible_run = 0;
+  int trip_run = 0;
   double robot_time = 0.0;           ///< s, reconstructed robot clock
   double session_start_time = 0.0;   ///< s, robot time of the session's first status
   double clock_offset = 0.0;         ///< s, filtered host - robot offset

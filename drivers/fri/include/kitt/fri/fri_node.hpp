@@ -1,0 +1,105 @@
+#pragma once
+/// @file
+/// FriNode: the I/O edge of kitt-fri. One thread polls the FRI UDP socket and the LCM fd
+/// (the drake-iiwa-driver pattern): each measurement datagram is decoded, stepped and answered
+/// at once to its source address, and only then published; LCM commands are admitted between
+/// datagrams, never between receive and send.
+///
+/// Real-time contract:
+/// 1. Clock owner: the KRC. One step per measurement datagram (1..100 ms).
+/// 2. Budget: receive -> send well below the cycle (bench_fri measures it); LCM publishing
+///    comes after the send.
+/// 3. First cycle: a new session (velocity 0, clock offset from this sample, start guard armed).
+/// 4. Overrun: the KRC sees a late answer and lowers the quality; the driver counts nothing
+///    extra (the KRC's statistics on LWR_FRI_STATE show it) and answers the next datagram.
+/// 5. Staleness: see driver.hpp (start guard, echo check, command age, hold).
+/// 6. Forbidden in the loop: allocation (messages are encoded into preallocated buffers),
+///    locks, printing, throwing. An LCM handler never throws.
+/// 7. RT setup (mlockall, SCHED_FIFO) is done by main (--realtime).
+
+#include <lcm/lcm-cpp.hpp>
+
+#include <array>
+#include <atomic>
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "kitt/fri/driver.hpp"
+#include "kitt/fri/udp.hpp"
+#include "kitt/lwr_command_t.hpp"
+#include "kitt/lwr_fri_state_t.hpp"
+#include "kitt/lwr_status_t.hpp"
+
+namespace kitt::fri {
+
+struct NodeConfig {
+  std::string bind_address = "0.0.0.0";  ///< address of the FRI socket
+  uint16_t port = kDefaultPort;          ///< FRI port (0: ephemeral, for tests)
+  double fri_state_rate = 50.0;          ///< Hz of LWR_FRI_STATE (also sent on changes)
+  std::string wrench_frame = "TASKFRAME";  ///< name of $STIFFNESS.TASKFRAME for the wrench
+
+  /// @throws core::ConfigError naming the field.
+  void validate() const;
+};
+
+/// Host wall clock, µs (CLOCK_REALTIME): the time base of the published utime.
+int64_t hostTimeMicros();
+
+class FriNode {
+ public:
+  /// Binds the FRI socket and subscribes LWR_COMMAND on @p lcm.
+  /// @throws core::ConfigError on invalid parameters or when the socket cannot be bound.
+  FriNode(lcm::LCM& lcm, const DriverParams& params, const NodeConfig& config);
+  ~FriNode();
+  FriNode(const FriNode&) = delete;
+  FriNode& operator=(const FriNode&) = delete;
+
+  /// Wait up to @p timeout_ms for a datagram or an LCM message, then process every datagram
+  /// waiting and drain LCM. Returns the number of datagrams processed. RT-safe: yes.
+  int spinOnce(int timeout_ms);
+
+  /// Spin until @p stop is set; then ask the KRL side to leave command mode and keep answering
+  /// until it reports monitor mode (or @p shutdown_timeout seconds pass).
+  void run(const std::atomic<bool>& stop, double shutdown_timeout = 2.0);
+
+  const DriverState& state() const { return state_; }
+  uint16_t port() const { return socket_.localPort(); }
+  /// Source of the last valid measurement datagram (where answers go).
+  const Endpoint& krcEndpoint() const { return krc_; }
+
+ private:
+  void onCommand(const lcm::ReceiveBuffer* rbuf, const std::string& channel);
+  void processDatagram(long length, const Endpoint& from, int64_t host_us);
+  void publishStatus();
+  void publishFriState(const MsrData& msr, int64_t utime);
+  void drainLcm();
+
+  lcm::LCM& lcm_;
+  DriverParams params_;
+  NodeConfig config_;
+  UdpSocket socket_;
+  lcm::Subscription* subscription_ = nullptr;
+
+  DriverState state_;
+  DriverOutput output_;
+  MsrData msr_{};
+  Endpoint krc_{};
+  uint16_t send_seq_ = 0;
+  std::array<uint8_t, 2048> rx_{};
+  std::array<uint8_t, kCmdSize> tx_{};
+
+  kitt::lwr_command_t command_msg_;
+  core::JointCommand command_;
+  kitt::lwr_status_t status_msg_;
+  kitt::lwr_fri_state_t fri_state_msg_;
+  std::vector<uint8_t> publish_buffer_;
+
+  int64_t answered_since_fri_state_ = 0;
+  double answer_time_max_ = 0.0;
+  State last_published_state_ = State::kInvalid;
+  Quality last_published_quality_ = Quality::kInvalid;
+  HoldReason last_published_reason_ = HoldReason::kNone;
+};
+
+}  // namespace kitt::fri

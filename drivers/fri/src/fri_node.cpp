@@ -1,0 +1,231 @@
+#include "kitt/fri/fri_node.hpp"
+
+#include <poll.h>
+#include <time.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstring>
+
+#include "kitt/codec/codec.hpp"
+#include "kitt/core/channels.hpp"
+#include "kitt/core/check.hpp"
+#include "kitt/fri/conversions.hpp"
+
+namespace kitt::fri {
+
+namespace {
+
+// Largest encoded lwr_command_t we accept: 8 (hash) + 8 + 4 + 12*8 + 4 + 12*8.
+constexpr int kMaxCommandBytes = 8 + 8 + 4 + core::kMaxJoints * 8 + 4 + core::kMaxJoints * 8;
+constexpr size_t kPublishBufferBytes = 4096;
+
+int32_t bigEndianInt32(const uint8_t* p) {
+  return static_cast<int32_t>((static_cast<uint32_t>(p[0]) << 24) |
+                              (static_cast<uint32_t>(p[1]) << 16) |
+                              (static_cast<uint32_t>(p[2]) << 8) | static_cast<uint32_t>(p[3]));
+}
+
+// lcm-gen's decode resizes its vectors to the announced counts before it checks the buffer
+// length, so a corrupt count could ask for gigabytes: check both counts first.
+bool commandCountsPlausible(const uint8_t* data, int size) {
+  if (size < 24 || size > kMaxCommandBytes) return false;
+  const int32_t n = bigEndianInt32(data + 16);
+  if (n < 0 || n > core::kMaxJoints) return false;
+  const int torques_at = 20 + 8 * n;
+  if (torques_at + 4 > size) return false;
+  const int32_t m = bigEndianInt32(data + torques_at);
+  return m >= 0 && m <= core::kMaxJoints;
+}
+
+}  // namespace
+
+int64_t hostTimeMicros() {
+  timespec ts{};
+  clock_gettime(CLOCK_REALTIME, &ts);
+  return static_cast<int64_t>(ts.tv_sec) * 1'000'000 + ts.tv_nsec / 1000;
+}
+
+void NodeConfig::validate() const {
+  if (!(fri_state_rate > 0.0 && fri_state_rate <= 1000.0)) {
+    throw core::ConfigError("kitt-fri: fri_state_rate = " + std::to_string(fri_state_rate) +
+                            " Hz is invalid: expected (0, 1000]");
+  }
+  if (wrench_frame.empty()) throw core::ConfigError("kitt-fri: wrench_frame must not be empty");
+}
+
+FriNode::FriNode(lcm::LCM& lcm, const DriverParams& params, const NodeConfig& config)
+    : lcm_(lcm), params_(params), config_(config), socket_(config.bind_address, config.port) {
+  params_.validate();
+  config_.validate();
+  if (!lcm_.good()) throw core::ConfigError("kitt-fri: the LCM instance is not usable (bad URL?)");
+  subscription_ = lcm_.subscribe(channels::kLwrCommand, &FriNode::onCommand, this);
+  publish_buffer_.resize(kPublishBufferBytes);
+  command_.resize(kNumJoints);
+  fri_state_msg_.wrench_frame = config_.wrench_frame;
+  fri_state_msg_.hold_reason.reserve(32);
+  // Size every vector once so that the loop only overwrites.
+  codec::encodeStatus(output_.status, status_msg_);
+}
+
+FriNode::~FriNode() {
+  if (subscription_ != nullptr) lcm_.unsubscribe(subscription_);
+}
+
+void FriNode::onCommand(const lcm::ReceiveBuffer* rbuf, const std::string& /*channel*/) {
+  const auto* data = static_cast<const uint8_t*>(rbuf->data);
+  const int size = static_cast<int>(rbuf->data_size);
+  bool decoded = false;
+  if (commandCountsPlausible(data, size)) {
+    // LCM aborts on the next handle() if a handler throws: never let anything escape.
+    try {
+      decoded = command_msg_.decode(rbuf->data, 0, size) >= 0;
+    } catch (...) {
+      decoded = false;
+    }
+  }
+  if (!decoded) {
+    ++state_.counters.commands_received;
+    ++state_.counters.commands_rejected;
+    return;
+  }
+  const codec::DecodeStatus ds = codec::decodeCommand(command_msg_, kNumJoints, command_);
+  admitCommand(params_, ds, command_, state_);
+}
+
+void FriNode::drainLcm() {
+  while (lcm_.handleTimeout(0) > 0) {
+  }
+}
+
+int FriNode::spinOnce(int timeout_ms) {
+  pollfd fds[2] = {{socket_.fd(), POLLIN, 0}, {lcm_.getFileno(), POLLIN, 0}};
+  const int ready = ::poll(fds, 2, std::max(0, timeout_ms));
+  int processed = 0;
+  if (ready > 0 && (fds[1].revents & POLLIN) != 0) drainLcm();
+  if (ready > 0 && (fds[0].revents & POLLIN) != 0) {
+    Endpoint from;
+    long n = 0;
+    while ((n = socket_.receive(rx_, from)) >= 0) {
+      processDatagram(n, from, hostTimeMicros());
+      ++processed;
+    }
+  }
+  // Deliver what the datagrams published (memq dispatches in handle()) and commands that
+  // arrived meanwhile.
+  if (processed > 0) drainLcm();
+  return processed;
+}
+
+void FriNode::processDatagram(long length, const Endpoint& from, int64_t host_us) {
+  Counters& c = state_.counters;
+  ++c.datagrams_received;
+  // An oversized datagram is handed over with the buffer's length, which exceeds 916 bytes, so
+  // it is rejected as too long.
+  const size_t view = std::min(static_cast<size_t>(length), rx_.size());
+  if (decodeMeasurement(std::span<const uint8_t>(rx_.data(), view), msr_) != DecodeError::kOk) {
+    ++c.datagrams_rejected;
+    return;
+  }
+  krc_ = from;
+  const DriverInput input{host_us, &msr_};
+  const StepStatus status = step(params_, input, state_, output_);
+  stampCommandHeader(output_.answer, send_seq_, msr_.head.send_seq_count);
+  ++send_seq_;  // wraps after 65535, like the KRC's counter
+  encodeCommand(output_.answer, tx_);
+  if (socket_.send(tx_, from)) {
+    ++c.answers_sent;
+  } else {
+    ++c.send_errors;
+  }
+  answer_time_max_ =
+      std::max(answer_time_max_, static_cast<double>(hostTimeMicros() - host_us) * 1e-6);
+  if (status != StepStatus::kAnswered) return;
+  publishStatus();
+  ++answered_since_fri_state_;
+  const double period = std::max(output_.cycle, 1e-3);
+  const auto every = std::max<int64_t>(1, std::llround(1.0 / (config_.fri_state_rate * period)));
+  const bool changed = output_.fri_state != last_published_state_ ||
+                       output_.quality != last_published_quality_ ||
+                       output_.hold_reason != last_published_reason_;
+  if (changed || answered_since_fri_state_ >= every) publishFriState(msr_, output_.status.utime);
+}
+
+void FriNode::publishStatus() {
+  codec::encodeStatus(output_.status, status_msg_);
+  const int size = status_msg_.encode(publish_buffer_.data(), 0,
+                                      static_cast<int>(publish_buffer_.size()));
+  if (size > 0) lcm_.publish(channels::kLwrStatus, publish_buffer_.data(), static_cast<unsigned>(size));
+}
+
+void FriNode::publishFriState(const MsrData& msr, int64_t utime) {
+  kitt::lwr_fri_state_t& m = fri_state_msg_;
+  const Counters& c = state_.counters;
+  m.utime = utime;
+  m.fri_state = static_cast<int8_t>(toState(msr.intf.state));
+  m.quality = static_cast<int8_t>(toQuality(msr.intf.quality));
+  m.control_mode = static_cast<int8_t>(toControl(msr.robot.control));
+  m.cycle_time = static_cast<double>(msr.intf.desired_cmd_sample_time);
+  m.answer_rate = static_cast<double>(msr.intf.stat.answer_rate);
+  m.latency = static_cast<double>(msr.intf.stat.latency);
+  m.jitter = static_cast<double>(msr.intf.stat.jitter);
+  m.miss_rate = static_cast<double>(msr.intf.stat.miss_rate);
+  m.miss_counter = static_cast<int32_t>(std::min<uint32_t>(msr.intf.stat.miss_counter, INT32_MAX));
+  m.drive_power = static_cast<int16_t>(msr.robot.power);
+  m.drive_error = static_cast<int16_t>(msr.robot.error);
+  m.drive_warning = static_cast<int16_t>(msr.robot.warning);
+  const core::Vector6 wrench = params_.ext_torque_sign * wrenchFromKuka(msr.data.est_ext_tcp_ft);
+  for (int k = 0; k < 6; ++k) m.external_wrench[k] = wrench(k);
+  const core::Isometry3 X = frameFromKuka(msr.data.msr_cart_pos);
+  const Eigen::Quaterniond quat(X.linear());
+  for (int k = 0; k < 3; ++k) m.tcp_position[k] = X.translation()(k);
+  m.tcp_orientation[0] = quat.w();
+  m.tcp_orientation[1] = quat.x();
+  m.tcp_orientation[2] = quat.y();
+  m.tcp_orientation[3] = quat.z();
+  m.datagrams_received = c.datagrams_received;
+  m.datagrams_rejected = c.datagrams_rejected;
+  m.commands_accepted = c.commands_accepted;
+  m.commands_rejected = c.commands_rejected;
+  m.commands_stale = c.commands_stale;
+  m.commands_guarded = c.commands_guarded;
+  m.commands_clamped = c.commands_clamped;
+  m.hold_events = c.hold_events;
+  m.ext_torque_trips = c.ext_torque_trips;
+  m.datagrams_duplicate = c.datagrams_duplicate;
+  m.datagrams_late = c.datagrams_late;
+  m.datagrams_lost = c.datagrams_lost;
+  m.datagrams_implausible = c.datagrams_implausible;
+  m.answers_sent = c.answers_sent;
+  m.resyncs = c.resyncs;
+  m.commands_received = c.commands_received;
+  m.commands_far = c.commands_far;
+  m.commands_step_limited = c.commands_step_limited;
+  m.holding = output_.holding;
+  m.hold_reason = toString(output_.hold_reason);
+  m.krl_request = state_.krl_request;
+  m.krl_status = msr.krl.int_data[kKrlStatusSlot - 1];
+  m.max_step = output_.max_step;
+  m.answer_time_max = answer_time_max_;
+  const int size = m.encode(publish_buffer_.data(), 0, static_cast<int>(publish_buffer_.size()));
+  if (size > 0) lcm_.publish(channels::kLwrFriState, publish_buffer_.data(), static_cast<unsigned>(size));
+  answered_since_fri_state_ = 0;
+  answer_time_max_ = 0.0;
+  last_published_state_ = output_.fri_state;
+  last_published_quality_ = output_.quality;
+  last_published_reason_ = output_.hold_reason;
+}
+
+void FriNode::run(const std::atomic<bool>& stop, double shutdown_timeout) {
+  while (!stop.load(std::memory_order_relaxed)) spinOnce(10);
+  requestShutdown(state_);
+  // Keep answering (holding) until the KRL program has left command mode, so the KRC does not
+  // see the link drop while the robot is commanded (TUM kuka_fri's close()).
+  const int64_t deadline = hostTimeMicros() + static_cast<int64_t>(shutdown_timeout * 1e6);
+  while (hostTimeMicros() < deadline && state_.session_active &&
+         toState(msr_.intf.state) == State::kCmd) {
+    spinOnce(10);
+  }
+}
+
+}  // namespace kitt::fri
