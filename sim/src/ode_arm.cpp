@@ -78,25 +78,19 @@ OdeArm::OdeArm(const core::KinematicModel& model, const core::JointVector& q0,
   dWorldSetERP(world_, params.erp);
   dWorldSetCFM(world_, params.cfm);
 
+  // Build at q = 0, where the hinge zero is the URDF zero, then move the bodies to q0: joints
+  // keep their anchors, axes and reference rotation in body coordinates, so the hinge angles
+  // then read q0 (dJointSetHingeAxisOffset gets this wrong for rotated joint frames).
   core::KinematicData kin(model);
-  core::forwardKinematics(model, kin, q0);
+  core::forwardKinematics(model, kin, core::JointVector::Zero(n_));
 
   bodies_.reserve(idx(n_));
   com_B_.reserve(idx(n_));
   for (int b = 1; b < model.numBodies(); ++b) {
     const core::BodyInertial& in = model.bodyInertial(b);
-    const core::Isometry3& X_WB = kin.X_WB[idx(b)];
     // The ODE body frame is the body frame translated to the centre of mass (ODE requires the
     // COM at the body origin), so the inertia about the COM in body axes goes in unchanged.
     dBodyID body = dBodyCreate(world_);
-    const core::Vector3 c_W = X_WB * in.com_B;
-    dBodySetPosition(body, c_W.x(), c_W.y(), c_W.z());
-    dMatrix3 R;
-    for (int r = 0; r < 3; ++r) {
-      for (int c = 0; c < 3; ++c) R[r * 4 + c] = X_WB.linear()(r, c);
-      R[r * 4 + 3] = 0.0;
-    }
-    dBodySetRotation(body, R);
     dMass mass;
     const core::Matrix3& I = in.I_Bcom_B;
     dMassSetParameters(&mass, in.mass, 0, 0, 0, I(0, 0), I(1, 1), I(2, 2), I(0, 1), I(0, 2),
@@ -105,6 +99,7 @@ OdeArm::OdeArm(const core::KinematicModel& model, const core::JointVector& q0,
     bodies_.push_back(body);
     com_B_.push_back(in.com_B);
   }
+  placeBodies(kin);
 
   joints_.reserve(idx(n_));
   feedback_.resize(idx(n_));  // fixed from here on: ODE keeps pointers into it
@@ -117,8 +112,7 @@ OdeArm::OdeArm(const core::KinematicModel& model, const core::JointVector& q0,
     const core::Vector3& p = kin.p_WJ[idx(j)];
     const core::Vector3& a = kin.axis_W[idx(j)];
     dJointSetHingeAnchor(h, p.x(), p.y(), p.z());
-    // The bodies sit at q0, not at the URDF zero: the offset makes the hinge angle read q0.
-    dJointSetHingeAxisOffset(h, a.x(), a.y(), a.z(), q0(j));
+    dJointSetHingeAxis(h, a.x(), a.y(), a.z());
     if (model.jointType(j) == core::JointType::kRevolute) {
       const core::JointLimits& l = model.jointLimits(j);
       dJointSetHingeParam(h, dParamLoStop, l.lower - params.stop_margin);
@@ -128,8 +122,27 @@ OdeArm::OdeArm(const core::KinematicModel& model, const core::JointVector& q0,
     dJointSetFeedback(h, &feedback_[idx(j)]);
     joints_.push_back(h);
   }
+  core::forwardKinematics(model, kin, q0);
+  placeBodies(kin);
   q_ = q0;
   updateAngles();
+}
+
+void OdeArm::placeBodies(const core::KinematicData& kin) {
+  for (int b = 1; b <= n_; ++b) {
+    const core::Isometry3& X_WB = kin.X_WB[idx(b)];
+    const core::Vector3 c_W = X_WB * com_B_[idx(b - 1)];
+    dBodyID body = bodies_[idx(b - 1)];
+    dBodySetPosition(body, c_W.x(), c_W.y(), c_W.z());
+    dMatrix3 R;
+    for (int r = 0; r < 3; ++r) {
+      for (int c = 0; c < 3; ++c) R[r * 4 + c] = X_WB.linear()(r, c);
+      R[r * 4 + 3] = 0.0;
+    }
+    dBodySetRotation(body, R);
+    dBodySetLinearVel(body, 0, 0, 0);
+    dBodySetAngularVel(body, 0, 0, 0);
+  }
 }
 
 OdeArm::~OdeArm() {

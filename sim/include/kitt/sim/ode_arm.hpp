@@ -93,6 +93,7 @@ class OdeArm {
 
  private:
   void updateAngles();
+  void placeBodies(const core::KinematicData& kin);
 
   int n_ = 0;
   double world_cfm_ = 1e-10;
