@@ -28,3 +28,14 @@ target_link_libraries(kitt_fri_driver
 
 add_executable(kitt-fri src/fri_main.cpp)
 target_link_libraries(kitt-fri PRIVATE kitt::fri_driver CLI11::CLI11 kitt::options)
+target_compile_definitions(kitt-fri PRIVATE
+  KITT_FRI_DEFAULT_URDF="${PROJECT_SOURCE_DIR}/robots/lwr4plus.urdf")
+
+# The KRC emulator: robot side of FRI 1.x with a Plant interface and fault injection.
+add_library(kitt_fri_emulator STATIC src/emulator.cpp)
+add_library(kitt::fri_emulator ALIAS kitt_fri_emulator)
+target_include_directories(kitt_fri_emulator PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_link_libraries(kitt_fri_emulator PUBLIC kitt::fri_protocol kitt::fri_udp kitt::core PRIVATE kitt::options)
+
+add_executable(kitt-krc-emulator src/emulator_main.cpp)
+target_link_libraries(kitt-krc-emulator PRIVATE kitt::fri_emulator CLI11::CLI11 kitt::options)

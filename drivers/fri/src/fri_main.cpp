@@ -12,6 +12,7 @@
 #include <cstdio>
 #include <cstring>
 #include <exception>
+#include <filesystem>
 #include <string>
 
 #include "kitt/core/check.hpp"
@@ -118,6 +119,9 @@ int main(int argc, char** argv) {
   CLI11_PARSE(app, argc, argv);
 
   try {
+    // Run from elsewhere than the source tree: fall back to the URDF of the tree kitt-fri was
+    // built from when the default relative path does not exist.
+    if (app.count("--urdf") == 0 && !std::filesystem::exists(urdf)) urdf = KITT_FRI_DEFAULT_URDF;
     const auto model = kitt::core::KinematicModel::fromUrdfFile(urdf, base, tip);
     kitt::fri::DriverParams params =
         kitt::fri::DriverParams::fromModel(model, ext_torque_fraction);

@@ -3,6 +3,7 @@
 #include <arpa/inet.h>
 #include <fcntl.h>
 #include <poll.h>
+#include <time.h>
 #include <sys/socket.h>
 #include <unistd.h>
 
@@ -79,6 +80,13 @@ uint16_t UdpSocket::localPort() const {
 bool UdpSocket::wait(int timeout_ms) const {
   pollfd p{fd_, POLLIN, 0};
   return ::poll(&p, 1, timeout_ms) > 0 && (p.revents & POLLIN) != 0;
+}
+
+bool UdpSocket::waitMicros(int64_t timeout_us) const {
+  pollfd p{fd_, POLLIN, 0};
+  const int64_t us = timeout_us < 0 ? 0 : timeout_us;
+  timespec ts{static_cast<time_t>(us / 1'000'000), static_cast<long>((us % 1'000'000) * 1000)};
+  return ::ppoll(&p, 1, &ts, nullptr) > 0 && (p.revents & POLLIN) != 0;
 }
 
 long UdpSocket::receive(std::span<uint8_t> buffer, Endpoint& from) const {

@@ -68,24 +68,11 @@
 #include "kitt/core/kinematics.hpp"
 #include "kitt/core/robot_state.hpp"
 #include "kitt/core/types.hpp"
+#include "kitt/fri/handshake.hpp"
 #include "kitt/fri/protocol.hpp"
 
 namespace kitt::fri {
 
-// KRL handshake slots (KRL indices 1..16) and codes; see the file comment.
-inline constexpr int kKrlStrategySlot = 15;
-inline constexpr int kKrlRequestSlot = 16;
-inline constexpr int kKrlStatusSlot = 16;
-inline constexpr int32_t kRequestNone = 0;
-inline constexpr int32_t kRequestStart = 10;
-inline constexpr int32_t kRequestStop = 20;
-inline constexpr int32_t kRequestClose = 30;
-inline constexpr int32_t kKrlStatusMonitor = 10;
-inline constexpr int32_t kKrlStatusCommand = 20;
-inline constexpr int32_t kKrlStatusClosed = 30;
-
-/// Bit mask of the seven LWR drives in robot.power.
-inline constexpr uint16_t kAllDrives = 0x7F;
 
 inline constexpr int kEchoHistory = 128;       ///< published utimes a command may echo
 inline constexpr int kReorderWindow = 32;      ///< older datagrams within this are "late"

@@ -41,6 +41,8 @@ class UdpSocket {
 
   /// Wait until a datagram is readable or @p timeout_ms passed (0: poll). True if readable.
   bool wait(int timeout_ms) const;
+  /// Same with a timeout in microseconds (ppoll).
+  bool waitMicros(int64_t timeout_us) const;
 
   /// Read one datagram if any: returns its true length (which may exceed buffer.size(); then
   /// only buffer.size() bytes were stored), or -1 when none is waiting.
