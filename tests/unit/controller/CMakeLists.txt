@@ -3,3 +3,5 @@ kitt_add_test(NAME controller_ik_test LABEL unit SOURCES prioritized_ik_test.cpp
   LIBS kitt::controller)
 kitt_add_test(NAME controller_force_test LABEL unit SOURCES force_estimation_test.cpp
   LIBS kitt::controller)
+kitt_add_test(NAME controller_step_test LABEL unit SOURCES controller_test.cpp
+  LIBS kitt::controller)

@@ -1,0 +1,95 @@
+#pragma once
+/// @file
+/// Parameters of kitt-controller: defaults, loading from YAML (robots/controller.yaml), and live
+/// changes by name (TEACH_COMMAND SET_PARAMS). Units SI; names as used in SET_PARAMS.
+
+#include <string>
+
+#include "kitt/controller/force_estimation.hpp"
+#include "kitt/controller/ttc.hpp"
+#include "kitt/core/types.hpp"
+
+namespace kitt::controller {
+
+struct ControllerParams {
+  // Table I thresholds on |f_e|, N, and the hysteresis band below each threshold, N.
+  double fi = 5.0;
+  double fs = 15.0;
+  double hysteresis = 1.0;
+  // Interaction task x_dot_ic = c f_e (Eq. 6), m/(N s).
+  double c = 0.005;
+  // Teach and wait modes: |f_e| below this is ignored (continuous dead band), N.
+  double teach_deadband = 2.0;
+  // Closed-loop gains of the tasks, 1/s: end-effector position, orientation, null-space point.
+  double k_ee = 20.0;
+  double k_ori = 20.0;
+  double k_ns = 10.0;
+  // Joint-space hold task gain, 1/s.
+  double k_hold = 10.0;
+  // IK: singular-value floor of the damped inverse (see prioritized_ik.hpp).
+  double ik_eps = 0.02;
+  // TTC weight dynamics: order s and repeated pole p, 1/s.
+  TtcParams ttc;
+  // Force estimation (thresholds per joint, Nm; see force_estimation.hpp).
+  ForceEstimationParams force;
+  // Joint velocity limit as a fraction of the URDF limits; joint acceleration limit of the
+  // command, rad/s^2; margin kept from the position limits, rad.
+  double velocity_scale = 0.5;
+  double max_acceleration = 20.0;
+  double position_margin = 0.02;
+  // Largest dt used for one step (a longer gap between statuses is integrated as this), s.
+  double max_dt = 0.005;
+  // Steps whose compute time exceeds this are counted as overruns, s.
+  double step_budget = 2e-4;
+  // Publish TTC_STATUS every this many steps.
+  int status_decimation = 1;
+  // Approach to the start of a primitive: speed, m/s, and shortest duration, s.
+  double approach_speed = 0.05;
+  double approach_min_time = 1.0;
+  // HOME: joint speed, rad/s, and shortest duration, s.
+  double home_speed = 0.3;
+  double home_min_time = 1.0;
+  core::JointVector home;
+  // Grasp and release positions taught by touch (paper Sec. V-A): on (1) or off (0); the touch
+  // ends when |f_e| stayed below fi - hysteresis for this long, s.
+  bool touch_targets = false;
+  double touch_release_time = 0.3;
+  // Recording period of demonstrations, s, and longest recording, s.
+  double record_period = 0.01;
+  double max_record_time = 120.0;
+  // Cartesian impedance comparison mode: stiffness N/m, damping ratio, rotational stiffness
+  // Nm/rad, joint damping Nm s/rad. D = 2 ratio sqrt(S) (unit mass, paper Fig. 6).
+  double impedance_stiffness = 200.0;
+  double impedance_damping_ratio = 0.7;
+  double impedance_rot_stiffness = 20.0;
+  double impedance_joint_damping = 0.5;
+};
+
+/// Defaults for a robot with @p num_joints joints (thresholds from defaultTorqueThresholds,
+/// home = 0).
+ControllerParams defaultParams(int num_joints);
+
+/// Validate every field. @throws core::ConfigError naming field, value and limit.
+void validate(const ControllerParams& params, int num_joints);
+
+/// Load from a YAML file (flat keys as the field names above; force thresholds as
+/// `contact_thresholds: [..]`, TTC as `ttc_order`, `ttc_pole`). Missing keys keep their
+/// defaults; unknown keys are an error. @throws core::ConfigError.
+ControllerParams loadParams(const std::string& path, int num_joints);
+
+/// Outcome of a live change.
+enum class SetParamResult { kOk, kUnknownName, kInvalidValue };
+
+/// Set one parameter by its SET_PARAMS name on @p params (not validated across fields: call
+/// validateLive afterwards). Names: fi, fs, hysteresis, c, teach_deadband, k_ee, k_ori, k_ns,
+/// k_hold, ik_eps, ttc_pole, force_eps, residual_margin, contact_threshold (all joints),
+/// contact_threshold_<j> (joint j, 0-based), velocity_scale, max_acceleration,
+/// status_decimation, touch_targets, touch_release_time, approach_speed, impedance_stiffness,
+/// impedance_damping_ratio, impedance_rot_stiffness. The TTC order cannot change live.
+/// RT-safe: no (string compares), but does not allocate.
+SetParamResult setParam(ControllerParams& params, const std::string& name, double value);
+
+/// True when @p params is valid (the live counterpart of validate(), no throw).
+bool validLive(const ControllerParams& params, int num_joints);
+
+}  // namespace kitt::controller

@@ -1,0 +1,223 @@
+#include "kitt/controller/params.hpp"
+
+#include <cmath>
+#include <sstream>
+
+#include <yaml-cpp/yaml.h>
+
+#include "kitt/core/check.hpp"
+
+namespace kitt::controller {
+
+namespace {
+
+std::string describe(const std::string& field, double value, const std::string& limit) {
+  std::ostringstream s;
+  s << "controller parameter '" << field << "' = " << value << ": expected " << limit;
+  return s.str();
+}
+
+// Every check of validate(), as (ok, field, value, limit); the first failure is reported.
+template <typename F>
+bool forEachCheck(const ControllerParams& p, int n, F&& fail) {
+  auto positive = [&](const char* field, double v) {
+    return (std::isfinite(v) && v > 0.0) || fail(field, v, "a finite value > 0");
+  };
+  auto nonnegative = [&](const char* field, double v) {
+    return (std::isfinite(v) && v >= 0.0) || fail(field, v, "a finite value >= 0");
+  };
+  bool ok = nonnegative("fi", p.fi) && nonnegative("fs", p.fs) &&
+            (p.fs >= p.fi || fail("fs", p.fs, "fs >= fi")) &&
+            nonnegative("hysteresis", p.hysteresis) &&
+            (p.hysteresis <= p.fi || fail("hysteresis", p.hysteresis, "hysteresis <= fi")) &&
+            nonnegative("c", p.c) && nonnegative("teach_deadband", p.teach_deadband) &&
+            nonnegative("k_ee", p.k_ee) && nonnegative("k_ori", p.k_ori) &&
+            nonnegative("k_ns", p.k_ns) && nonnegative("k_hold", p.k_hold) &&
+            positive("ik_eps", p.ik_eps) &&
+            ((p.ttc.order >= 0 && p.ttc.order <= kMaxTtcOrder) ||
+             fail("ttc_order", p.ttc.order, "0..6")) &&
+            positive("ttc_pole", p.ttc.pole) && positive("force_eps", p.force.eps) &&
+            positive("same_point_tolerance", p.force.same_point_tolerance) &&
+            nonnegative("residual_margin", p.force.residual_margin) &&
+            ((p.velocity_scale > 0.0 && p.velocity_scale <= 1.0) ||
+             fail("velocity_scale", p.velocity_scale, "0 < value <= 1")) &&
+            positive("max_acceleration", p.max_acceleration) &&
+            nonnegative("position_margin", p.position_margin) && positive("max_dt", p.max_dt) &&
+            positive("step_budget", p.step_budget) &&
+            (p.status_decimation >= 1 || fail("status_decimation", p.status_decimation, ">= 1")) &&
+            positive("approach_speed", p.approach_speed) &&
+            nonnegative("approach_min_time", p.approach_min_time) &&
+            positive("home_speed", p.home_speed) &&
+            nonnegative("home_min_time", p.home_min_time) &&
+            nonnegative("touch_release_time", p.touch_release_time) &&
+            positive("record_period", p.record_period) &&
+            positive("max_record_time", p.max_record_time) &&
+            (p.max_record_time / p.record_period <= 1e6 ||
+             fail("max_record_time", p.max_record_time, "at most 1e6 samples")) &&
+            nonnegative("impedance_stiffness", p.impedance_stiffness) &&
+            nonnegative("impedance_damping_ratio", p.impedance_damping_ratio) &&
+            nonnegative("impedance_rot_stiffness", p.impedance_rot_stiffness) &&
+            nonnegative("impedance_joint_damping", p.impedance_joint_damping) &&
+            (p.force.torque_threshold.size() == n ||
+             fail("contact_thresholds", static_cast<double>(p.force.torque_threshold.size()),
+                  "one per joint")) &&
+            (p.home.size() == n ||
+             fail("home", static_cast<double>(p.home.size()), "one value per joint"));
+  if (!ok) return false;
+  for (int j = 0; j < n; ++j) {
+    if (!positive("contact_thresholds", p.force.torque_threshold(j))) return false;
+    if (!std::isfinite(p.home(j))) return fail("home", p.home(j), "finite");
+  }
+  return true;
+}
+
+}  // namespace
+
+ControllerParams defaultParams(int num_joints) {
+  ControllerParams p;
+  p.force.torque_threshold = defaultTorqueThresholds(num_joints);
+  p.home = core::JointVector::Zero(num_joints);
+  return p;
+}
+
+void validate(const ControllerParams& params, int num_joints) {
+  forEachCheck(params, num_joints, [](const char* field, double value, const char* limit) -> bool {
+    throw core::ConfigError(describe(field, value, limit));
+  });
+}
+
+bool validLive(const ControllerParams& params, int num_joints) {
+  return forEachCheck(params, num_joints,
+                      [](const char*, double, const char*) -> bool { return false; });
+}
+
+SetParamResult setParam(ControllerParams& p, const std::string& name, double v) {
+  if (!std::isfinite(v)) return SetParamResult::kInvalidValue;
+  struct Entry {
+    const char* name;
+    double ControllerParams::*field;
+  };
+  static constexpr Entry kDoubles[] = {
+      {"fi", &ControllerParams::fi},
+      {"fs", &ControllerParams::fs},
+      {"hysteresis", &ControllerParams::hysteresis},
+      {"c", &ControllerParams::c},
+      {"teach_deadband", &ControllerParams::teach_deadband},
+      {"k_ee", &ControllerParams::k_ee},
+      {"k_ori", &ControllerParams::k_ori},
+      {"k_ns", &ControllerParams::k_ns},
+      {"k_hold", &ControllerParams::k_hold},
+      {"ik_eps", &ControllerParams::ik_eps},
+      {"velocity_scale", &ControllerParams::velocity_scale},
+      {"max_acceleration", &ControllerParams::max_acceleration},
+      {"touch_release_time", &ControllerParams::touch_release_time},
+      {"approach_speed", &ControllerParams::approach_speed},
+      {"impedance_stiffness", &ControllerParams::impedance_stiffness},
+      {"impedance_damping_ratio", &ControllerParams::impedance_damping_ratio},
+      {"impedance_rot_stiffness", &ControllerParams::impedance_rot_stiffness},
+  };
+  for (const Entry& e : kDoubles) {
+    if (name == e.name) {
+      p.*(e.field) = v;
+      return SetParamResult::kOk;
+    }
+  }
+  if (name == "ttc_pole") {
+    p.ttc.pole = v;
+  } else if (name == "force_eps") {
+    p.force.eps = v;
+  } else if (name == "residual_margin") {
+    p.force.residual_margin = v;
+  } else if (name == "contact_threshold") {
+    p.force.torque_threshold.setConstant(v);
+  } else if (name.rfind("contact_threshold_", 0) == 0) {
+    const std::string index = name.substr(18);
+    if (index.size() != 1 && index.size() != 2) return SetParamResult::kUnknownName;
+    for (char ch : index) {
+      if (ch < '0' || ch > '9') return SetParamResult::kUnknownName;
+    }
+    const int j = std::stoi(index);
+    if (j >= p.force.torque_threshold.size()) return SetParamResult::kUnknownName;
+    p.force.torque_threshold(j) = v;
+  } else if (name == "status_decimation") {
+    if (v < 1.0 || v > 1e6 || v != std::floor(v)) return SetParamResult::kInvalidValue;
+    p.status_decimation = static_cast<int>(v);
+  } else if (name == "touch_targets") {
+    if (v != 0.0 && v != 1.0) return SetParamResult::kInvalidValue;
+    p.touch_targets = v != 0.0;
+  } else {
+    return SetParamResult::kUnknownName;
+  }
+  return SetParamResult::kOk;
+}
+
+ControllerParams loadParams(const std::string& path, int num_joints) {
+  ControllerParams p = defaultParams(num_joints);
+  YAML::Node root;
+  try {
+    root = YAML::LoadFile(path);
+  } catch (const YAML::Exception& e) {
+    throw core::ConfigError("controller config '" + path + "': " + e.what());
+  }
+  if (!root.IsMap()) throw core::ConfigError("controller config '" + path + "': expected a map");
+  for (const auto& item : root) {
+    const std::string key = item.first.as<std::string>();
+    try {
+      if (key == "contact_thresholds" || key == "home") {
+        const auto values = item.second.as<std::vector<double>>();
+        if (static_cast<int>(values.size()) != num_joints) {
+          throw core::ConfigError("controller config '" + path + "': '" + key + "' has " +
+                                  std::to_string(values.size()) + " values, expected " +
+                                  std::to_string(num_joints));
+        }
+        core::JointVector& target = key == "home" ? p.home : p.force.torque_threshold;
+        for (int j = 0; j < num_joints; ++j) target(j) = values[static_cast<size_t>(j)];
+        continue;
+      }
+      const double v = item.second.as<double>();
+      if (key == "ttc_order") {
+        if (v != std::floor(v)) throw core::ConfigError(describe(key, v, "an integer"));
+        p.ttc.order = static_cast<int>(v);
+      } else if (key == "position_margin") {
+        p.position_margin = v;
+      } else if (key == "max_dt") {
+        p.max_dt = v;
+      } else if (key == "step_budget") {
+        p.step_budget = v;
+      } else if (key == "approach_min_time") {
+        p.approach_min_time = v;
+      } else if (key == "home_speed") {
+        p.home_speed = v;
+      } else if (key == "home_min_time") {
+        p.home_min_time = v;
+      } else if (key == "record_period") {
+        p.record_period = v;
+      } else if (key == "max_record_time") {
+        p.max_record_time = v;
+      } else if (key == "impedance_joint_damping") {
+        p.impedance_joint_damping = v;
+      } else if (key == "same_point_tolerance") {
+        p.force.same_point_tolerance = v;
+      } else {
+        const SetParamResult r = setParam(p, key, v);
+        if (r == SetParamResult::kUnknownName) {
+          throw core::ConfigError("controller config '" + path + "': unknown key '" + key + "'");
+        }
+        if (r == SetParamResult::kInvalidValue) {
+          throw core::ConfigError("controller config '" + path + "': " +
+                                  describe(key, v, "a valid value"));
+        }
+      }
+    } catch (const YAML::Exception& e) {
+      throw core::ConfigError("controller config '" + path + "': key '" + key + "': " + e.what());
+    }
+  }
+  try {
+    validate(p, num_joints);
+  } catch (const core::ConfigError& e) {
+    throw core::ConfigError("controller config '" + path + "': " + e.what());
+  }
+  return p;
+}
+
+}  // namespace kitt::controller

@@ -1,0 +1,54 @@
+# kitt-controller configuration (SI units). Every key is optional; unknown keys are an error.
+# Live changes: TEACH_COMMAND SET_PARAMS with the same names (see controller/README.md).
+
+# Table I thresholds on |f_e|, N (paper: fi = 5, fs = 15), and the hysteresis band below each.
+fi: 5.0
+fs: 15.0
+hysteresis: 1.0
+# Interaction task x_dot_ic = c f_e, m/(N s) (paper Sec. V-A).
+c: 0.005
+# Teach and wait modes: forces below this are ignored (continuous dead band), N.
+teach_deadband: 2.0
+# Task gains, 1/s: end-effector position, orientation, null-space point, joint hold.
+k_ee: 20.0
+k_ori: 20.0
+k_ns: 10.0
+k_hold: 10.0
+# Damped least squares: singular values below ik_eps are damped (m for positions).
+ik_eps: 0.02
+# TTC weight dynamics: order s (w is C^s) and repeated real pole p, 1/s.
+ttc_order: 2
+ttc_pole: 10.0
+# Force estimation: per-joint thresholds on |tau_ext|, Nm (A1..A7); DLS floor, m; residual
+# margin to prefer a more distal contact link, Nm.
+contact_thresholds: [1.0, 1.0, 0.6, 0.6, 0.4, 0.25, 0.25]
+force_eps: 0.02
+residual_margin: 0.05
+# Command limits: fraction of the URDF velocity limits; acceleration, rad/s^2; margin to the
+# position limits, rad; longest integration step, s.
+velocity_scale: 0.5
+max_acceleration: 20.0
+position_margin: 0.02
+max_dt: 0.005
+# Steps whose compute time exceeds this are overruns, s.
+step_budget: 0.0002
+# Publish TTC_STATUS every this many steps.
+status_decimation: 1
+# Approach to a primitive's start (m/s, s) and homing (rad/s, s).
+approach_speed: 0.05
+approach_min_time: 1.0
+home_speed: 0.3
+home_min_time: 1.0
+home: [0.0, 0.85, 0.0, -1.6, 0.0, 0.7, 0.0]
+# Grasp and release positions taught by touch (paper Sec. V-A): 1 on, 0 off; a touch ends after
+# this long below fi - hysteresis, s.
+touch_targets: 0
+touch_release_time: 0.3
+# Demonstrations: recording period and longest recording, s.
+record_period: 0.01
+max_record_time: 120.0
+# Cartesian impedance comparison mode (paper Fig. 6): S = 200 I N/m, D = 2 * 0.7 * sqrt(200) I.
+impedance_stiffness: 200.0
+impedance_damping_ratio: 0.7
+impedance_rot_stiffness: 20.0
+impedance_joint_damping: 0.5

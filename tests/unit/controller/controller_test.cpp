@@ -1,0 +1,428 @@
+// The controller step on a fake kinematic plant: tracking, interaction by Table I, recording and
+// demonstrations, teach mode, grasp by touch, limits, bad input, parameters, no allocation, and
+// the measured comparison of TTC against a hard switch of stacks.
+
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <vector>
+
+#include "fake_plant.hpp"
+#include "kitt/controller/controller.hpp"
+#include "kitt/core/check.hpp"
+#include "kitt/test/allocation_counter.hpp"
+#include "kitt/test/paths.hpp"
+
+namespace kitt::controller {
+namespace {
+
+using testing::FakePlant;
+using testing::linePrimitive;
+using T = kitt::teach_command_t;
+
+Eigen::VectorXd homeQ() {
+  Eigen::VectorXd q(7);
+  q << 0.0, 0.85, 0.0, -1.6, 0.0, 0.7, 0.0;
+  return q;
+}
+
+// A non-planar start near home, so that pushes load many joints.
+Eigen::VectorXd startQ() {
+  Eigen::VectorXd q(7);
+  q << 0.2, 0.8, 0.15, -1.5, 0.1, 0.75, 0.05;
+  return q;
+}
+
+class ControllerTest : public ::testing::Test {
+ protected:
+  ControllerTest()
+      : model_(core::KinematicModel::fromUrdfFile(test::lwrUrdfPath(), "link_0", "link_7")) {}
+
+  void make(const ControllerParams& params, const Eigen::VectorXd& q0 = startQ()) {
+    controller_ = std::make_unique<Controller>(model_, params);
+    plant_ = std::make_unique<FakePlant>(model_, q0);
+    stepOnce();
+  }
+  void make() { make(defaultParams(7)); }
+
+  void stepOnce() {
+    const StepStatus s = controller_->step(plant_->status(), out_);
+    ASSERT_NE(s, StepStatus::kUninitialized);
+    plant_->apply(out_.command);
+  }
+  void run(double seconds) {
+    const int steps = static_cast<int>(std::lround(seconds * 1000));
+    for (int k = 0; k < steps; ++k) stepOnce();
+  }
+
+  // An "ee" primitive from the current flange position by @p delta over @p duration.
+  void executeLine(const core::Vector3& delta, double duration, int sequence = 1) {
+    const core::Vector3 a = plant_->flange();
+    ASSERT_TRUE(controller_->setPrimitive(linePrimitive(a, a + delta, duration)));
+    ASSERT_EQ(controller_->applyCommand(testing::command(T::EXECUTE, sequence)), CommandResult::kOk);
+  }
+
+  core::KinematicModel model_;
+  std::unique_ptr<Controller> controller_;
+  std::unique_ptr<FakePlant> plant_;
+  StepOutput out_;
+};
+
+TEST_F(ControllerTest, TracksAPrimitiveWithoutPush) {
+  make();
+  executeLine(core::Vector3(0.05, 0.12, -0.08), 3.0);
+  EXPECT_EQ(controller_->mode(), Mode::kExecute);
+  double worst = 0.0;
+  double worst_ori = 0.0;
+  while (controller_->mode() == Mode::kExecute) {
+    stepOnce();
+    worst = std::max(worst, out_.ee_error);
+    worst_ori = std::max(worst_ori, out_.ori_error.norm());
+  }
+  EXPECT_LT(worst, 1e-4);
+  EXPECT_LT(worst_ori, 1e-4);
+  EXPECT_EQ(controller_->mode(), Mode::kIdle);
+  EXPECT_EQ(controller_->lastCommandSequence(), 1);
+  EXPECT_FALSE(out_.demonstrations_ready);  // no interaction, nothing to refine
+}
+
+TEST_F(ControllerTest, ApproachesTheStartFirst) {
+  make();
+  const core::Vector3 a = plant_->flange() + core::Vector3(0.0, 0.05, 0.0);
+  ASSERT_TRUE(controller_->setPrimitive(linePrimitive(a, a + core::Vector3(0.05, 0, 0), 2.0)));
+  ASSERT_EQ(controller_->applyCommand(testing::command(T::EXECUTE, 3)), CommandResult::kOk);
+  stepOnce();
+  EXPECT_EQ(out_.execution_time, 0.0);  // approaching
+  run(2.2);                             // 1.875 * 0.05 / 0.05 = 1.9 s approach
+  EXPECT_GT(out_.execution_time, 0.0);
+  EXPECT_LT((plant_->flange() - a).norm(), 0.01);
+}
+
+TEST_F(ControllerTest, ElbowPushBelowFsMovesTheElbowNotTheEndEffector) {
+  make();
+  executeLine(core::Vector3(0.03, 0.05, 0.0), 4.0);
+  run(0.5);
+  const core::Vector3 elbow_before = plant_->point(4);
+  plant_->push(4, core::Vector3(0.0, 10.0, 0.0));  // 10 N: fi <= f < fs
+  double worst = 0.0;
+  int in_null_space = 0;
+  for (int k = 0; k < 1500; ++k) {
+    stepOnce();
+    worst = std::max(worst, out_.ee_error);
+    if (out_.desired_stack == kStackEeIc) ++in_null_space;
+  }
+  EXPECT_GT(in_null_space, 1400);
+  EXPECT_EQ(out_.contact.body, 4);
+  EXPECT_LT(worst, 1e-3);
+  EXPECT_GT((plant_->point(4) - elbow_before).norm(), 0.02);
+}
+
+TEST_F(ControllerTest, EndEffectorPushAboveFsMakesTheEndEffectorFollow) {
+  make();
+  executeLine(core::Vector3(0.0, 0.0, 0.0), 4.0);
+  run(0.5);
+  const core::Vector3 before = plant_->flange();
+  const core::Vector3 f(0.0, -20.0, 0.0);
+  plant_->push(7, f);
+  run(1.5);
+  EXPECT_EQ(out_.desired_stack, kStackIcEe);
+  EXPECT_GT(out_.weights(kStackIcEe), 0.99);
+  const core::Vector3 moved = plant_->flange() - before;
+  // Follows the push: c |f| = 0.1 m/s for most of 1.5 s (the transition takes ~0.4 s).
+  EXPECT_GT(moved.dot(f.normalized()), 0.08);
+  EXPECT_LT(out_.ori_error.norm(), 1e-3);  // orientation still held by T_ee
+}
+
+TEST_F(ControllerTest, PushAtTheEndEffectorBetweenFiAndFsDoesNotMoveIt) {
+  make();
+  executeLine(core::Vector3(0.0, 0.0, 0.0), 3.0);
+  run(0.3);
+  plant_->push(7, core::Vector3(8.0, 0.0, 0.0));
+  run(1.0);
+  EXPECT_EQ(out_.desired_stack, kStackEeIc);
+  EXPECT_LT(out_.ee_error, 1e-3);  // [T_ee, T_ic] conflict: T_ee wins
+}
+
+TEST_F(ControllerTest, HysteresisKeepsTheStackNearAThreshold) {
+  ControllerParams p = defaultParams(7);
+  make(p);
+  executeLine(core::Vector3(0.0, 0.0, 0.0), 3.0);
+  run(0.2);
+  plant_->push(4, core::Vector3(0.0, 5.5, 0.0));
+  run(0.05);
+  EXPECT_EQ(out_.desired_stack, kStackEeIc);
+  plant_->push(4, core::Vector3(0.0, 4.5, 0.0));  // below fi, within the band
+  run(0.05);
+  EXPECT_EQ(out_.desired_stack, kStackEeIc);
+  plant_->push(4, core::Vector3(0.0, 3.5, 0.0));  // below fi - h
+  run(0.05);
+  EXPECT_EQ(out_.desired_stack, kStackEe);
+}
+
+TEST_F(ControllerTest, RefinementDemonstrationsAfterAnExecutionWithInteraction) {
+  make();
+  executeLine(core::Vector3(0.04, 0.04, 0.0), 3.0);
+  run(1.0);
+  plant_->push(7, core::Vector3(0.0, 0.0, -20.0));
+  run(0.5);
+  plant_->push(4, core::Vector3(0.0, 10.0, 0.0));
+  run(0.5);
+  plant_->push(0, core::Vector3::Zero());
+  while (controller_->mode() == Mode::kExecute) stepOnce();
+  EXPECT_TRUE(out_.demonstrations_ready);
+  std::vector<kitt::demonstration_t> demos;
+  controller_->takeDemonstrations(demos);
+  ASSERT_EQ(demos.size(), 2u);
+  const auto& ee = demos[0];
+  EXPECT_EQ(ee.primitive, "ee");
+  EXPECT_EQ(ee.kind, kitt::demonstration_t::KIND_REFINEMENT);
+  EXPECT_EQ(ee.base_version, 1);
+  EXPECT_NEAR(ee.correction_start, 1.0, 0.011);
+  EXPECT_EQ(ee.num_samples, 301);
+  EXPECT_EQ(ee.t.front(), 0.0);
+  EXPECT_NEAR(ee.t.back(), 3.0, 1e-9);
+  EXPECT_EQ(ee.sample_period, 0.01);
+  ASSERT_EQ(ee.dim_names.size(), 3u);
+  EXPECT_EQ(ee.dim_names[2], "z");
+  EXPECT_EQ(ee.id, "ee-" + std::to_string(ee.utime));
+  // The flange moved down with the push: the recording shows it.
+  double lowest = 1e9;
+  for (const auto& x : ee.position) lowest = std::min(lowest, x[2]);
+  EXPECT_LT(lowest, ee.position.front()[2] - 0.01);
+  const auto& elbow = demos[1];
+  EXPECT_EQ(elbow.primitive, "link_4");
+  EXPECT_EQ(elbow.base_version, 0);  // no null-space primitive yet: teaches one
+  EXPECT_NEAR(elbow.correction_start, 1.5, 0.011);
+  EXPECT_NEAR(elbow.point_in_link[2], model_.bodyEndPoint(4).z(), 1e-12);
+  demos.clear();
+  controller_->takeDemonstrations(demos);
+  EXPECT_TRUE(demos.empty());
+}
+
+TEST_F(ControllerTest, NullSpacePrimitiveRunsInTheNullSpaceOfTheEndEffectorTask) {
+  make();
+  const core::Vector3 a = plant_->flange();
+  ASSERT_TRUE(controller_->setPrimitive(linePrimitive(a, a, 3.0)));
+  // The elbow point (end of link_4) is asked to move 4 cm sideways.
+  const core::Vector3 e = plant_->point(4);
+  kitt::primitive_t ns = linePrimitive(e, e + core::Vector3(0.0, 0.04, 0.0), 3.0, "link_4", 2);
+  const core::Vector3 end = model_.bodyEndPoint(4);
+  for (int i = 0; i < 3; ++i) ns.point_in_link[i] = end(i);
+  ASSERT_TRUE(controller_->setPrimitive(ns));
+  ASSERT_EQ(controller_->applyCommand(testing::command(T::EXECUTE, 1)), CommandResult::kOk);
+  double worst_ee = 0.0;
+  while (controller_->mode() == Mode::kExecute) {
+    stepOnce();
+    worst_ee = std::max(worst_ee, out_.ee_error);
+  }
+  EXPECT_LT(worst_ee, 1e-4);
+  EXPECT_GT((plant_->point(4) - e).y(), 0.02);
+}
+
+TEST_F(ControllerTest, TeachModeRecordsABatchDemonstration) {
+  make();
+  ASSERT_EQ(controller_->applyCommand(testing::command(T::TEACH, 5)), CommandResult::kOk);
+  ASSERT_EQ(controller_->applyCommand(testing::command(T::RECORD_START, 6, "ee")), CommandResult::kOk);
+  const core::Vector3 before = plant_->flange();
+  run(0.2);
+  EXPECT_LT((plant_->flange() - before).norm(), 1e-9);  // nobody touches: the arm stays
+  plant_->push(7, core::Vector3(10.0, 0.0, 0.0));
+  run(1.0);
+  plant_->push(0, core::Vector3::Zero());
+  run(0.2);
+  EXPECT_GT(plant_->flange().x() - before.x(), 0.03);  // dragged by the human
+  ASSERT_EQ(controller_->applyCommand(testing::command(T::RECORD_STOP, 7)), CommandResult::kOk);
+  std::vector<kitt::demonstration_t> demos;
+  controller_->takeDemonstrations(demos);
+  ASSERT_EQ(demos.size(), 1u);
+  EXPECT_EQ(demos[0].kind, kitt::demonstration_t::KIND_BATCH);
+  EXPECT_EQ(demos[0].primitive, "ee");
+  EXPECT_EQ(demos[0].correction_start, -1.0);
+  EXPECT_NEAR(demos[0].num_samples, 140, 1);
+  EXPECT_EQ(controller_->lastCommandSequence(), 7);
+  // Orientation was held while dragging.
+  EXPECT_LT(out_.ori_error.norm(), 1e-3);
+}
+
+TEST_F(ControllerTest, GraspPositionTaughtByTouch) {
+  make();
+  ASSERT_EQ(controller_->applyCommand(testing::setParams(1, {{"touch_targets", 1}})), CommandResult::kOk);
+  executeLine(core::Vector3(0.05, 0.0, 0.0), 2.0, 2);
+  EXPECT_EQ(controller_->mode(), Mode::kWaitGrasp);
+  run(0.3);
+  EXPECT_EQ(controller_->mode(), Mode::kWaitGrasp);
+  plant_->push(7, core::Vector3(0.0, 12.0, 0.0));  // the human drags the end effector
+  run(0.8);
+  plant_->push(0, core::Vector3::Zero());
+  run(0.35);
+  ASSERT_TRUE(controller_->graspSet());
+  EXPECT_GT(controller_->grasp().y() - plant_->flange().y(), -1e-3);
+  EXPECT_EQ(controller_->mode(), Mode::kExecute);
+  const core::Vector3 grasp = controller_->grasp();
+  while (controller_->mode() == Mode::kExecute) stepOnce();
+  // The primitive ran from the grasp position; with no release set, it now waits for one.
+  EXPECT_EQ(controller_->mode(), Mode::kWaitRelease);
+  EXPECT_NEAR((plant_->flange() - grasp).x(), 0.05, 2e-3);
+  ASSERT_EQ(controller_->applyCommand(testing::command(T::CLEAR_TARGETS, 3)), CommandResult::kOk);
+  EXPECT_FALSE(controller_->graspSet());
+}
+
+TEST_F(ControllerTest, BadStatusHoldsTheLastCommandAndFaultsWhenPersistent) {
+  make();
+  executeLine(core::Vector3(0.1, 0.0, 0.0), 2.0);
+  run(0.5);
+  const core::JointVector last = out_.command.q;
+  StepOutput held;
+  EXPECT_EQ(controller_->holdStep(123456, held), StepStatus::kHeld);
+  EXPECT_EQ(held.command.utime, 123456);
+  EXPECT_TRUE(held.command.has_position);
+  EXPECT_EQ((held.command.q - last).norm(), 0.0);
+  EXPECT_EQ(controller_->counters().rejected_inputs, 1);
+  EXPECT_EQ(controller_->mode(), Mode::kExecute);
+  for (int k = 0; k < 10; ++k) controller_->holdStep(123457 + k, held);
+  EXPECT_EQ(controller_->mode(), Mode::kFault);
+  // A fresh controller has nothing to hold.
+  Controller fresh(model_, defaultParams(7));
+  EXPECT_EQ(fresh.holdStep(1, held), StepStatus::kUninitialized);
+}
+
+TEST_F(ControllerTest, CommandsAreBoundedByVelocityAndPositionLimits) {
+  ControllerParams p = defaultParams(7);
+  p.c = 0.5;  // absurd compliance: 60 N would ask for 30 m/s, the limits must bind
+  Eigen::VectorXd q = startQ();
+  q(0) = model_.jointLimits(0).upper - 0.03;
+  make(p, q);
+  ASSERT_EQ(controller_->applyCommand(testing::command(T::TEACH, 1)), CommandResult::kOk);
+  const core::JointVector vmax = model_.velocityLimits() * p.velocity_scale;
+  core::JointVector previous = out_.command.q;
+  bool limited = false;
+  for (int k = 0; k < 1500; ++k) {
+    const core::Vector3 tangent = plant_->flange().cross(core::Vector3::UnitZ()).normalized();
+    plant_->push(7, -60.0 * tangent + core::Vector3(0.0, 0.0, 30.0 * std::sin(k * 0.01)));
+    stepOnce();
+    const core::JointVector step = out_.command.q - previous;
+    for (int j = 0; j < 7; ++j) {
+      ASSERT_LE(std::abs(step(j)), vmax(j) * 1e-3 + 1e-12);
+      ASSERT_LE(out_.command.q(j), model_.jointLimits(j).upper - p.position_margin + 1e-12);
+      ASSERT_GE(out_.command.q(j), model_.jointLimits(j).lower + p.position_margin - 1e-12);
+    }
+    limited = limited || out_.limited;
+    previous = out_.command.q;
+  }
+  EXPECT_TRUE(limited);
+  // Joint A1 was driven into its limit margin and stopped there.
+  EXPECT_NEAR(out_.command.q(0), model_.jointLimits(0).upper - p.position_margin, 1e-9);
+  EXPECT_GT(controller_->counters().limited_steps, 0);
+}
+
+TEST_F(ControllerTest, SetParamsAppliesValidAndRejectsUnknownOrInconsistent) {
+  make();
+  EXPECT_EQ(controller_->applyCommand(testing::setParams(1, {{"fi", 3.0}, {"fs", 30.0}})), CommandResult::kOk);
+  EXPECT_EQ(controller_->params().fi, 3.0);
+  EXPECT_EQ(controller_->params().fs, 30.0);
+  EXPECT_EQ(controller_->lastCommandSequence(), 1);
+  EXPECT_EQ(controller_->applyCommand(testing::setParams(2, {{"fi", 4.0}, {"bogus", 1.0}})), CommandResult::kBadParam);
+  EXPECT_EQ(controller_->params().fi, 3.0);  // nothing applied
+  EXPECT_EQ(controller_->applyCommand(testing::setParams(3, {{"fs", 2.0}})), CommandResult::kBadParam);
+  EXPECT_EQ(controller_->applyCommand(testing::setParams(4, {{"ttc_pole", -1.0}})), CommandResult::kBadParam);
+  EXPECT_EQ(controller_->applyCommand(testing::setParams(5, {{"contact_threshold_3", 0.9}})), CommandResult::kOk);
+  EXPECT_EQ(controller_->params().force.torque_threshold(3), 0.9);
+  EXPECT_EQ(controller_->applyCommand(testing::setParams(6, {{"contact_threshold_9", 0.9}})), CommandResult::kBadParam);
+  EXPECT_EQ(controller_->counters().rejected_commands, 4);
+  EXPECT_EQ(controller_->lastCommandSequence(), 5);
+  // EXECUTE without an "ee" primitive is rejected.
+  EXPECT_EQ(controller_->applyCommand(testing::command(T::EXECUTE, 8)), CommandResult::kRejected);
+}
+
+TEST_F(ControllerTest, RejectsMalformedPrimitives) {
+  make();
+  const core::Vector3 a = plant_->flange();
+  kitt::primitive_t p = linePrimitive(a, a, 1.0);
+  p.position[3][1] = std::nan("");
+  EXPECT_FALSE(controller_->setPrimitive(p));
+  p = linePrimitive(a, a, 1.0);
+  p.num_samples += 1;
+  EXPECT_FALSE(controller_->setPrimitive(p));
+  p = linePrimitive(a, a, 1.0, "no_such_link");
+  EXPECT_FALSE(controller_->setPrimitive(p));
+  p = linePrimitive(a, a, 1.0);
+  p.dim = 2;
+  EXPECT_FALSE(controller_->setPrimitive(p));
+  EXPECT_EQ(controller_->counters().rejected_primitives, 4);
+}
+
+TEST_F(ControllerTest, ImpedanceModeSendsTorquesOnly) {
+  make();
+  const core::Vector3 a = plant_->flange();
+  ASSERT_TRUE(controller_->setPrimitive(linePrimitive(a, a + core::Vector3(0.05, 0, 0), 1.0)));
+  kitt::teach_command_t c = testing::command(T::EXECUTE, 2);
+  c.param_names = {"impedance"};
+  c.param_values = {1.0};
+  c.num_params = 1;
+  ASSERT_EQ(controller_->applyCommand(c), CommandResult::kOk);
+  run(0.5);
+  EXPECT_EQ(out_.mode, Mode::kImpedance);
+  EXPECT_TRUE(out_.command.has_torque);
+  EXPECT_FALSE(out_.command.has_position);
+  EXPECT_GT(out_.command.tau.norm(), 0.0);  // the spring pulls towards the moving reference
+  ASSERT_EQ(controller_->applyCommand(testing::command(T::STOP, 3)), CommandResult::kOk);
+  stepOnce();
+  EXPECT_TRUE(out_.command.has_position);
+}
+
+TEST_F(ControllerTest, HomeMovesToTheHomePose) {
+  ControllerParams p = defaultParams(7);
+  p.home = homeQ();
+  make(p);
+  ASSERT_EQ(controller_->applyCommand(testing::command(T::HOME, 1)), CommandResult::kOk);
+  run(3.0);
+  EXPECT_EQ(controller_->mode(), Mode::kIdle);
+  EXPECT_LT((out_.command.q - homeQ()).norm(), 1e-6);
+}
+
+// The step does not allocate: a whole execution with pushes across fi and fs (stack switches,
+// mid-transition reversals), the null-space primitive, teach mode and bad inputs.
+TEST_F(ControllerTest, StepDoesNotAllocate) {
+  make();
+  const core::Vector3 a = plant_->flange();
+  ASSERT_TRUE(controller_->setPrimitive(linePrimitive(a, a + core::Vector3(0.05, 0.05, 0), 6.0)));
+  const core::Vector3 e = plant_->point(4);
+  ASSERT_TRUE(controller_->setPrimitive(linePrimitive(e, e, 6.0, "link_4")));
+  ASSERT_EQ(controller_->applyCommand(testing::command(T::EXECUTE, 1)), CommandResult::kOk);
+  StepOutput held;
+  test::AllocationCounter counter;
+  for (int k = 0; k < 6000; ++k) {
+    const double f = 25.0 * std::abs(std::sin(k * 0.002));
+    plant_->push(k % 2000 < 1000 ? 7 : 4, core::Vector3(0.0, f, 0.3 * f));
+    if (k % 997 == 0) controller_->holdStep(plant_->status().utime, held);
+    stepOnce();
+  }
+  EXPECT_EQ(counter.allocations(), 0);
+  EXPECT_GT(controller_->counters().steps, 6000);
+}
+
+TEST(ControllerParamsFile, LoadsTheShippedConfigAndRejectsUnknownKeys) {
+  const ControllerParams p = loadParams(test::sourcePath("robots/controller.yaml"), 7);
+  EXPECT_EQ(p.fi, 5.0);
+  EXPECT_EQ(p.fs, 15.0);
+  EXPECT_EQ(p.c, 0.005);
+  const std::string bad = std::string(::testing::TempDir()) + "/bad_controller.yaml";
+  std::FILE* f = std::fopen(bad.c_str(), "w");
+  ASSERT_NE(f, nullptr);
+  std::fputs("fi: 5\nfrobnicate: 2\n", f);
+  std::fclose(f);
+  KITT_EXPECT_THROW_MSG(loadParams(bad, 7), "unknown key 'frobnicate'");
+  f = std::fopen(bad.c_str(), "w");
+  std::fputs("fi: 20\nfs: 10\n", f);
+  std::fclose(f);
+  KITT_EXPECT_THROW_MSG(loadParams(bad, 7), "'fs' = 10: expected fs >= fi");
+  f = std::fopen(bad.c_str(), "w");
+  std::fputs("contact_thresholds: [1, 2]\n", f);
+  std::fclose(f);
+  KITT_EXPECT_THROW_MSG(loadParams(bad, 7), "'contact_thresholds' has 2 values, expected 7");
+}
+
+}  // namespace
+}  // namespace kitt::controller
