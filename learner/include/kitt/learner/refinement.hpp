@@ -1,0 +1,80 @@
+#pragma once
+/// @file
+/// Incremental refinement with a forgetting factor eta (paper section on refinement; algorithms
+/// note section 1.3): weighted Baum-Welch on two sequences, the corrected execution O_new
+/// (weight eta) and the trajectory O_gen generated from the current model (weight 1 - eta),
+/// starting from the current model.
+///
+/// Normalisation when lengths differ: O_gen is generated with exactly the samples and the
+/// duration of O_new, so both sequences have the same length and the per-sequence weights eta
+/// and 1 - eta are also the per-sample weights ("eta of the information comes from the new
+/// demonstration" whatever the lengths).
+///
+/// Covariances cannot collapse onto the noise-free O_gen: the eigenvalue floor keeps the
+/// reference data scale of the first fit (model.data_scale), not the scale of the two sequences.
+///
+/// RT-safe: no.
+
+#include <vector>
+
+#include "kitt/learner/generation.hpp"
+#include "kitt/learner/hmm.hpp"
+
+namespace kitt::learner {
+
+struct RefinementConfig {
+  /// Forgetting factor eta in [0, 1]: weight of the corrected execution.
+  double eta = 0.5;
+  /// EM settings (num_states/num_mixtures are taken from the model).
+  HmmConfig hmm;
+  /// Method that generates O_gen from the current model.
+  GenerationMethod method = kDefaultGenerationMethod;
+  /// Keep the parameters of the states whose Viterbi segment on O_new ends before the
+  /// correction started (they are only re-estimated on data that both sequences share), so
+  /// that the motion before the correction stays unchanged.
+  bool freeze_before_correction = true;
+};
+
+/// Blend window after the correction start in which the reference passes from the previous
+/// reference to the new model's trajectory (quintic smoothstep), s.
+inline constexpr double kReferenceBlendTime = 0.5;
+
+struct RefinementResult {
+  HmmModel model;
+  /// The new reference trajectory at O_new's sample times: the previous reference unchanged
+  /// before the correction start, then blended (kReferenceBlendTime) into the trajectory
+  /// generated from the new model. Re-fitting the HMM moves its own generation by a few mm even
+  /// where both sequences agree (GMR output is not a fixed point of EM), so the part before the
+  /// correction is taken from the previous reference: it stays exactly unchanged.
+  Trajectory reference;
+  /// O_gen, the trajectory generated from the current model at O_new's samples.
+  Sequence generated;
+  /// Weighted log-likelihood per EM iteration.
+  std::vector<double> history;
+  /// Number of states kept frozen.
+  int frozen_states = 0;
+};
+
+/// Refines @p current with the corrected execution @p corrected (D x T, times from the start of
+/// the execution, s). @p correction_start is the time (s, same clock) at which the human's
+/// correction began; a negative value means unknown (nothing frozen).
+/// @throws kitt::core::ConfigError if eta is outside [0, 1], the dimensions differ, the
+///   sequence is invalid (validateSequences) or the model is invalid (checkModel).
+/// @p current_reference is the reference trajectory of the current version (what was executed);
+/// null: generated from @p current. It is O_gen (resampled at O_new's sample times).
+RefinementResult refine(const HmmModel& current, const Sequence& corrected,
+                        double correction_start, const RefinementConfig& config,
+                        const Trajectory* current_reference = nullptr);
+
+/// The reference of a version at a request's samples: @p stored (a refined version's
+/// reference) time-scaled to the requested duration and resampled, or generate(model, request)
+/// if @p stored is null. Velocities by central differences.
+Trajectory referenceTrajectory(const HmmModel& model, const Trajectory* stored,
+                               const GenerationRequest& request);
+
+/// previous before @p correction_start, then a quintic smoothstep over @p blend seconds into
+/// @p generated (both at the same sample times).
+Trajectory spliceReference(const Trajectory& previous, const Trajectory& generated,
+                           double correction_start, double blend);
+
+}  // namespace kitt::learner

@@ -1,0 +1,776 @@
+#include "kitt/learner/hmm.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <numbers>
+#include <sstream>
+
+#include "kitt/core/check.hpp"
+
+namespace kitt::learner {
+namespace {
+
+using core::ConfigError;
+
+constexpr double kNegInf = -std::numeric_limits<double>::infinity();
+// Smallest absolute covariance floor, so that constant data still gives a factorisable model.
+constexpr double kMinAbsoluteFloor = 1e-12;
+// Smallest time variance of a time-space Gaussian (time variables are unitless, ~1/12).
+constexpr double kMinTimeVariance = 1e-6;
+
+double logSumExp(const double* v, int n) {
+  double m = kNegInf;
+  for (int i = 0; i < n; ++i) m = std::max(m, v[i]);
+  if (m == kNegInf) return kNegInf;
+  double s = 0.0;
+  for (int i = 0; i < n; ++i) s += std::exp(v[i] - m);
+  return m + std::log(s);
+}
+
+std::string seqName(size_t k) { return "sequence " + std::to_string(k); }
+
+// Weighted sufficient statistics of a Gaussian, accumulated around a fixed offset so that the
+// one-pass second moment does not lose precision for data far from the origin.
+struct Moments {
+  double n = 0.0;
+  Vector s1;
+  Matrix s2;
+  void reset(int dim) {
+    n = 0.0;
+    s1 = Vector::Zero(dim);
+    s2 = Matrix::Zero(dim, dim);
+  }
+  void add(const Vector& y, double w) {
+    n += w;
+    s1 += w * y;
+    s2.noalias() += w * y * y.transpose();
+  }
+  // mean (in the original coordinates) and covariance.
+  void get(const Vector& offset, Vector& mean, Matrix& cov) const {
+    const Vector m = s1 / n;
+    mean = m + offset;
+    cov = s2 / n - m * m.transpose();
+  }
+};
+
+double weightedMeanLength(const std::vector<Sequence>& seqs) {
+  double w = 0.0, n = 0.0;
+  for (const auto& s : seqs) {
+    if (s.weight <= 0.0) continue;
+    w += s.weight;
+    n += s.weight * static_cast<double>(s.x.cols());
+  }
+  return n / w;
+}
+
+Vector weightedMean(const std::vector<Sequence>& seqs) {
+  Vector sum = Vector::Zero(seqs.front().x.rows());
+  double w = 0.0;
+  for (const auto& s : seqs) {
+    if (s.weight <= 0.0) continue;
+    sum += s.weight * s.x.rowwise().sum();
+    w += s.weight * static_cast<double>(s.x.cols());
+  }
+  return sum / w;
+}
+
+void computeEmissions(const HmmModel& model, HmmData& data, const Matrix& x) {
+  const int L = model.num_states, M = model.num_mixtures, D = model.dim;
+  const auto T = x.cols();
+  const int C = L * M;
+  data.cholesky.resize(static_cast<size_t>(C));
+  data.log_det.resize(C);
+  data.log_component.resize(C, T);
+  data.log_emission.resize(L, T);
+  const double log2pi = std::log(2.0 * std::numbers::pi);
+  for (int c = 0; c < C; ++c) {
+    const Gaussian& g = model.components[static_cast<size_t>(c)];
+    Eigen::LLT<Matrix> llt(g.covariance);
+    KITT_DEMAND(llt.info() == Eigen::Success);
+    Matrix& chol = data.cholesky[static_cast<size_t>(c)];
+    chol = llt.matrixL();
+    data.log_det(c) = 2.0 * chol.diagonal().array().log().sum();
+    data.scratch = x.colwise() - g.mean;
+    chol.triangularView<Eigen::Lower>().solveInPlace(data.scratch);
+    const double weight = model.mixture_weights(c / M, c % M);
+    const double log_w = weight > 0.0 ? std::log(weight) : kNegInf;
+    const double k = -0.5 * (static_cast<double>(D) * log2pi + data.log_det(c)) + log_w;
+    data.log_component.row(c) =
+        (k - 0.5 * data.scratch.colwise().squaredNorm().array()).matrix();
+  }
+  if (M == 1) {
+    data.log_emission = data.log_component;
+    return;
+  }
+  for (Eigen::Index t = 0; t < T; ++t) {
+    for (int i = 0; i < L; ++i) {
+      double v[64];
+      const int m_count = std::min(M, 64);
+      for (int m = 0; m < m_count; ++m) v[m] = data.log_component(i * M + m, t);
+      data.log_emission(i, t) = logSumExp(v, m_count);
+    }
+  }
+}
+
+}  // namespace
+
+void floorCovariance(Matrix& covariance, double floor) {
+  const Matrix sym = 0.5 * (covariance + covariance.transpose());
+  Eigen::SelfAdjointEigenSolver<Matrix> eig(sym);
+  Vector values = eig.eigenvalues();
+  bool changed = false;
+  for (Eigen::Index k = 0; k < values.size(); ++k) {
+    if (!(values(k) >= floor)) {
+      values(k) = floor;
+      changed = true;
+    }
+  }
+  covariance = changed ? Matrix(eig.eigenvectors() * values.asDiagonal() *
+                                eig.eigenvectors().transpose())
+                       : sym;
+  covariance = 0.5 * (covariance + covariance.transpose());
+}
+
+void validateSequences(const HmmConfig& config, const std::vector<Sequence>& sequences) {
+  if (config.num_states < 1 || config.num_states > 1000) {
+    throw ConfigError("hmm config: num_states = " + std::to_string(config.num_states) +
+                      ", expected 1..1000");
+  }
+  if (config.num_mixtures < 1 || config.num_mixtures > 64) {
+    throw ConfigError("hmm config: num_mixtures = " + std::to_string(config.num_mixtures) +
+                      ", expected 1..64");
+  }
+  if (config.max_iterations < 1 || config.min_iterations < 0) {
+    throw ConfigError("hmm config: max_iterations = " + std::to_string(config.max_iterations) +
+                      ", expected >= 1");
+  }
+  if (!(config.tolerance >= 0.0) || !std::isfinite(config.tolerance)) {
+    throw ConfigError("hmm config: tolerance must be finite and >= 0");
+  }
+  if (!(config.covariance_floor > 0.0) || !std::isfinite(config.covariance_floor)) {
+    throw ConfigError("hmm config: covariance_floor must be finite and > 0");
+  }
+  if (sequences.empty()) throw ConfigError("training data: no sequences");
+  const auto dim = sequences.front().x.rows();
+  bool any_weight = false;
+  for (size_t k = 0; k < sequences.size(); ++k) {
+    const Sequence& s = sequences[k];
+    if (!std::isfinite(s.weight) || s.weight < 0.0) {
+      throw ConfigError(seqName(k) + ": weight " + std::to_string(s.weight) +
+                        ", expected finite and >= 0");
+    }
+    any_weight = any_weight || s.weight > 0.0;
+    if (s.x.rows() < 1) throw ConfigError(seqName(k) + ": dimension 0, expected >= 1");
+    if (s.x.rows() != dim) {
+      throw ConfigError(seqName(k) + ": dimension " + std::to_string(s.x.rows()) +
+                        ", expected " + std::to_string(dim) + " (as sequence 0)");
+    }
+    if (s.x.cols() < config.num_states || s.x.cols() < 2) {
+      throw ConfigError(seqName(k) + ": " + std::to_string(s.x.cols()) +
+                        " samples, fewer than the " + std::to_string(config.num_states) +
+                        " states (need at least max(L, 2))");
+    }
+    if (s.t.size() != s.x.cols()) {
+      throw ConfigError(seqName(k) + ": " + std::to_string(s.t.size()) + " times for " +
+                        std::to_string(s.x.cols()) + " samples");
+    }
+    if (!s.x.allFinite()) throw ConfigError(seqName(k) + ": non-finite sample value");
+    for (Eigen::Index j = 0; j < s.t.size(); ++j) {
+      if (!std::isfinite(s.t(j))) throw ConfigError(seqName(k) + ": non-finite time");
+      if (j > 0 && !(s.t(j) > s.t(j - 1))) {
+        throw ConfigError(seqName(k) + ": time not strictly increasing at sample " +
+                          std::to_string(j));
+      }
+    }
+  }
+  if (!any_weight) throw ConfigError("training data: every sequence has weight 0");
+}
+
+double dataScale(const std::vector<Sequence>& sequences) {
+  const Vector mean = weightedMean(sequences);
+  double sum = 0.0, w = 0.0;
+  for (const auto& s : sequences) {
+    if (s.weight <= 0.0) continue;
+    sum += s.weight * (s.x.colwise() - mean).squaredNorm();
+    w += s.weight * static_cast<double>(s.x.cols());
+  }
+  return sum / w / static_cast<double>(sequences.front().x.rows());
+}
+
+HmmModel initKbins(const HmmConfig& config, const std::vector<Sequence>& sequences) {
+  const int L = config.num_states, M = config.num_mixtures;
+  const int D = static_cast<int>(sequences.front().x.rows());
+  HmmModel model;
+  model.num_states = L;
+  model.num_mixtures = M;
+  model.dim = D;
+  model.data_scale = dataScale(sequences);
+  const double floor = std::max(config.covariance_floor * model.data_scale, kMinAbsoluteFloor);
+  const Vector offset = weightedMean(sequences);
+  std::vector<Moments> moments(static_cast<size_t>(L * M));
+  for (auto& m : moments) m.reset(D);
+  for (const auto& s : sequences) {
+    if (s.weight <= 0.0) continue;
+    const auto T = s.x.cols();
+    for (Eigen::Index t = 0; t < T; ++t) {
+      // Bin of sample t: floor(t L / T); sub-bin: position inside the bin, M equal parts.
+      const auto state = static_cast<int>((t * L) / T);
+      const Eigen::Index begin = (static_cast<Eigen::Index>(state) * T + L - 1) / L;
+      const Eigen::Index end = (static_cast<Eigen::Index>(state + 1) * T + L - 1) / L;
+      const auto len = std::max<Eigen::Index>(end - begin, 1);
+      const auto sub = static_cast<int>(std::min<Eigen::Index>(((t - begin) * M) / len, M - 1));
+      moments[static_cast<size_t>(state * M + sub)].add(s.x.col(t) - offset, s.weight);
+    }
+  }
+  model.components.resize(static_cast<size_t>(L * M));
+  model.mixture_weights = Matrix::Zero(L, M);
+  for (int i = 0; i < L; ++i) {
+    double total = 0.0;
+    for (int m = 0; m < M; ++m) total += moments[static_cast<size_t>(i * M + m)].n;
+    for (int m = 0; m < M; ++m) {
+      Moments& mo = moments[static_cast<size_t>(i * M + m)];
+      Gaussian& g = model.components[static_cast<size_t>(i * M + m)];
+      if (mo.n > 0.0) {
+        mo.get(offset, g.mean, g.covariance);
+      } else {
+        // A sub-bin without samples (more mixtures than samples in a bin): the state's data.
+        g.mean = offset;
+        g.covariance = Matrix::Identity(D, D) * model.data_scale;
+      }
+      floorCovariance(g.covariance, floor);
+      model.mixture_weights(i, m) = total > 0.0 ? std::max(mo.n / total, 1e-6) : 1.0 / M;
+    }
+    model.mixture_weights.row(i) /= model.mixture_weights.row(i).sum();
+  }
+  // Expected state duration T/L (pbdlib's left-right initialisation), a_ii kept >= 0.5.
+  const double t_mean = weightedMeanLength(sequences);
+  const double stay = std::max(1.0 - static_cast<double>(L) / t_mean, 0.5);
+  model.transitions = Matrix::Zero(L, L);
+  for (int i = 0; i + 1 < L; ++i) {
+    model.transitions(i, i) = stay;
+    model.transitions(i, i + 1) = 1.0 - stay;
+  }
+  model.transitions(L - 1, L - 1) = 1.0;
+  model.priors = Vector::Zero(L);
+  model.priors(0) = 1.0;
+  model.occupancy = Vector::Constant(L, 1.0 / L);
+  model.state_durations = Vector::Zero(L);
+  model.local.resize(static_cast<size_t>(L));
+  model.phase.resize(static_cast<size_t>(L));
+  return model;
+}
+
+ForwardBackwardResult forwardBackwardOnEmissions(const Vector& priors, const Matrix& transitions,
+                                                 HmmData& data, int num_samples) {
+  const auto L = transitions.rows();
+  const int T = num_samples;
+  data.alpha.resize(L, T);
+  data.prediction.resize(L, T);
+  data.beta.resize(L, T);
+  data.gamma.resize(L, T);
+  data.xi_sum = Matrix::Zero(L, 2);
+  ForwardBackwardResult result;
+  result.num_samples = T;
+  // Forward with scaling: alpha_t = pred_t o b_t / C_t, C_t = p(o_t | o_1..t-1),
+  // log p(O) = sum_t log C_t (algorithms note 1.2). Emissions enter as b_i / max_j b_j (one exp
+  // per state and sample); if that underflows for every reachable state (a sample far from all
+  // of them), the step is redone in the log domain.
+  double log_likelihood = 0.0;
+  for (int t = 0; t < T; ++t) {
+    double emission_max = kNegInf;
+    for (Eigen::Index i = 0; i < L; ++i) {
+      double pred;
+      if (t == 0) {
+        pred = priors(i);
+      } else {
+        pred = data.alpha(i, t - 1) * transitions(i, i);
+        if (i > 0) pred += data.alpha(i - 1, t - 1) * transitions(i - 1, i);
+      }
+      data.prediction(i, t) = pred;
+      emission_max = std::max(emission_max, data.log_emission(i, t));
+    }
+    double s = 0.0;
+    for (Eigen::Index i = 0; i < L; ++i) {
+      const double pred = data.prediction(i, t);
+      const double diff = data.log_emission(i, t) - emission_max;
+      // exp of less than -700 is below the smallest normal double: skip the slow path of exp.
+      const double a = pred > 0.0 && diff > -700.0 ? pred * std::exp(diff) : 0.0;
+      data.alpha(i, t) = a;
+      s += a;
+    }
+    double log_scale = emission_max;
+    if (!(s > 1e-280)) {
+      double m = kNegInf;
+      for (Eigen::Index i = 0; i < L; ++i) {
+        const double pred = data.prediction(i, t);
+        const double la = pred > 0.0 ? std::log(pred) + data.log_emission(i, t) : kNegInf;
+        data.alpha(i, t) = la;
+        m = std::max(m, la);
+      }
+      if (!std::isfinite(m)) {
+        result.log_likelihood = kNegInf;
+        return result;
+      }
+      s = 0.0;
+      for (Eigen::Index i = 0; i < L; ++i) {
+        const double a = std::exp(data.alpha(i, t) - m);
+        data.alpha(i, t) = a;
+        s += a;
+      }
+      log_scale = m;
+    }
+    data.alpha.col(t) /= s;
+    log_likelihood += log_scale + std::log(s);
+  }
+  result.log_likelihood = log_likelihood;
+  // Backward in the same scaling: beta_t(i) = sum_j a_ij (b_j(t+1) / C_t+1) beta_t+1(j), where
+  // b_j / C = alpha_t+1(j) / pred_t+1(j) for reachable j. Unreachable successors (pred = 0)
+  // only matter for states with alpha = 0, so they are skipped. prediction is overwritten by
+  // u_t(j) = (alpha_t(j) / pred_t(j)) beta_t(j), the term shared by beta and xi.
+  data.beta.col(T - 1).setOnes();
+  for (Eigen::Index j = 0; j < L; ++j) {
+    const double pred = data.prediction(j, T - 1);
+    data.prediction(j, T - 1) = pred > 0.0 ? data.alpha(j, T - 1) / pred : 0.0;
+  }
+  for (int t = T - 2; t >= 0; --t) {
+    double mx = 0.0;
+    for (Eigen::Index i = 0; i < L; ++i) {
+      double b = transitions(i, i) * data.prediction(i, t + 1);
+      if (i + 1 < L) b += transitions(i, i + 1) * data.prediction(i + 1, t + 1);
+      data.beta(i, t) = b;
+      mx = std::max(mx, b);
+    }
+    // Any positive rescaling of beta_t is allowed (gamma and xi are normalised below); keep it
+    // in range.
+    if (mx > 1e100 || (mx > 0.0 && mx < 1e-100)) data.beta.col(t) /= mx;
+    for (Eigen::Index j = 0; j < L; ++j) {
+      const double pred = data.prediction(j, t);
+      data.prediction(j, t) = pred > 0.0 ? data.alpha(j, t) / pred * data.beta(j, t) : 0.0;
+    }
+  }
+  for (int t = 0; t < T; ++t) {
+    double norm = 0.0;
+    for (Eigen::Index i = 0; i < L; ++i) {
+      data.gamma(i, t) = data.alpha(i, t) * data.beta(i, t);
+      norm += data.gamma(i, t);
+    }
+    KITT_DEMAND(norm > 0.0);
+    const double inv = 1.0 / norm;
+    data.gamma.col(t) *= inv;
+    if (t + 1 < T) {
+      for (Eigen::Index i = 0; i < L; ++i) {
+        const double a = data.alpha(i, t) * inv;
+        data.xi_sum(i, 0) += a * transitions(i, i) * data.prediction(i, t + 1);
+        if (i + 1 < L) data.xi_sum(i, 1) += a * transitions(i, i + 1) * data.prediction(i + 1, t + 1);
+      }
+    }
+  }
+  return result;
+}
+
+ForwardBackwardResult forwardBackward(const HmmModel& model, HmmData& data, const Matrix& x) {
+  computeEmissions(model, data, x);
+  return forwardBackwardOnEmissions(model.priors, model.transitions, data,
+                                    static_cast<int>(x.cols()));
+}
+
+double logLikelihood(const HmmModel& model, HmmData& data, const Matrix& x) {
+  return forwardBackward(model, data, x).log_likelihood;
+}
+
+std::vector<int> viterbi(const HmmModel& model, HmmData& data, const Matrix& x) {
+  computeEmissions(model, data, x);
+  const int L = model.num_states;
+  const auto T = x.cols();
+  data.delta.resize(L, T);
+  data.psi.resize(L, T);
+  const Matrix log_a = model.transitions.array().log().matrix();
+  for (int i = 0; i < L; ++i) {
+    data.delta(i, 0) =
+        (model.priors(i) > 0.0 ? std::log(model.priors(i)) : kNegInf) + data.log_emission(i, 0);
+    data.psi(i, 0) = i;
+  }
+  for (Eigen::Index t = 1; t < T; ++t) {
+    for (int j = 0; j < L; ++j) {
+      double best = kNegInf;
+      int arg = j;
+      for (int i = std::max(0, j - 1); i <= j; ++i) {
+        if (model.transitions(i, j) <= 0.0) continue;
+        const double v = data.delta(i, t - 1) + log_a(i, j);
+        // Ties go to the earlier state (i < j is visited first only if strictly better).
+        if (v > best) {
+          best = v;
+          arg = i;
+        }
+      }
+      data.delta(j, t) = best + data.log_emission(j, t);
+      data.psi(j, t) = arg;
+    }
+  }
+  std::vector<int> path(static_cast<size_t>(T));
+  int state = 0;
+  double best = kNegInf;
+  for (int i = 0; i < L; ++i) {
+    if (data.delta(i, T - 1) > best) {
+      best = data.delta(i, T - 1);
+      state = i;
+    }
+  }
+  for (Eigen::Index t = T - 1; t >= 0; --t) {
+    path[static_cast<size_t>(t)] = state;
+    state = data.psi(state, t);
+  }
+  return path;
+}
+
+HmmModel baumWelch(const HmmConfig& config, const HmmModel& initial,
+                   const std::vector<Sequence>& sequences, HmmData& data,
+                   const BaumWelchOptions& options) {
+  validateSequences(config, sequences);
+  if (initial.num_states != config.num_states || initial.num_mixtures != config.num_mixtures ||
+      initial.dim != static_cast<int>(sequences.front().x.rows())) {
+    throw ConfigError("baumWelch: initial model has L = " + std::to_string(initial.num_states) +
+                      ", M = " + std::to_string(initial.num_mixtures) +
+                      ", D = " + std::to_string(initial.dim) + "; data/config want L = " +
+                      std::to_string(config.num_states) + ", M = " +
+                      std::to_string(config.num_mixtures) +
+                      ", D = " + std::to_string(sequences.front().x.rows()));
+  }
+  const int L = initial.num_states, M = initial.num_mixtures, D = initial.dim;
+  const int C = L * M;
+  const double floor =
+      options.floor > 0.0
+          ? options.floor
+          : std::max(config.covariance_floor * initial.data_scale, kMinAbsoluteFloor);
+  const bool any_frozen =
+      std::find(options.frozen.begin(), options.frozen.end(), true) != options.frozen.end();
+  auto frozen = [&](int i) {
+    return any_frozen && static_cast<size_t>(i) < options.frozen.size() &&
+           options.frozen[static_cast<size_t>(i)];
+  };
+  double total_weight = 0.0;
+  for (const auto& s : sequences) total_weight += s.weight * static_cast<double>(s.x.cols());
+  const Vector offset = weightedMean(sequences);
+
+  HmmModel model = initial;
+  // Per sequence: data relative to the offset, and the products y_a y_b (a <= b) per sample,
+  // which do not change across iterations.
+  struct Cached {
+    Matrix centred;
+    Matrix products;
+  };
+  const int K = D * (D + 1) / 2;
+  std::vector<Cached> cached(sequences.size());
+  for (size_t k = 0; k < sequences.size(); ++k) {
+    if (sequences[k].weight <= 0.0) continue;
+    cached[k].centred = sequences[k].x.colwise() - offset;
+    const Matrix& y = cached[k].centred;
+    cached[k].products.resize(K, y.cols());
+    int row = 0;
+    for (int a = 0; a < D; ++a) {
+      for (int b = a; b < D; ++b) {
+        cached[k].products.row(row++) = y.row(a).cwiseProduct(y.row(b));
+      }
+    }
+  }
+  std::vector<Moments> moments(static_cast<size_t>(C));
+  Vector count_acc(C);
+  Matrix s1_acc(D, C), s2_acc(K, C);
+  Matrix xi_acc(L, 2), gamma_acc(L, 1);
+  double previous = kNegInf;
+  for (int iteration = 0;; ++iteration) {
+    // E-step over every sequence of positive weight.
+    count_acc.setZero();
+    s1_acc.setZero();
+    s2_acc.setZero();
+    xi_acc.setZero();
+    gamma_acc.setZero();
+    Vector prior_acc = Vector::Zero(L);
+    double ll = 0.0;
+    for (size_t k = 0; k < sequences.size(); ++k) {
+      const Sequence& s = sequences[k];
+      if (s.weight <= 0.0) continue;
+      const ForwardBackwardResult fb = forwardBackward(model, data, s.x);
+      if (!std::isfinite(fb.log_likelihood)) {
+        throw ConfigError("baumWelch: a training sequence has zero likelihood under the model");
+      }
+      ll += s.weight * fb.log_likelihood;
+      const auto T = s.x.cols();
+      xi_acc += s.weight * data.xi_sum;
+      gamma_acc += s.weight * data.gamma.leftCols(T - 1).rowwise().sum();
+      prior_acc += s.weight * data.gamma.col(0);
+      const Cached& cache = cached[k];
+      const Matrix* responsibilities = &data.gamma;
+      if (M > 1) {
+        data.scratch.resize(C, T);
+        // gamma_t(i, m) = gamma_t(i) c_im N_im(o_t) / b_i(o_t).
+        for (int c = 0; c < C; ++c) {
+          const int i = c / M;
+          data.scratch.row(c) =
+              (data.gamma.row(i).array() *
+               (data.log_component.row(c) - data.log_emission.row(i)).array().exp())
+                  .matrix();
+        }
+        responsibilities = &data.scratch;
+      }
+      // Sufficient statistics of all components at once: counts, first moments and the packed
+      // second moments (upper triangle), each a product with the responsibilities.
+      count_acc += s.weight * responsibilities->rowwise().sum();
+      s1_acc.noalias() += s.weight * cache.centred * responsibilities->transpose();
+      s2_acc.noalias() += s.weight * cache.products * responsibilities->transpose();
+    }
+    if (options.history != nullptr) options.history->push_back(ll);
+    model.log_likelihood = ll;
+    model.iterations = iteration;
+    const bool converged = iteration >= config.min_iterations &&
+                           (ll - previous) < config.tolerance * total_weight;
+    if (converged || iteration >= config.max_iterations) break;
+    previous = ll;
+    for (int c = 0; c < C; ++c) {
+      Moments& mo = moments[static_cast<size_t>(c)];
+      mo.n = count_acc(c);
+      mo.s1 = s1_acc.col(c);
+      mo.s2.resize(D, D);
+      int row = 0;
+      for (int a = 0; a < D; ++a) {
+        for (int b = a; b < D; ++b) {
+          mo.s2(a, b) = mo.s2(b, a) = s2_acc(row++, c);
+        }
+      }
+    }
+    // M-step (weighted multi-sequence re-estimation, algorithms note 1.3). pi stays e_1 under
+    // the left-to-right topology (gamma_1 = e_1), so it is re-estimated by the same formula.
+    model.priors = prior_acc / prior_acc.sum();
+    for (int i = 0; i < L; ++i) {
+      if (frozen(i)) continue;
+      if (i + 1 < L && gamma_acc(i, 0) > 0.0) {
+        const double stay = xi_acc(i, 0) / gamma_acc(i, 0);
+        const double next = xi_acc(i, 1) / gamma_acc(i, 0);
+        const double norm = stay + next;
+        if (norm > 0.0) {
+          model.transitions(i, i) = stay / norm;
+          model.transitions(i, i + 1) = next / norm;
+        }
+      }
+      double state_n = 0.0;
+      for (int m = 0; m < M; ++m) state_n += moments[static_cast<size_t>(i * M + m)].n;
+      for (int m = 0; m < M; ++m) {
+        const int c = i * M + m;
+        const Moments& mo = moments[static_cast<size_t>(c)];
+        // A component with (almost) no responsibility keeps its parameters.
+        if (!(mo.n > 1e-9 * total_weight)) continue;
+        Gaussian& g = model.components[static_cast<size_t>(c)];
+        mo.get(offset, g.mean, g.covariance);
+        floorCovariance(g.covariance, floor);
+        if (M > 1) model.mixture_weights(i, m) = mo.n / state_n;
+      }
+      if (M > 1) model.mixture_weights.row(i) /= model.mixture_weights.row(i).sum();
+    }
+  }
+  return model;
+}
+
+void computeTimeSpace(HmmModel& model, const std::vector<Sequence>& sequences, HmmData& data,
+                      double floor) {
+  const int L = model.num_states, D = model.dim;
+  const Vector offset = weightedMean(sequences);
+  // Joint moments of [s; x - offset] per state for s = tau (local) and s = phi (global).
+  std::vector<Moments> local(static_cast<size_t>(L)), phase(static_cast<size_t>(L)),
+      soft_local(static_cast<size_t>(L)), soft_phase(static_cast<size_t>(L));
+  for (int i = 0; i < L; ++i) {
+    local[static_cast<size_t>(i)].reset(D + 1);
+    phase[static_cast<size_t>(i)].reset(D + 1);
+    soft_local[static_cast<size_t>(i)].reset(D + 1);
+    soft_phase[static_cast<size_t>(i)].reset(D + 1);
+  }
+  Vector count = Vector::Zero(L), raw_count = Vector::Zero(L), duration_sum = Vector::Zero(L), duration_w = Vector::Zero(L);
+  double w_total = 0.0, samples_total = 0.0, duration = 0.0, period = 0.0;
+  Vector z(D + 1);
+  for (const auto& s : sequences) {
+    if (s.weight <= 0.0) continue;
+    const auto T = s.x.cols();
+    const double span = s.t(T - 1) - s.t(0);
+    w_total += s.weight;
+    samples_total += s.weight * static_cast<double>(T);
+    duration += s.weight * span;
+    period += s.weight * span / static_cast<double>(T - 1);
+    const std::vector<int> path = viterbi(model, data, s.x);
+    forwardBackward(model, data, s.x);
+    Eigen::Index start = 0;
+    for (Eigen::Index t = 0; t <= T; ++t) {
+      if (t < T && path[static_cast<size_t>(t)] == path[static_cast<size_t>(start)]) continue;
+      // Segment [start, t) of state i: local phase tau runs 0 -> 1 over it.
+      const int i = path[static_cast<size_t>(start)];
+      const Eigen::Index n = t - start;
+      for (Eigen::Index j = start; j < t; ++j) {
+        const double tau = n > 1 ? static_cast<double>(j - start) / static_cast<double>(n - 1)
+                                 : 0.5;
+        z(0) = tau;
+        z.tail(D) = s.x.col(j) - offset;
+        local[static_cast<size_t>(i)].add(z, s.weight);
+        z(0) = (s.t(j) - s.t(0)) / span;
+        phase[static_cast<size_t>(i)].add(z, s.weight);
+      }
+      count(i) += s.weight * static_cast<double>(n);
+      raw_count(i) += static_cast<double>(n);
+      // A segment's duration counts its n sample periods.
+      duration_sum(i) += s.weight * static_cast<double>(n) * span / static_cast<double>(T - 1);
+      duration_w(i) += s.weight;
+      start = t;
+    }
+    for (Eigen::Index j = 0; j < T; ++j) {
+      z.tail(D) = s.x.col(j) - offset;
+      for (int i = 0; i < L; ++i) {
+        const double g = data.gamma(i, j);
+        if (g <= 0.0) continue;
+        z(0) = 0.5;
+        soft_local[static_cast<size_t>(i)].add(z, s.weight * g);
+        z(0) = (s.t(j) - s.t(0)) / span;
+        soft_phase[static_cast<size_t>(i)].add(z, s.weight * g);
+      }
+    }
+  }
+  model.duration = duration / w_total;
+  model.sample_period = period / w_total;
+  model.local.resize(static_cast<size_t>(L));
+  model.phase.resize(static_cast<size_t>(L));
+  model.occupancy = count / samples_total;
+  model.state_durations = Vector::Zero(L);
+  auto assign = [&](const Moments& mo, TimeSpaceGaussian& out, bool uniform_time) {
+    Vector mean;
+    Matrix cov;
+    Vector off = Vector::Zero(D + 1);
+    off.tail(D) = offset;
+    mo.get(off, mean, cov);
+    out.time_mean = mean(0);
+    out.time_variance = std::max(cov(0, 0), kMinTimeVariance);
+    if (uniform_time) {
+      // Soft statistics carry no local phase: treat tau as uniform on [0, 1], uncorrelated.
+      out.time_mean = 0.5;
+      out.time_variance = 1.0 / 12.0;
+      cov.row(0).setZero();
+      cov.col(0).setZero();
+    }
+    out.mean = mean.tail(D);
+    out.time_covariance = cov.col(0).tail(D);
+    out.covariance = cov.bottomRightCorner(D, D);
+    floorCovariance(out.covariance, floor);
+  };
+  const double soft_min = 1e-9 * samples_total;
+  for (int i = 0; i < L; ++i) {
+    const auto k = static_cast<size_t>(i);
+    // Fewer than two Viterbi samples give no covariance: use gamma-weighted data; a state
+    // without any responsibility keeps the terms it had (or, after k-bins, its emission).
+    if (raw_count(i) >= 2.0) {
+      assign(local[k], model.local[k], false);
+      assign(phase[k], model.phase[k], false);
+      model.state_durations(i) = duration_sum(i) / duration_w(i);
+    } else if (soft_local[k].n > soft_min) {
+      assign(soft_local[k], model.local[k], true);
+      assign(soft_phase[k], model.phase[k], false);
+      model.state_durations(i) = soft_local[k].n / w_total * model.sample_period;
+      model.occupancy(i) = soft_local[k].n / samples_total;
+    } else {
+      for (auto* g : {&model.local[k], &model.phase[k]}) {
+        if (g->mean.size() == D) continue;
+        const Gaussian& e = model.components[static_cast<size_t>(model.component(i, 0))];
+        g->mean = e.mean;
+        g->covariance = e.covariance;
+        g->time_covariance = Vector::Zero(D);
+        g->time_mean = g == &model.phase[k] ? (i + 0.5) / L : 0.5;
+        g->time_variance = g == &model.phase[k] ? 1.0 / (12.0 * L * L) : 1.0 / 12.0;
+      }
+      model.state_durations(i) = 0.0;
+      model.occupancy(i) = 0.0;
+    }
+  }
+  model.occupancy /= model.occupancy.sum();
+}
+
+HmmModel fit(const HmmConfig& config, const std::vector<Sequence>& sequences,
+             std::vector<double>* history) {
+  validateSequences(config, sequences);
+  HmmData data;
+  const HmmModel init = initKbins(config, sequences);
+  BaumWelchOptions options;
+  options.history = history;
+  HmmModel model = baumWelch(config, init, sequences, data, options);
+  computeTimeSpace(model, sequences, data,
+                   std::max(config.covariance_floor * model.data_scale, kMinAbsoluteFloor));
+  return model;
+}
+
+std::string checkModel(const HmmModel& model) {
+  std::ostringstream err;
+  const int L = model.num_states, M = model.num_mixtures, D = model.dim;
+  if (L < 1 || M < 1 || D < 1) return "num_states, num_mixtures and dim must be >= 1";
+  if (model.priors.size() != L) return "priors: size " + std::to_string(model.priors.size());
+  if (model.transitions.rows() != L || model.transitions.cols() != L) return "transitions: size";
+  if (model.mixture_weights.rows() != L || model.mixture_weights.cols() != M) {
+    return "mixture_weights: size";
+  }
+  if (model.components.size() != static_cast<size_t>(L * M)) return "components: count";
+  if (model.local.size() != static_cast<size_t>(L) || model.phase.size() != static_cast<size_t>(L)) {
+    return "time-space terms: count";
+  }
+  if (model.occupancy.size() != L || model.state_durations.size() != L) {
+    return "occupancy/state_durations: size";
+  }
+  if (!model.priors.allFinite() || !model.transitions.allFinite() ||
+      !model.mixture_weights.allFinite()) {
+    return "non-finite priors, transitions or mixture weights";
+  }
+  if (std::abs(model.priors.sum() - 1.0) > 1e-6) return "priors do not sum to 1";
+  for (int i = 0; i < L; ++i) {
+    if (std::abs(model.transitions.row(i).sum() - 1.0) > 1e-6) {
+      return "transitions row " + std::to_string(i) + " does not sum to 1";
+    }
+    for (int j = 0; j < L; ++j) {
+      if (model.transitions(i, j) < 0.0) return "negative transition";
+      if ((j < i || j > i + 1) && model.transitions(i, j) != 0.0) {
+        return "transition " + std::to_string(i) + "->" + std::to_string(j) +
+               " breaks the left-to-right topology";
+      }
+    }
+    if (std::abs(model.mixture_weights.row(i).sum() - 1.0) > 1e-6) {
+      return "mixture weights of state " + std::to_string(i) + " do not sum to 1";
+    }
+  }
+  for (size_t c = 0; c < model.components.size(); ++c) {
+    const Gaussian& g = model.components[c];
+    if (g.mean.size() != D || g.covariance.rows() != D || g.covariance.cols() != D) {
+      return "component " + std::to_string(c) + ": size";
+    }
+    if (!g.mean.allFinite() || !g.covariance.allFinite()) {
+      return "component " + std::to_string(c) + ": non-finite";
+    }
+    Eigen::LLT<Matrix> llt(g.covariance);
+    if (llt.info() != Eigen::Success) {
+      return "component " + std::to_string(c) + ": covariance not positive definite";
+    }
+  }
+  for (const auto* terms : {&model.local, &model.phase}) {
+    for (size_t i = 0; i < terms->size(); ++i) {
+      const TimeSpaceGaussian& g = (*terms)[i];
+      if (g.mean.size() != D || g.time_covariance.size() != D || g.covariance.rows() != D ||
+          g.covariance.cols() != D) {
+        return "time-space term " + std::to_string(i) + ": size";
+      }
+      if (!std::isfinite(g.time_mean) || !(g.time_variance > 0.0) || !g.mean.allFinite() ||
+          !g.time_covariance.allFinite() || !g.covariance.allFinite()) {
+        return "time-space term " + std::to_string(i) + ": non-finite or non-positive variance";
+      }
+    }
+  }
+  if (!model.occupancy.allFinite() || !model.state_durations.allFinite()) {
+    return "non-finite occupancy or durations";
+  }
+  if (!(model.duration > 0.0) || !(model.sample_period > 0.0) || !(model.data_scale >= 0.0) ||
+      !std::isfinite(model.duration) || !std::isfinite(model.sample_period)) {
+    return "duration, sample_period must be > 0 and data_scale >= 0";
+  }
+  return err.str();
+}
+
+}  // namespace kitt::learner

@@ -1,0 +1,9 @@
+# Seeded synthetic demonstrations shared by the learner's tests and benchmark.
+add_library(kitt_learner_synthetic STATIC synthetic.cpp)
+target_include_directories(kitt_learner_synthetic PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(kitt_learner_synthetic PUBLIC kitt::learner PRIVATE kitt::options)
+
+kitt_add_test(NAME learner_hmm_test LABEL unit SOURCES hmm_test.cpp
+  LIBS kitt::learner kitt_learner_synthetic)
+kitt_add_test(NAME learner_generation_test LABEL unit SOURCES generation_test.cpp
+  LIBS kitt::learner kitt_learner_synthetic)

@@ -1,0 +1,247 @@
+// Baum-Welch, k-bins, Viterbi and the weighted-sequence semantics of the HMM.
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <random>
+
+#include "kitt/core/check.hpp"
+#include "kitt/learner/hmm.hpp"
+#include "kitt/test/paths.hpp"
+#include "synthetic.hpp"
+
+namespace kitt::learner {
+namespace {
+
+// A known 3-state left-to-right HMM in 2-D with well separated means.
+HmmModel knownModel() {
+  HmmModel m;
+  m.num_states = 3;
+  m.num_mixtures = 1;
+  m.dim = 2;
+  m.priors = Vector::Zero(3);
+  m.priors(0) = 1.0;
+  m.transitions = Matrix::Zero(3, 3);
+  m.transitions << 0.95, 0.05, 0.0,  //
+      0.0, 0.97, 0.03,               //
+      0.0, 0.0, 1.0;
+  m.mixture_weights = Matrix::Ones(3, 1);
+  Matrix c0(2, 2), c1(2, 2), c2(2, 2);
+  c0 << 0.04, 0.01, 0.01, 0.02;
+  c1 << 0.02, -0.005, -0.005, 0.03;
+  c2 << 0.01, 0.0, 0.0, 0.01;
+  m.components = {Gaussian{Eigen::Vector2d(0.0, 0.0), c0}, Gaussian{Eigen::Vector2d(2.0, 1.0), c1},
+                  Gaussian{Eigen::Vector2d(4.0, -1.0), c2}};
+  return m;
+}
+
+Sequence sample(const HmmModel& m, int T, std::mt19937& rng) {
+  std::normal_distribution<double> n01;
+  std::uniform_real_distribution<double> u01;
+  Sequence s;
+  s.x.resize(m.dim, T);
+  s.t.resize(T);
+  int state = 0;
+  std::vector<Matrix> chol;
+  for (const auto& g : m.components) chol.push_back(Eigen::LLT<Matrix>(g.covariance).matrixL());
+  for (int t = 0; t < T; ++t) {
+    if (t > 0 && state + 1 < m.num_states && u01(rng) > m.transitions(state, state)) ++state;
+    Vector z(m.dim);
+    for (int d = 0; d < m.dim; ++d) z(d) = n01(rng);
+    s.x.col(t) = m.components[static_cast<size_t>(state)].mean + chol[static_cast<size_t>(state)] * z;
+    s.t(t) = 0.01 * t;
+  }
+  return s;
+}
+
+void expectModelsNear(const HmmModel& a, const HmmModel& b, double tol) {
+  ASSERT_EQ(a.num_states, b.num_states);
+  EXPECT_NEAR((a.transitions - b.transitions).cwiseAbs().maxCoeff(), 0.0, tol);
+  EXPECT_NEAR((a.priors - b.priors).cwiseAbs().maxCoeff(), 0.0, tol);
+  for (size_t c = 0; c < a.components.size(); ++c) {
+    EXPECT_NEAR((a.components[c].mean - b.components[c].mean).cwiseAbs().maxCoeff(), 0.0, tol);
+    EXPECT_NEAR(
+        (a.components[c].covariance - b.components[c].covariance).cwiseAbs().maxCoeff(), 0.0,
+        tol * a.data_scale);
+  }
+  for (size_t i = 0; i < a.phase.size(); ++i) {
+    EXPECT_NEAR((a.phase[i].mean - b.phase[i].mean).cwiseAbs().maxCoeff(), 0.0, tol);
+    EXPECT_NEAR(a.phase[i].time_mean, b.phase[i].time_mean, tol);
+  }
+  EXPECT_NEAR(a.log_likelihood, b.log_likelihood, tol * std::abs(a.log_likelihood) + tol);
+}
+
+TEST(Hmm, LogLikelihoodNeverDecreases) {
+  for (int mixtures : {1, 2}) {
+    HmmConfig config;
+    config.num_mixtures = mixtures;
+    config.tolerance = 0.0;
+    config.max_iterations = 40;
+    std::vector<double> history;
+    const HmmModel model = fit(config, test::pickPlaceDemos(5, 7), &history);
+    ASSERT_GE(history.size(), 10u);
+    for (size_t k = 1; k < history.size(); ++k) {
+      // Relative slack for rounding only.
+      EXPECT_GE(history[k], history[k - 1] - 1e-9 * std::abs(history[k - 1]))
+          << "M = " << mixtures << ", iteration " << k;
+    }
+    EXPECT_GT(history.back(), history.front());
+    EXPECT_EQ(checkModel(model), "");
+  }
+}
+
+TEST(Hmm, RecoversAKnownLeftToRightHmm) {
+  const HmmModel truth = knownModel();
+  std::mt19937 rng(42);
+  std::vector<Sequence> seqs;
+  for (int k = 0; k < 100; ++k) seqs.push_back(sample(truth, 150, rng));
+  HmmConfig config;
+  config.num_states = 3;
+  config.covariance_floor = 1e-4;
+  const HmmModel model = fit(config, seqs);
+  for (int i = 0; i < 3; ++i) {
+    const auto& g = model.components[static_cast<size_t>(i)];
+    const auto& h = truth.components[static_cast<size_t>(i)];
+    EXPECT_LT((g.mean - h.mean).norm(), 0.03) << "state " << i;
+    EXPECT_LT((g.covariance - h.covariance).cwiseAbs().maxCoeff(), 0.004) << "state " << i;
+    EXPECT_NEAR(model.transitions(i, i), truth.transitions(i, i), 0.012) << "state " << i;
+  }
+  // The model explains held-out data about as well as the truth.
+  HmmData data;
+  const Sequence test = sample(truth, 150, rng);
+  EXPECT_NEAR(logLikelihood(model, data, test.x), logLikelihood(truth, data, test.x),
+              0.02 * std::abs(logLikelihood(truth, data, test.x)));
+}
+
+TEST(Hmm, TransitionsStayLeftToRight) {
+  HmmConfig config;
+  config.num_states = 7;
+  const HmmModel model = fit(config, test::pickPlaceDemos(5, 11));
+  for (int i = 0; i < 7; ++i) {
+    for (int j = 0; j < 7; ++j) {
+      if (j != i && j != i + 1) {
+        EXPECT_EQ(model.transitions(i, j), 0.0) << i << "->" << j;
+      }
+    }
+    EXPECT_NEAR(model.transitions.row(i).sum(), 1.0, 1e-12);
+  }
+  EXPECT_EQ(model.transitions(6, 6), 1.0);
+  EXPECT_EQ(model.priors(0), 1.0);
+  EXPECT_EQ(checkModel(model), "");
+}
+
+TEST(Hmm, ViterbiIsMonotoneAndVisitsEveryState) {
+  const std::vector<Sequence> seqs = test::pickPlaceDemos(5, 3);
+  const HmmModel model = fit(HmmConfig{}, seqs);
+  HmmData data;
+  const std::vector<int> path = viterbi(model, data, seqs[0].x);
+  EXPECT_EQ(path.front(), 0);
+  EXPECT_EQ(path.back(), 6);
+  for (size_t k = 1; k < path.size(); ++k) {
+    EXPECT_TRUE(path[k] == path[k - 1] || path[k] == path[k - 1] + 1) << k;
+  }
+  // Durations are positive and add up to the demonstration duration.
+  EXPECT_NEAR(model.state_durations.sum(), model.duration + model.sample_period, 0.3);
+  EXPECT_NEAR(model.occupancy.sum(), 1.0, 1e-12);
+}
+
+TEST(Hmm, WeightZeroChangesNothing) {
+  std::vector<Sequence> seqs = test::pickPlaceDemos(4, 5);
+  const HmmModel reference = fit(HmmConfig{}, seqs);
+  std::vector<Sequence> with_zero = seqs;
+  Sequence other = test::sCurveDemos(1, 9)[0];
+  other.x.conservativeResize(3, Eigen::NoChange);
+  other.x.row(2).setConstant(5.0);
+  other.weight = 0.0;
+  with_zero.push_back(other);
+  const HmmModel model = fit(HmmConfig{}, with_zero);
+  expectModelsNear(model, reference, 1e-12);
+  EXPECT_EQ(model.iterations, reference.iterations);
+}
+
+TEST(Hmm, DuplicateEqualsWeightTwo) {
+  std::vector<Sequence> seqs = test::pickPlaceDemos(3, 21);
+  std::vector<Sequence> duplicated = seqs;
+  duplicated.push_back(seqs[1]);
+  std::vector<Sequence> weighted = seqs;
+  weighted[1].weight = 2.0;
+  HmmConfig config;
+  config.tolerance = 0.0;
+  config.max_iterations = 25;  // same iteration count on both sides
+  expectModelsNear(fit(config, duplicated), fit(config, weighted), 1e-9);
+}
+
+TEST(Hmm, SameInputsGiveTheSameModel) {
+  const std::vector<Sequence> seqs = test::pickPlaceDemos(5, 8);
+  const HmmModel a = fit(HmmConfig{}, seqs);
+  const HmmModel b = fit(HmmConfig{}, seqs);
+  expectModelsNear(a, b, 0.0);
+}
+
+TEST(Hmm, CovarianceFloorIsRelativeToTheDataScale) {
+  // Constant data: without a floor the covariances would be singular.
+  Sequence s;
+  s.x = Matrix::Constant(3, 100, 0.5);
+  s.x.row(0) = Vector::LinSpaced(100, 0.0, 1.0).transpose();
+  s.t = Vector::LinSpaced(100, 0.0, 0.99);
+  HmmConfig config;
+  config.covariance_floor = 1e-2;
+  const HmmModel model = fit(config, {s});
+  EXPECT_EQ(checkModel(model), "");
+  const double floor = config.covariance_floor * model.data_scale;
+  for (const auto& g : model.components) {
+    Eigen::SelfAdjointEigenSolver<Matrix> eig(g.covariance);
+    EXPECT_GE(eig.eigenvalues().minCoeff(), floor * (1.0 - 1e-9));
+  }
+  // The same data in mm gives the same model in mm (the floor scales with the data).
+  Sequence mm = s;
+  mm.x *= 1000.0;
+  const HmmModel scaled = fit(config, {mm});
+  for (size_t c = 0; c < model.components.size(); ++c) {
+    EXPECT_NEAR((scaled.components[c].mean / 1000.0 - model.components[c].mean).norm(), 0.0,
+                1e-9);
+    EXPECT_NEAR((scaled.components[c].covariance / 1e6 - model.components[c].covariance).norm(),
+                0.0, 1e-9);
+  }
+}
+
+TEST(Hmm, MixturesAndOtherDimensionsWork) {
+  HmmConfig config;
+  config.num_states = 5;
+  config.num_mixtures = 3;
+  const std::vector<Sequence> planar = test::sCurveDemos(4, 2);
+  const HmmModel model = fit(config, planar);
+  EXPECT_EQ(model.dim, 2);
+  EXPECT_EQ(model.components.size(), 15u);
+  EXPECT_EQ(checkModel(model), "");
+  // One-dimensional data.
+  std::vector<Sequence> line = planar;
+  for (auto& s : line) s.x = Matrix(s.x.row(0));
+  EXPECT_EQ(checkModel(fit(HmmConfig{}, line)), "");
+}
+
+TEST(Hmm, InvalidInputIsRejectedWithANamedReason) {
+  std::vector<Sequence> seqs = test::pickPlaceDemos(2, 1);
+  HmmConfig config;
+  std::vector<Sequence> bad = seqs;
+  bad[1].x.conservativeResize(2, Eigen::NoChange);
+  KITT_EXPECT_THROW_MSG(fit(config, bad), "sequence 1: dimension 2, expected 3");
+  bad = seqs;
+  bad[0].x(1, 10) = std::nan("");
+  KITT_EXPECT_THROW_MSG(fit(config, bad), "sequence 0: non-finite sample");
+  bad = seqs;
+  bad[1].x.conservativeResize(Eigen::NoChange, 5);
+  bad[1].t.conservativeResize(5);
+  KITT_EXPECT_THROW_MSG(fit(config, bad), "fewer than the 7 states");
+  bad = seqs;
+  bad[0].t(4) = bad[0].t(3);
+  KITT_EXPECT_THROW_MSG(fit(config, bad), "not strictly increasing at sample 4");
+  bad = seqs;
+  for (auto& s : bad) s.weight = 0.0;
+  KITT_EXPECT_THROW_MSG(fit(config, bad), "every sequence has weight 0");
+  config.num_states = 0;
+  KITT_EXPECT_THROW_MSG(fit(config, seqs), "num_states = 0");
+}
+
+}  // namespace
+}  // namespace kitt::learner
