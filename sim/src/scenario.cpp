@@ -69,7 +69,7 @@ struct Reader {
     return n.Scalar();
   }
 
-  const YAML::Node& map(const YAML::Node& n, const std::string& field) const {
+  YAML::Node map(const YAML::Node& n, const std::string& field) const {
     if (!n || !n.IsMap()) fail(field, "expected a mapping");
     return n;
   }
