@@ -42,7 +42,6 @@ Simulator::Simulator(const core::KinematicModel& model, const JointVector& q_sta
       params_(params),
       scenario_(scenario),
       n_(model.numJoints()),
-      dyn_(model_),
       obs_dyn_(model_) {
   const SimParams& p = params_;
   require(p.dt > 0.0 && p.dt <= 0.1, "dt", p.dt, "in (0, 0.1] s");
@@ -76,8 +75,8 @@ Simulator::Simulator(const core::KinematicModel& model, const JointVector& q_sta
   J_.setZero(6, n_);
   Jv_.setZero(3, n_);
 
-  core::updateDynamics(model_, dyn_, q_start);
-  core::gravityTorques(model_, dyn_, p.ode.gravity_W, g_);
+  core::updateDynamics(model_, obs_dyn_, q_start);
+  core::gravityTorques(model_, obs_dyn_, p.ode.gravity_W, g_);
 
   out_.status.resize(n_);
   out_.status.utime = 0;
@@ -122,6 +121,12 @@ const SimOutput& Simulator::step(const SimInput& in) {
     // A non-finite world cannot be stepped again (ODE aborts on NaN quaternions): freeze.
     out_.counters.rejected += in.has_command ? 1 : 0;
     return out_;
+  }
+  // obs_dyn_ holds the dynamics of the current configuration (computed by the observer at the
+  // end of the previous step, or by the constructor); torque mode needs g(q) for its clamp and
+  // its gravity compensation.
+  if (params_.mode == ControlMode::kTorque) {
+    core::gravityTorques(model_, obs_dyn_, params_.ode.gravity_W, g_);
   }
   processCommand(in);
   for (int i = 0; i < in.num_pushes && i < kMaxPushes; ++i) {
@@ -191,8 +196,6 @@ void Simulator::processCommand(const SimInput& in) {
         }
         q_cmd_pub_ = q_target_;
       } else {
-        core::updateDynamics(model_, dyn_, q);
-        core::gravityTorques(model_, dyn_, params_.ode.gravity_W, g_);
         for (int j = 0; j < n_; ++j) {
           const double e = model_.jointLimits(j).effort;
           const double v = std::clamp(cmd.tau(j), -e - g_(j), e - g_(j));
@@ -231,8 +234,6 @@ void Simulator::processCommand(const SimInput& in) {
 
 void Simulator::actuate() {
   const JointVector& q = arm_->angles();
-  core::updateDynamics(model_, dyn_, q);
-  core::gravityTorques(model_, dyn_, params_.ode.gravity_W, g_);
   act_.reset(n_);
   const bool servo = out_.holding || params_.mode == ControlMode::kPosition;
   if (servo) {
@@ -260,14 +261,14 @@ void Simulator::actuate() {
 }
 
 void Simulator::applyForces() {
-  // dyn_.kin holds the kinematics of the configuration at the start of this step (actuate()).
+  // obs_dyn_.kin holds the kinematics of the configuration at the start of this step.
   JointVector& tau_true = out_.tau_ext_true;
   tau_true.setZero(n_);
   int kept = 0;
   for (int i = 0; i < num_active_pushes_; ++i) {
     const Push& p = pushes_[idx(i)];
     arm_->addForce(p.body, p.p_BP, p.f_W);
-    core::pointPositionJacobian(model_, dyn_.kin, p.body, p.p_BP, Jv_);
+    core::pointPositionJacobian(model_, obs_dyn_.kin, p.body, p.p_BP, Jv_);
     tau_true.noalias() += Jv_.transpose() * p.f_W;
     push_left_[idx(i)] -= 1.0;
     if (push_left_[idx(i)] > 0.5) {
@@ -301,7 +302,7 @@ void Simulator::applyForces() {
     }
     if (st.phase != InteractionPhase::kActive) continue;
     arm_->addForce(it.body, it.p_BP, f);
-    core::pointPositionJacobian(model_, dyn_.kin, it.body, it.p_BP, Jv_);
+    core::pointPositionJacobian(model_, obs_dyn_.kin, it.body, it.p_BP, Jv_);
     tau_true.noalias() += Jv_.transpose() * f;
     if (!h.active) {
       h.active = true;

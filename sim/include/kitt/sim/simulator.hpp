@@ -187,8 +187,7 @@ class Simulator {
   int n_ = 0;
   int64_t dt_us_ = 1000;
   std::unique_ptr<OdeArm> arm_;
-  core::DynamicsData dyn_;
-  core::DynamicsData obs_dyn_;
+  core::DynamicsData obs_dyn_;  // dynamics of the current configuration (observer's model)
   core::MomentumObserverParams obs_params_;
   core::MomentumObserverState obs_;
   HumanModel human_;
