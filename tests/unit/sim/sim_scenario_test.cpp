@@ -1,0 +1,209 @@
+// Scenarios and the simulated human: parsing and its errors, the example files, distances
+// (segments, obstacles, link capsules), start conditions, escalation past 5 N and 15 N when the
+// robot does not follow, reaching the target when it does, and pushing away from an obstacle.
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "kitt/sim/scenario.hpp"
+#include "kitt/sim/simulator.hpp"
+#include "sim_test_util.hpp"
+
+namespace kitt::sim {
+namespace {
+
+using core::JointVector;
+using core::Vector3;
+using testing::lwrHome;
+using testing::lwrModel;
+using testing::positionInput;
+using testing::torqueInput;
+
+class SimScenario : public ::testing::Test {
+ protected:
+  core::KinematicModel model_ = lwrModel();
+};
+
+TEST_F(SimScenario, ExampleFilesLoad) {
+  for (const char* f : {"scenarios/sim_ee_refinement.yaml", "scenarios/sim_elbow_obstacle.yaml"}) {
+    const Scenario s = loadScenario(test::sourcePath(f), model_);
+    EXPECT_FALSE(s.interactions.empty()) << f;
+    for (const Interaction& it : s.interactions) EXPECT_GE(it.body, 1);
+  }
+  const Scenario s = loadScenario(test::sourcePath("scenarios/sim_elbow_obstacle.yaml"), model_);
+  ASSERT_EQ(s.obstacles.size(), 2U);
+  EXPECT_EQ(s.obstacles[0].kind, Obstacle::Kind::kCapsule);
+  EXPECT_EQ(s.obstacles[1].kind, Obstacle::Kind::kSphere);
+  EXPECT_EQ(s.interactions[0].intent, Interaction::Intent::kPushAway);
+  EXPECT_EQ(s.interactions[0].start, Interaction::Start::kNear);
+}
+
+TEST_F(SimScenario, ErrorsNameTheFieldAndTheValue) {
+  KITT_EXPECT_THROW_MSG(parseScenario("interactions:\n  - link: link_9\n    start: {time: 1}\n"
+                                      "    pull: {target: [0, 0, 0]}\n",
+                                      model_, "s.yaml"),
+                        "s.yaml: interactions[0].link: 'link_9' is not on the chain");
+  KITT_EXPECT_THROW_MSG(parseScenario("interactions:\n  - link: link_3\n    start: {time: 1}\n"
+                                      "    push_away: {obstacle: wall}\n",
+                                      model_, "s.yaml"),
+                        "interactions[0].push_away.obstacle: no obstacle named 'wall'");
+  KITT_EXPECT_THROW_MSG(parseScenario("interactions:\n  - link: link_3\n    start: {time: soon}\n"
+                                      "    pull: {target: [0, 0, 0]}\n",
+                                      model_, "s.yaml"),
+                        "interactions[0].start.time: expected a number, got 'soon'");
+  KITT_EXPECT_THROW_MSG(parseScenario("interactions:\n  - link: link_3\n    start: {time: 1}\n"
+                                      "    pull: {target: [0, 0]}\n",
+                                      model_, "s.yaml"),
+                        "interactions[0].pull.target: expected [x, y, z]");
+  KITT_EXPECT_THROW_MSG(parseScenario("interactions:\n  - link: link_3\n    start: {time: 1}\n"
+                                      "    pull: {target: [0, 0, 0]}\n    force: {initial: 10, max: 5}\n",
+                                      model_, "s.yaml"),
+                        "interactions[0].force.max: expected >= initial");
+  KITT_EXPECT_THROW_MSG(parseScenario("obstacles:\n  - name: a\n    sphere: {center: [0, 0, 0], radius: -1}\n",
+                                      model_, "s.yaml"),
+                        "obstacles[0].sphere.radius: expected > 0");
+  KITT_EXPECT_THROW_MSG(parseScenario("obstacle: []\n", model_, "s.yaml"), "obstacle: unknown key");
+  KITT_EXPECT_THROW_MSG(parseScenario("a: [", model_, "s.yaml"), "not valid YAML");
+  KITT_EXPECT_THROW_MSG(loadScenario("/nonexistent/x.yaml", model_), "cannot be read");
+  EXPECT_TRUE(parseScenario("", model_).interactions.empty());
+}
+
+TEST_F(SimScenario, SegmentAndObstacleDistances) {
+  // Crossing segments 0.5 apart, parallel overlapping segments, end point to end point.
+  EXPECT_NEAR(segmentSegmentDistance(Vector3(-1, 0, 0), Vector3(1, 0, 0), Vector3(0, -1, 0.5),
+                                     Vector3(0, 1, 0.5)),
+              0.5, 1e-12);
+  EXPECT_NEAR(segmentSegmentDistance(Vector3(0, 0, 0), Vector3(1, 0, 0), Vector3(0.5, 0.3, 0),
+                                     Vector3(2, 0.3, 0)),
+              0.3, 1e-12);
+  EXPECT_NEAR(segmentSegmentDistance(Vector3(0, 0, 0), Vector3(1, 0, 0), Vector3(2, 1, 0),
+                                     Vector3(3, 1, 0)),
+              std::sqrt(2.0), 1e-12);
+  EXPECT_NEAR(segmentSegmentDistance(Vector3(0, 0, 0), Vector3(0, 0, 0), Vector3(1, 0, 0),
+                                     Vector3(1, 0, 0)),
+              1.0, 1e-12);
+  Obstacle sphere{"s", Obstacle::Kind::kSphere, Vector3(1, 0, 0), Vector3(1, 0, 0), 0.2};
+  EXPECT_NEAR(pointObstacleDistance(Vector3(0, 0, 0), sphere), 0.8, 1e-12);
+  EXPECT_NEAR(pointObstacleDistance(Vector3(1, 0.1, 0), sphere), -0.1, 1e-12);
+  Obstacle capsule{"c", Obstacle::Kind::kCapsule, Vector3(0, 0, 0), Vector3(0, 0, 1), 0.1};
+  EXPECT_NEAR(capsuleObstacleDistance(Vector3(0.5, -1, 0.5), Vector3(0.5, 1, 0.5), 0.05, capsule),
+              0.35, 1e-12);
+}
+
+TEST_F(SimScenario, LinkCapsuleDistanceToAnObstacle) {
+  // A sphere 0.3 m beside the elbow joint (A4 origin = start of body 4's segment).
+  core::KinematicData kin(model_);
+  core::forwardKinematics(model_, kin, lwrHome());
+  const Vector3 elbow = kin.p_WJ[3];
+  Scenario sc;
+  sc.obstacles.push_back({"s", Obstacle::Kind::kSphere, elbow + Vector3(0, 0.3, 0),
+                          elbow + Vector3(0, 0.3, 0), 0.05});
+  Simulator sim(model_, lwrHome(), SimParams{}, sc);
+  // Bodies 3 and 4 both end/start at the elbow, and nothing of the arm is closer (the arm lies
+  // in the x-z plane at home), so their capsules are 0.3 - 0.05 - 0.06 from the sphere.
+  EXPECT_NEAR(sim.linkObstacleDistance(4, 0), 0.3 - 0.05 - 0.06, 1e-9);
+  EXPECT_NEAR(sim.linkObstacleDistance(3, 0), 0.3 - 0.05 - 0.06, 1e-9);
+  EXPECT_GT(sim.linkObstacleDistance(1, 0), 0.19);
+}
+
+TEST_F(SimScenario, HumanEscalatesPastBothThresholdsWhenTheRobotDoesNotFollow) {
+  const Scenario sc = parseScenario(R"(
+interactions:
+  - link: link_7
+    start: {time: 0.3}
+    pull: {target: [-0.5, 0.006, 0.027]}
+    force: {initial: 3, max: 25, rate: 10}
+    progress: {window: 0.2, min: 0.002}
+    end: {duration: 5}
+)", model_, "inline");
+  Simulator sim(model_, lwrHome(), SimParams{}, sc);  // position mode: the robot is stiff
+  double t5 = -1.0;
+  double t15 = -1.0;
+  double f_prev = 0.0;
+  double f_max = 0.0;
+  while (sim.utime() < 4000000) {
+    const SimOutput& out = sim.step(positionInput(sim, lwrHome()));
+    const double t = static_cast<double>(out.status.utime) * 1e-6;
+    if (t <= 0.3) {  // the step that starts at 0.3 s is the first with the human
+      EXPECT_FALSE(out.human.active);
+      continue;
+    }
+    ASSERT_TRUE(out.human.active) << t;
+    const double f = out.human.force_W.norm();
+    EXPECT_GE(f, f_prev - 1e-9);  // never decreases while the robot does not move
+    f_prev = f;
+    f_max = std::max(f_max, f);
+    if (t5 < 0.0 && f > 5.0) t5 = t;
+    if (t15 < 0.0 && f > 15.0) t15 = t;
+  }
+  // 3 N at start, escalation begins after the first window (0.2 s) at 10 N/s.
+  EXPECT_NEAR(t5, 0.3 + 0.2 + 0.2, 0.01);
+  EXPECT_NEAR(t15, 0.3 + 0.2 + 1.2, 0.01);
+  EXPECT_NEAR(f_max, 25.0, 1e-9);
+  // The ground truth external torque is J^T f of this force.
+  EXPECT_GT(sim.output().tau_ext_true.cwiseAbs().maxCoeff(), 5.0);
+}
+
+TEST_F(SimScenario, HumanReachesTheTargetWhenTheRobotFollows) {
+  core::KinematicData kin(model_);
+  core::forwardKinematics(model_, kin, lwrHome());
+  const Vector3 p0 = core::tipPose(model_, kin).translation();
+  const Vector3 target = p0 + Vector3(0.05, 0.05, 0.0);
+  Scenario sc;
+  Interaction it;
+  it.link = "link_7";
+  it.start = Interaction::Start::kTime;
+  it.start_time = 0.3;
+  it.path = {{0.0, target}};
+  it.damping = 40.0;
+  it.force_initial = 8.0;
+  it.force_max = 20.0;
+  it.tolerance = 0.01;
+  it.duration = 8.0;
+  sc.interactions.push_back(it);
+  SimParams p;
+  p.mode = ControlMode::kTorque;  // zero-stiffness joint impedance: the arm yields
+  p.torque_mode_damping = 2.0;
+  Simulator sim(model_, lwrHome(), p, sc);
+  while (sim.utime() < 8000000 && sim.output().human.completed == 0) {
+    sim.step(torqueInput(sim, JointVector::Zero(7)));
+  }
+  ASSERT_EQ(sim.output().human.completed, 1);
+  EXPECT_LT(sim.utime(), 8000000);
+  EXPECT_LT((sim.output().X_WT.translation() - target).norm(), 0.011);
+  sim.step(torqueInput(sim, JointVector::Zero(7)));
+  EXPECT_FALSE(sim.output().human.active);
+  EXPECT_LT(sim.output().tau_ext_true.norm(), 1e-12);
+}
+
+TEST_F(SimScenario, NearObstacleStartAndPushAway) {
+  const Scenario sc = loadScenario(test::sourcePath("scenarios/sim_elbow_obstacle.yaml"), model_);
+  SimParams p;
+  p.mode = ControlMode::kTorque;
+  p.torque_mode_damping = 5.0;
+  Simulator sim(model_, lwrHome(), p, sc);
+  const Obstacle& pole = sc.obstacles[0];
+  // Turn A1 so the elbow swings toward the pole, then let the arm be compliant.
+  double started_at_distance = -1.0;
+  while (sim.utime() < 6000000) {
+    JointVector tau = JointVector::Zero(7);
+    if (sim.utime() > 250000 && started_at_distance < 0.0) tau(0) = 3.0;
+    core::KinematicData kin(model_);
+    core::forwardKinematics(model_, kin, sim.output().status.q);
+    const double d = pointObstacleDistance(kin.p_WJ[3], pole);
+    const SimOutput& out = sim.step(torqueInput(sim, tau));
+    if (out.human.active && started_at_distance < 0.0) started_at_distance = d;
+    if (out.human.completed == 1) break;
+  }
+  ASSERT_GT(started_at_distance, 0.0);
+  EXPECT_LE(started_at_distance, 0.12 + 1e-3);
+  EXPECT_GT(started_at_distance, 0.11);
+  ASSERT_EQ(sim.output().human.completed, 1);
+  core::KinematicData kin(model_);
+  core::forwardKinematics(model_, kin, sim.output().status.q);
+  EXPECT_GE(pointObstacleDistance(kin.p_WJ[3], pole), 0.15 - 0.005 - 1e-6);
+}
+
+}  // namespace
+}  // namespace kitt::sim
