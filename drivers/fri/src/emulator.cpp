@@ -331,6 +331,7 @@ void KrcEmulator::tick() {
     sent_at_us_ = steadyMicros();
     outstanding_ = true;
     answered_ = false;
+    answer_arrived_ = false;
     sendWithFaults();
   }
   time_ += config_.cycle;
@@ -338,17 +339,21 @@ void KrcEmulator::tick() {
 
 void KrcEmulator::handleAnswer(long length) {
   ++stats_.answers;
+  CmdData cmd;
+  const size_t view = std::min(static_cast<size_t>(length), rx_.size());
+  const bool valid =
+      decodeCommand(std::span<const uint8_t>(rx_.data(), view), cmd) == DecodeError::kOk;
+  const uint16_t current = static_cast<uint16_t>(seq_ - 1);
+  // Lockstep callers stop waiting once the answer to the latest datagram came, lost or not.
+  if (valid && outstanding_ && cmd.head.refl_seq_count == current) answer_arrived_ = true;
   if (uniform() < config_.faults.loss) {
     ++stats_.answers_dropped;
     return;
   }
-  CmdData cmd;
-  const size_t view = std::min(static_cast<size_t>(length), rx_.size());
-  if (decodeCommand(std::span<const uint8_t>(rx_.data(), view), cmd) != DecodeError::kOk) {
+  if (!valid) {
     ++stats_.answers_rejected;
     return;
   }
-  const uint16_t current = static_cast<uint16_t>(seq_ - 1);
   if (!outstanding_ || answered_ || cmd.head.refl_seq_count != current) {
     ++stats_.answers_late;
     return;
@@ -388,7 +393,7 @@ bool KrcEmulator::awaitAnswer(int timeout_ms) {
     Endpoint from;
     long n = 0;
     while ((n = socket_.receive(rx_, from)) >= 0) handleAnswer(n);
-    if (answered_ || !outstanding_) return answered_;
+    if (answered_ || answer_arrived_ || !outstanding_) return answered_;
     const int64_t left = deadline - steadyMicros();
     if (left <= 0 || !socket_.waitMicros(left)) return answered_;
   }

@@ -150,7 +150,8 @@ class KrcEmulator {
   /// One KRC cycle: account for the previous datagram's answer, run the KRL script and the
   /// state machine, advance the plant, send the next measurement datagram (through the faults).
   void tick();
-  /// Read answers for up to @p timeout_ms; true once the latest datagram has been answered.
+  /// Read answers for up to @p timeout_ms; returns as soon as an answer echoing the latest
+  /// datagram arrived (true if it was accepted, false if the loss fault dropped it).
   bool awaitAnswer(int timeout_ms);
   /// Free-running: tick every cycle by the wall clock for @p duration seconds (<= 0: until
   /// @p stop is set).
@@ -208,6 +209,7 @@ class KrcEmulator {
   bool outstanding_ = false;   ///< a datagram was sent this cycle
   bool answered_ = false;      ///< ... and its answer arrived
   bool answer_expected_ = false;
+  bool answer_arrived_ = false;  ///< an answer echoing the latest datagram came (even if lost)
   bool closed_ = false;        ///< friClose was called
   int64_t sent_at_us_ = 0;
   double last_latency_ = 0.0;
