@@ -7,8 +7,10 @@ fs: 15.0
 hysteresis: 1.0
 # Interaction task x_dot_ic = c f_e, m/(N s) (paper Sec. V-A).
 c: 0.005
-# Teach and wait modes: forces below this are ignored (continuous dead band), N.
-teach_deadband: 2.0
+# Interaction dead band (all modes): x_dot_ic = c f (|f| - d) / |f| above d, zero below, N.
+ic_deadband: 2.0
+# First-order lag on x_dot_ic (an admittance with virtual mass ic_time_constant / c), s.
+ic_time_constant: 0.05
 # Task gains, 1/s: end-effector position, orientation, null-space point, joint hold.
 k_ee: 20.0
 k_ori: 20.0

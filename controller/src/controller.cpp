@@ -227,7 +227,7 @@ void Controller::fillOutput(StepOutput& out) const {
   out.ori_error = ori_error_;
   out.ns_body = out.ns_active ? exec_ns_.body : -1;
   if (out.ns_active) {
-    out.ns_desired = ns_d_;
+    out.ns_desired = ns_d_ + ns_offset_;
     out.ns_measured = core::pointPosition(data_msr_, exec_ns_.body, exec_ns_.p_BP);
     out.ns_error = (out.ns_desired - out.ns_measured).norm();
   } else {
@@ -261,9 +261,24 @@ void Controller::computeEeTask(const core::Vector3& x_d, const core::Vector3& v_
   core::tipJacobian(model_, data_cmd_, J6_);
   J_ee_ = J6_;
   ori_error_ = rotationError(R_d_, X_WT.linear());
+  ee_error_ = x_d + ee_offset_ - X_WT.translation();
   x_ee_.resize(6);
-  x_ee_.head<3>() = v_d + params_.k_ee * (x_d - X_WT.translation());
+  x_ee_.head<3>() = v_d + params_.k_ee * ee_error_;
   x_ee_.tail<3>() = params_.k_ori * ori_error_;
+}
+
+void Controller::updateOffsets(double dt) {
+  // While the interaction has priority ([T_ic, T_ee], weight w_2) the human moves the end
+  // effector off the primitive; the reference offset follows (o' = -w_2 k_ee e), so the error
+  // does not build up and the arm neither fights the human nor snaps back when released: the
+  // rest of the primitive runs shifted by the correction ("errors in the motion primitive
+  // execution are accumulated", paper Sec. V-A i). The null-space point likewise follows while
+  // a stack without T_ns is active (w_1 + w_2). Continuous in time: the references stay smooth.
+  const WeightVector& w = ttc_.weights();
+  ee_offset_ -= dt * w(kStackIcEe) * params_.k_ee * ee_error_;
+  if (exec_has_ns_) {
+    ns_offset_ -= dt * (w(kStackEeIc) + w(kStackIcEe)) * params_.k_ns * (ns_d_ + ns_offset_ - ns_x_);
+  }
 }
 
 void Controller::computeOriTask() {
@@ -274,7 +289,7 @@ void Controller::computeOriTask() {
   x_ori_ = params_.k_ori * ori_error_;
 }
 
-void Controller::computeIcTask(double deadband) {
+void Controller::computeIcTask(double deadband, double dt) {
   if (contact_.in_contact) {
     ic_body_ = contact_.body;
     ic_p_BC_ = contact_.p_BC;
@@ -287,7 +302,16 @@ void Controller::computeIcTask(double deadband) {
     const double norm = f.norm();
     f = norm > deadband ? core::Vector3(f * ((norm - deadband) / norm)) : core::Vector3::Zero();
   }
-  x_ic_ = params_.c * f;
+  // Eq. (6), x_dot_ic = c f_e, through a first-order lag of time constant ic_time_constant (an
+  // admittance with virtual mass ic_time_constant / c): the thresholded contact detection makes
+  // f_e jump when a contact starts or ends, and the lag keeps the task reference continuous.
+  const core::Vector3 target = params_.c * f;
+  if (params_.ic_time_constant <= 0.0) {
+    xdot_ic_ = target;
+  } else if (dt > 0.0) {
+    xdot_ic_ += (1.0 - std::exp(-dt / params_.ic_time_constant)) * (target - xdot_ic_);
+  }
+  x_ic_ = xdot_ic_;
 }
 
 void Controller::computeNsTask(double t) {
@@ -296,7 +320,7 @@ void Controller::computeNsTask(double t) {
   ns_x_ = core::pointPosition(data_cmd_, exec_ns_.body, exec_ns_.p_BP);
   core::pointPositionJacobian(model_, data_cmd_, exec_ns_.body, exec_ns_.p_BP, J3_);
   J_ns_ = J3_;
-  x_ns_ = v + params_.k_ns * (ns_d_ - ns_x_);
+  x_ns_ = v + params_.k_ns * (ns_d_ + ns_offset_ - ns_x_);
 }
 
 void Controller::solveStacks(bool with_ns) {
@@ -399,7 +423,7 @@ void Controller::executeStep(const core::RobotStatus& status, double dt, StepOut
   updateDesiredStack(force_norm_);
   if (!running) desired_ = kStackEe;  // approach: the primitive's task only
   computeEeTask(x_d, v_d);
-  computeIcTask(0.0);
+  computeIcTask(params_.ic_deadband, dt);
   const bool with_ns = running && exec_has_ns_;
   if (with_ns) {
     computeNsTask(t);
@@ -407,7 +431,9 @@ void Controller::executeStep(const core::RobotStatus& status, double dt, StepOut
   }
   solveStacks(with_ns);
   blend(dt);
+  x_d_ = x_d + ee_offset_;
   if (!running) return;
+  updateOffsets(dt);
   if (desired_ != kStackEe && contact_.in_contact && contact_.body >= 0) {
     double& first = first_touch_[static_cast<size_t>(contact_.body)];
     if (first < 0.0) first = t;
@@ -424,7 +450,7 @@ void Controller::record(const core::JointVector& q, double t) {
 }
 
 void Controller::teachStep(const core::RobotStatus& status, double dt) {
-  computeIcTask(params_.teach_deadband);
+  computeIcTask(params_.ic_deadband, dt);
   computeOriTask();
   solver_[kStackIcEe].reset();
   solver_[kStackIcEe].addLevel(J_ic_, x_ic_);
@@ -552,7 +578,10 @@ void Controller::enterExecuteStart() {
 }
 
 void Controller::startRun() {
+  xdot_ic_.setZero();
   phase_ = Phase::kRun;
+  ee_offset_.setZero();
+  ns_offset_.setZero();
   t_exec_ = 0.0;
   rec_count_ = 0;
   rec_next_ = 0.0;
@@ -599,6 +628,7 @@ CommandResult Controller::applyCommand(const kitt::teach_command_t& command) {
       R_d_ = core::tipPose(model_, data_cmd_).linear();
       mode_ = Mode::kTeach;
       phase_ = Phase::kNone;
+      xdot_ic_.setZero();
       return taken(CommandResult::kOk);
     }
     case T::RECORD_START: {

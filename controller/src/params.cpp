@@ -30,7 +30,8 @@ bool forEachCheck(const ControllerParams& p, int n, F&& fail) {
             (p.fs >= p.fi || fail("fs", p.fs, "fs >= fi")) &&
             nonnegative("hysteresis", p.hysteresis) &&
             (p.hysteresis <= p.fi || fail("hysteresis", p.hysteresis, "hysteresis <= fi")) &&
-            nonnegative("c", p.c) && nonnegative("teach_deadband", p.teach_deadband) &&
+            nonnegative("c", p.c) && nonnegative("ic_deadband", p.ic_deadband) &&
+            nonnegative("ic_time_constant", p.ic_time_constant) &&
             nonnegative("k_ee", p.k_ee) && nonnegative("k_ori", p.k_ori) &&
             nonnegative("k_ns", p.k_ns) && nonnegative("k_hold", p.k_hold) &&
             positive("ik_eps", p.ik_eps) &&
@@ -102,7 +103,8 @@ SetParamResult setParam(ControllerParams& p, const std::string& name, double v) 
       {"fs", &ControllerParams::fs},
       {"hysteresis", &ControllerParams::hysteresis},
       {"c", &ControllerParams::c},
-      {"teach_deadband", &ControllerParams::teach_deadband},
+      {"ic_deadband", &ControllerParams::ic_deadband},
+      {"ic_time_constant", &ControllerParams::ic_time_constant},
       {"k_ee", &ControllerParams::k_ee},
       {"k_ori", &ControllerParams::k_ori},
       {"k_ns", &ControllerParams::k_ns},

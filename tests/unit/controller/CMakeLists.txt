@@ -5,3 +5,5 @@ kitt_add_test(NAME controller_force_test LABEL unit SOURCES force_estimation_tes
   LIBS kitt::controller)
 kitt_add_test(NAME controller_step_test LABEL unit SOURCES controller_test.cpp
   LIBS kitt::controller)
+kitt_add_test(NAME controller_smoothness_test LABEL unit SOURCES transition_smoothness_test.cpp
+  LIBS kitt::controller)

@@ -19,6 +19,11 @@
 /// (fs - h). No dwell: the weight filter already makes every switch last (s + 4) / p seconds or
 /// more, and a reversal in the middle of a transition is smooth (w stays C^s).
 ///
+/// Corrections shift the references: while [T_ic, T_ee] leads, the end-effector reference follows
+/// the arm (o' = -w_2 k_ee e), so the rest of the primitive runs shifted by the human's correction
+/// instead of snapping back when the human lets go; the null-space reference follows likewise
+/// while a stack without T_ns leads. TTC_STATUS reports the shifted reference.
+///
 /// Kinematics are evaluated at the commanded configuration q_cmd (the controller integrates its
 /// own command, q_cmd += q_dot dt, as a kinematic controller on a stiff position-controlled arm);
 /// the measured configuration is used for the force estimate's Jacobian, for recording and for
@@ -174,9 +179,10 @@ class Controller {
   void updateDesiredStack(double f);
   void computeEeTask(const core::Vector3& x_d, const core::Vector3& v_d);
   void computeOriTask();
-  void computeIcTask(double deadband);
+  void computeIcTask(double deadband, double dt);
   void computeNsTask(double t);
   void solveStacks(bool with_ns);
+  void updateOffsets(double dt);
   void blend(double dt);
   bool referenceStep(double dt, core::Vector3& x, core::Vector3& v);
   void executeStep(const core::RobotStatus& status, double dt, StepOutput& out);
@@ -229,6 +235,10 @@ class Controller {
   core::Vector3 ori_error_ = core::Vector3::Zero();
   core::Vector3 ns_d_ = core::Vector3::Zero();
   core::Vector3 ns_x_ = core::Vector3::Zero();
+  core::Vector3 ee_error_ = core::Vector3::Zero();
+  core::Vector3 xdot_ic_ = core::Vector3::Zero();  // filtered interaction velocity, m/s
+  core::Vector3 ee_offset_ = core::Vector3::Zero();  // reference shift from corrections, m
+  core::Vector3 ns_offset_ = core::Vector3::Zero();
 
   // Task Jacobians and references (preallocated).
   core::Jacobian6 J6_;

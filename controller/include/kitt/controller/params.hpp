@@ -18,8 +18,11 @@ struct ControllerParams {
   double hysteresis = 1.0;
   // Interaction task x_dot_ic = c f_e (Eq. 6), m/(N s).
   double c = 0.005;
-  // Teach and wait modes: |f_e| below this is ignored (continuous dead band), N.
-  double teach_deadband = 2.0;
+  // Interaction task dead band: x_dot_ic = c f (|f| - d) / |f| above d, 0 below (all modes), N.
+  // Suppresses noise and makes x_dot_ic continuous when the contact detection switches off.
+  double ic_deadband = 2.0;
+  // Time constant of the first-order lag on x_dot_ic (virtual mass tau / c), s; 0 = none.
+  double ic_time_constant = 0.05;
   // Closed-loop gains of the tasks, 1/s: end-effector position, orientation, null-space point.
   double k_ee = 20.0;
   double k_ori = 20.0;
@@ -81,7 +84,7 @@ ControllerParams loadParams(const std::string& path, int num_joints);
 enum class SetParamResult { kOk, kUnknownName, kInvalidValue };
 
 /// Set one parameter by its SET_PARAMS name on @p params (not validated across fields: call
-/// validateLive afterwards). Names: fi, fs, hysteresis, c, teach_deadband, k_ee, k_ori, k_ns,
+/// validateLive afterwards). Names: fi, fs, hysteresis, c, ic_deadband, ic_time_constant, k_ee, k_ori, k_ns,
 /// k_hold, ik_eps, ttc_pole, force_eps, residual_margin, contact_threshold (all joints),
 /// contact_threshold_<j> (joint j, 0-based), velocity_scale, max_acceleration,
 /// status_decimation, touch_targets, touch_release_time, approach_speed, impedance_stiffness,

@@ -54,7 +54,7 @@ inline constexpr int kMaxTtcOrder = 6;
 /// Parameters of the weight dynamics.
 struct TtcParams {
   int order = 2;       ///< s >= 0: w is C^s
-  double pole = 20.0;  ///< p > 0, 1/s: repeated real pole
+  double pole = 10.0;  ///< p > 0, 1/s: repeated real pole (99 % of a switch in 0.84 s at s = 2)
 };
 
 /// Weight vector over the stacks, size m.
