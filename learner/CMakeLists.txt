@@ -4,9 +4,17 @@ add_library(kitt_learner STATIC
   src/generation.cpp
   src/refinement.cpp
   src/demonstration.cpp
-  src/model_file.cpp)
+  src/model_file.cpp
+  src/store.cpp
+  src/learner_node.cpp)
 add_library(kitt::learner ALIAS kitt_learner)
 target_include_directories(kitt_learner PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(kitt_learner
-  PUBLIC kitt::core Eigen3::Eigen
+  PUBLIC kitt::core kitt::lcmtypes Eigen3::Eigen PkgConfig::LCM Threads::Threads
   PRIVATE nlohmann_json::nlohmann_json kitt::options)
+
+add_executable(kitt-learn src/learn_main.cpp)
+target_link_libraries(kitt-learn PRIVATE kitt::learner CLI11::CLI11 kitt::options)
+
+add_executable(kitt-learner src/learner_main.cpp)
+target_link_libraries(kitt-learner PRIVATE kitt::learner CLI11::CLI11 PkgConfig::LCM kitt::options)

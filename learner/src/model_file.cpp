@@ -6,6 +6,7 @@
 #include <nlohmann/json.hpp>
 
 #include "kitt/core/check.hpp"
+#include "kitt/learner/refinement.hpp"
 
 namespace kitt::learner {
 namespace {
@@ -135,6 +136,10 @@ const json& unwrap(const json& file, const char* format, int version, const std:
 
 }  // namespace
 
+Trajectory PrimitiveModel::trajectory(const GenerationRequest& request) const {
+  return referenceTrajectory(hmm, reference ? &*reference : nullptr, request);
+}
+
 uint64_t fnv1a64(const std::string& bytes) {
   uint64_t h = 0xcbf29ce484222325ULL;
   for (const char c : bytes) {
@@ -182,6 +187,12 @@ std::string formatModelJson(const PrimitiveModel& model) {
   body["last_sequence"] = model.last_sequence;
   body["generation_method"] = std::string(methodName(model.method));
   body["hmm"] = hmm;
+  if (model.reference) {
+    body["reference"] = json{{"t", toJson(model.reference->t)},
+                             {"position", toJson(Matrix(model.reference->position.transpose()))}};
+  } else {
+    body["reference"] = nullptr;
+  }
   return wrap(kModelFormat, kModelFormatVersion, body).dump(1) + "\n";
 }
 
@@ -261,6 +272,20 @@ PrimitiveModel parseModelJson(const std::string& contents, const std::string& fi
   h.iterations = integer(field(hj, "iterations", hw), hw + ".iterations");
   const std::string problem = checkModel(h);
   if (!problem.empty()) throw ConfigError(hw + ": " + problem);
+  const json& ref = field(body, "reference", w);
+  if (!ref.is_null()) {
+    Trajectory tr;
+    tr.t = vec(field(ref, "t", w + ": reference"), w + ": reference.t", -1);
+    if (tr.t.size() < 2) throw ConfigError(w + ": reference.t: fewer than 2 samples");
+    for (Eigen::Index k = 1; k < tr.t.size(); ++k) {
+      if (!(tr.t(k) > tr.t(k - 1))) throw ConfigError(w + ": reference.t: not increasing");
+    }
+    tr.position = mat(field(ref, "position", w + ": reference"), w + ": reference.position",
+                      tr.t.size(), D)
+                      .transpose();
+    tr.sample_period = (tr.t(tr.t.size() - 1) - tr.t(0)) / static_cast<double>(tr.t.size() - 1);
+    m.reference = std::move(tr);
+  }
   if (!m.dim_names.empty() && static_cast<int>(m.dim_names.size()) != D) {
     throw ConfigError(w + ": " + std::to_string(m.dim_names.size()) + " dim_names for dim " +
                       std::to_string(D));

@@ -13,6 +13,7 @@
 #include <cstdint>
 #include <filesystem>
 #include <functional>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -45,6 +46,13 @@ struct PrimitiveModel {
   uint64_t last_sequence = 0;
   /// Preferred generation method.
   GenerationMethod method = kDefaultGenerationMethod;
+  /// Refined versions: the reference trajectory (previous reference before the correction,
+  /// blended into the new model's generation after it; see refinement.hpp). Fitted versions
+  /// have none: their reference is generate(hmm).
+  std::optional<Trajectory> reference;
+
+  /// This version's reference trajectory for a request (referenceTrajectory()).
+  Trajectory trajectory(const GenerationRequest& request) const;
 };
 
 /// 64-bit FNV-1a of a byte string.
