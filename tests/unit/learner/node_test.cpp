@@ -1,0 +1,319 @@
+// LearnerNode in-process on memq://: batch fit, refinement, teaching by a first refinement,
+// rejection with a reason, restart (republish, corrupted newest model, pending work), params.
+
+#include <gtest/gtest.h>
+
+#include <chrono>
+#include <filesystem>
+#include <fstream>
+#include <lcm/lcm-cpp.hpp>
+#include <string>
+#include <vector>
+
+#include "kitt/core/channels.hpp"
+#include "kitt/learner/learner_node.hpp"
+#include "kitt/learner/refinement.hpp"
+#include "synthetic.hpp"
+
+namespace kitt::learner {
+namespace {
+
+namespace fs = std::filesystem;
+
+struct Collector {
+  std::vector<kitt::primitive_t> primitives;
+  std::vector<kitt::learner_status_t> statuses;
+  void onPrimitive(const lcm::ReceiveBuffer*, const std::string&, const kitt::primitive_t* m) {
+    primitives.push_back(*m);
+  }
+  void onStatus(const lcm::ReceiveBuffer*, const std::string&, const kitt::learner_status_t* m) {
+    statuses.push_back(*m);
+  }
+  bool sawEvent(const std::string& text) const {
+    for (const auto& s : statuses) {
+      if (s.event.find(text) != std::string::npos) return true;
+    }
+    return false;
+  }
+  const kitt::primitive_t* version(const std::string& name, int v) const {
+    for (const auto& p : primitives) {
+      if (p.name == name && p.version == v) return &p;
+    }
+    return nullptr;
+  }
+};
+
+kitt::demonstration_t toMessage(const Sequence& s, const std::string& id,
+                                const std::string& primitive, int8_t kind, int base_version = 0,
+                                double correction_start = -1.0) {
+  kitt::demonstration_t m;
+  m.utime = 1;
+  m.id = id;
+  m.primitive = primitive;
+  m.kind = kind;
+  m.base_version = base_version;
+  m.source = "test";
+  m.point_in_link[0] = m.point_in_link[1] = m.point_in_link[2] = 0.0;
+  m.correction_start = correction_start;
+  m.sample_period = 0.01;
+  m.num_samples = static_cast<int32_t>(s.x.cols());
+  m.num_dims = static_cast<int32_t>(s.x.rows());
+  m.dim_names = {"x", "y", "z"};
+  m.dim_names.resize(static_cast<size_t>(m.num_dims));
+  for (Eigen::Index k = 0; k < s.x.cols(); ++k) {
+    m.t.push_back(s.t(k));
+    m.position.emplace_back(s.x.col(k).data(), s.x.col(k).data() + s.x.rows());
+  }
+  return m;
+}
+
+kitt::teach_command_t command(int8_t c, const std::string& primitive, int seq) {
+  kitt::teach_command_t m;
+  m.utime = 1;
+  m.sequence = seq;
+  m.command = c;
+  m.primitive = primitive;
+  m.num_params = 0;
+  return m;
+}
+
+Sequence trajectoryAsSequence(const kitt::primitive_t& p) {
+  Sequence s;
+  s.x.resize(p.dim, p.num_samples);
+  s.t.resize(p.num_samples);
+  for (int k = 0; k < p.num_samples; ++k) {
+    s.t(k) = k * p.sample_period;
+    for (int d = 0; d < p.dim; ++d) s.x(d, k) = p.position[static_cast<size_t>(k)][static_cast<size_t>(d)];
+  }
+  return s;
+}
+
+class Node : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    store_ = fs::temp_directory_path() /
+             ("kitt_learner_node_" + std::to_string(::getpid()) + "_" +
+              ::testing::UnitTest::GetInstance()->current_test_info()->name());
+    fs::remove_all(store_);
+    lcm_.subscribe(channels::kPrimitive, &Collector::onPrimitive, &seen_);
+    lcm_.subscribe(channels::kLearnerStatus, &Collector::onStatus, &seen_);
+  }
+  void TearDown() override { fs::remove_all(store_); }
+
+  std::unique_ptr<LearnerNode> start() {
+    LearnerNodeConfig config;
+    config.store = store_;
+    return std::make_unique<LearnerNode>(lcm_, config);
+  }
+
+  // Handles messages and polls the node until done() or a 60 s deadline (no sleeps: the
+  // LCM wait returns on the next message).
+  template <typename Done>
+  bool pump(LearnerNode& node, Done done) {
+    const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(60);
+    while (std::chrono::steady_clock::now() < deadline) {
+      lcm_.handleTimeout(2);
+      utime_ += 10'000;
+      node.poll(utime_);
+      if (done()) {
+        // Dispatch what the last poll published (memq delivers on the next handle).
+        while (lcm_.handleTimeout(0) > 0) {
+        }
+        return true;
+      }
+    }
+    return false;
+  }
+
+  void fitBatch(LearnerNode& node) {
+    const std::vector<Sequence> demos = test::pickPlaceDemos(5, 7);
+    for (size_t k = 0; k < demos.size(); ++k) {
+      const auto m = toMessage(demos[k], "ee-batch-" + std::to_string(k), "ee",
+                               kitt::demonstration_t::KIND_BATCH);
+      lcm_.publish(channels::kDemonstration, &m);
+    }
+    const auto fit = command(kitt::teach_command_t::FIT, "ee", 1);
+    lcm_.publish(channels::kTeachCommand, &fit);
+    ASSERT_TRUE(pump(node, [&] { return seen_.version("ee", 1) != nullptr && node.idle(); }));
+  }
+
+  // A corrected execution of @p p: 5 cm along y after 3 s.
+  kitt::demonstration_t correction(const kitt::primitive_t& p, const std::string& id) {
+    Sequence s = trajectoryAsSequence(p);
+    for (Eigen::Index k = 0; k < s.t.size(); ++k) {
+      const double u = std::clamp((s.t(k) - 3.0) / 2.0, 0.0, 1.0);
+      s.x(1, k) += 0.05 * u * u * (3.0 - 2.0 * u);
+    }
+    return toMessage(s, id, "ee", kitt::demonstration_t::KIND_REFINEMENT, p.version, 3.0);
+  }
+
+  lcm::LCM lcm_{"memq://"};
+  Collector seen_;
+  fs::path store_;
+  int64_t utime_ = 0;
+};
+
+TEST_F(Node, BatchFitThenRefinement) {
+  auto node = start();
+  fitBatch(*node);
+  const kitt::primitive_t v1 = *seen_.version("ee", 1);
+  EXPECT_EQ(v1.num_states, 7);
+  EXPECT_EQ(v1.dim, 3);
+  EXPECT_DOUBLE_EQ(v1.sample_period, 0.01);
+  EXPECT_NEAR(v1.duration, 9.9, 0.6);
+  EXPECT_EQ(v1.num_samples, static_cast<int>(std::lround(v1.duration / 0.01)) + 1);
+  EXPECT_EQ(v1.position.size(), static_cast<size_t>(v1.num_samples));
+  EXPECT_EQ(v1.generation_method, "phase-gmr");
+  EXPECT_TRUE(fs::exists(store_ / "models" / "ee" / "v000001.json"));
+
+  const auto corr = correction(v1, "ee-corr-1");
+  lcm_.publish(channels::kDemonstration, &corr);
+  ASSERT_TRUE(pump(*node, [&] { return seen_.version("ee", 2) != nullptr && node->idle(); }));
+  const kitt::primitive_t v2 = *seen_.version("ee", 2);
+  ASSERT_EQ(v2.num_samples, v1.num_samples);
+  double before = 0.0;
+  for (int k = 0; k < v1.num_samples && k * 0.01 < 3.0 - 1e-9; ++k) {
+    for (int d = 0; d < 3; ++d) {
+      before = std::max(before, std::abs(v2.position[static_cast<size_t>(k)][static_cast<size_t>(d)] -
+                                         v1.position[static_cast<size_t>(k)][static_cast<size_t>(d)]));
+    }
+  }
+  EXPECT_LT(before, 1e-12);
+  const size_t last = static_cast<size_t>(v1.num_samples - 1);
+  EXPECT_NEAR(v2.position[last][1] - v1.position[last][1], 0.025, 0.01);
+  EXPECT_EQ(v2.generation_method, "phase-gmr+reference");
+  EXPECT_TRUE(seen_.sawEvent("refined ee v1 with ee-corr-1"));
+}
+
+TEST_F(Node, AFirstRefinementTeachesANewPrimitive) {
+  auto node = start();
+  Sequence elbow = test::pickPlaceDemos(1, 3)[0];
+  const auto m = toMessage(elbow, "link_4-corr-1", "link_4", kitt::demonstration_t::KIND_REFINEMENT,
+                           0, 5.4);
+  lcm_.publish(channels::kDemonstration, &m);
+  ASSERT_TRUE(pump(*node, [&] { return seen_.version("link_4", 1) != nullptr && node->idle(); }));
+  EXPECT_TRUE(seen_.sawEvent("fit link_4 from refinement link_4-corr-1"));
+}
+
+TEST_F(Node, InvalidDemonstrationsAreRejectedWithAReasonAndKept) {
+  auto node = start();
+  Sequence s = test::pickPlaceDemos(1, 3)[0];
+  s.x(2, 40) = std::nan("");
+  const auto bad = toMessage(s, "bad-1", "ee", kitt::demonstration_t::KIND_REFINEMENT, 0, 1.0);
+  lcm_.publish(channels::kDemonstration, &bad);
+  const uint8_t garbage[5] = {1, 2, 3, 4, 5};
+  lcm_.publish(channels::kDemonstration, garbage, sizeof garbage);
+  Sequence shorter = test::pickPlaceDemos(1, 3, 5)[0];
+  const auto few = toMessage(shorter, "short-1", "ee", kitt::demonstration_t::KIND_BATCH);
+  lcm_.publish(channels::kDemonstration, &few);
+  ASSERT_TRUE(pump(*node, [&] { return node->rejectedMessages() == 3 && node->idle(); }));
+  EXPECT_TRUE(seen_.sawEvent("rejected demonstration bad-1 of ee: sample 40: z is nan"));
+  EXPECT_TRUE(seen_.sawEvent("rejected an undecodable DEMONSTRATION"));
+  EXPECT_TRUE(seen_.sawEvent("5 samples, fewer than the 7 states"));
+  EXPECT_TRUE(seen_.primitives.empty());
+  int rejected_files = 0;
+  for (const auto& e : fs::directory_iterator(store_ / "rejected")) {
+    rejected_files += e.path().extension() == ".json" ? 1 : 0;
+  }
+  EXPECT_EQ(rejected_files, 2);
+  EXPECT_TRUE(fs::is_empty(store_ / "demos"));
+  const auto& last = seen_.statuses.back();
+  ASSERT_EQ(last.num_primitives, 1);
+  EXPECT_EQ(last.primitives[0].errors, 2);
+  EXPECT_NE(last.primitives[0].last_error.find("short-1"), std::string::npos);
+}
+
+TEST_F(Node, RestartRepublishesAndSurvivesACorruptedNewestModel) {
+  {
+    auto node = start();
+    fitBatch(*node);
+    const auto corr = correction(*seen_.version("ee", 1), "ee-corr-1");
+    lcm_.publish(channels::kDemonstration, &corr);
+    ASSERT_TRUE(pump(*node, [&] { return seen_.version("ee", 2) != nullptr && node->idle(); }));
+  }
+  const kitt::primitive_t v1 = *seen_.version("ee", 1);
+  const kitt::primitive_t v2_before = *seen_.version("ee", 2);
+  // Flip one digit inside v2: the checksum no longer matches.
+  const fs::path v2 = store_ / "models" / "ee" / "v000002.json";
+  std::string text = readFile(v2);
+  const auto pos = text.find("\"duration\": ");
+  ASSERT_NE(pos, std::string::npos);
+  text[pos + 13] = text[pos + 13] == '9' ? '8' : '9';
+  std::ofstream(v2, std::ios::trunc) << text;
+  seen_ = Collector{};
+
+  auto node = start();
+  // v1 is republished first; the refinement that made the lost v2 is still in the store and is
+  // learned again.
+  ASSERT_TRUE(pump(*node, [&] { return seen_.version("ee", 2) != nullptr && node->idle(); }));
+  ASSERT_EQ(seen_.primitives.size(), 2u);
+  EXPECT_EQ(seen_.primitives[0].version, 1);
+  EXPECT_EQ(seen_.primitives[0].position, v1.position);
+  EXPECT_TRUE(seen_.sawEvent("checksum mismatch"));
+  EXPECT_TRUE(seen_.sawEvent("using version 1"));
+  EXPECT_TRUE(fs::exists(v2.string() + ".corrupt"));
+  EXPECT_TRUE(fs::exists(v2));
+  // Deterministic: the re-learned v2 is the v2 that was lost.
+  EXPECT_EQ(seen_.version("ee", 2)->position, v2_before.position);
+  EXPECT_EQ(seen_.version("ee", 2)->means, v2_before.means);
+}
+
+TEST_F(Node, StoredButUnlearnedWorkIsDoneOnStart) {
+  {
+    auto node = start();
+    fitBatch(*node);
+  }
+  // A refinement that reached the store but was never learned (as after a crash), and a FIT
+  // request journal entry.
+  Store store(store_);
+  const kitt::primitive_t v1 = *seen_.version("ee", 1);
+  const auto msg = correction(v1, "ee-corr-offline");
+  Demonstration d = fromMessage(msg);
+  store.saveDemonstration(d, store.maxSequence() + 1);
+  seen_ = Collector{};
+  auto node = start();
+  ASSERT_TRUE(pump(*node, [&] { return seen_.version("ee", 2) != nullptr && node->idle(); }));
+  EXPECT_TRUE(seen_.sawEvent("resuming 1 stored update"));
+  EXPECT_TRUE(seen_.sawEvent("refined ee v1 with ee-corr-offline"));
+  // Same inputs, same model: the recovered v2 equals a direct refinement.
+  const PrimitiveModel m1 = readModelFile(store_ / "models" / "ee" / "v000001.json");
+  RefinementConfig rc;
+  const RefinementResult direct = refine(m1.hmm, toSequence(d), d.correction_start, rc);
+  const PrimitiveModel m2 = readModelFile(store_ / "models" / "ee" / "v000002.json");
+  EXPECT_EQ(m2.hmm.log_likelihood, direct.model.log_likelihood);
+  EXPECT_EQ((m2.reference->position - direct.reference.position).cwiseAbs().maxCoeff(), 0.0);
+}
+
+TEST_F(Node, DuplicateIdsAreLearnedOnceAndParamsAreChecked) {
+  auto node = start();
+  kitt::teach_command_t set = command(kitt::teach_command_t::SET_PARAMS, "", 5);
+  set.param_names = {"eta", "states", "fi"};
+  set.param_values = {0.8, 5.0, 7.0};
+  set.num_params = 3;
+  lcm_.publish(channels::kTeachCommand, &set);
+  kitt::teach_command_t bad = command(kitt::teach_command_t::SET_PARAMS, "", 6);
+  bad.param_names = {"eta"};
+  bad.param_values = {1.5};
+  bad.num_params = 1;
+  lcm_.publish(channels::kTeachCommand, &bad);
+  ASSERT_TRUE(pump(*node, [&] { return seen_.sawEvent("eta = 1.5") && node->idle(); }));
+  EXPECT_TRUE(seen_.sawEvent("params: eta 0.800000, states 5"));
+  EXPECT_EQ(seen_.statuses.back().last_command_sequence, 6);
+  const Sequence s = test::pickPlaceDemos(1, 3)[0];
+  const auto m = toMessage(s, "same", "link_3", kitt::demonstration_t::KIND_REFINEMENT, 0, 1.0);
+  lcm_.publish(channels::kDemonstration, &m);
+  lcm_.publish(channels::kDemonstration, &m);
+  ASSERT_TRUE(pump(*node, [&] { return seen_.version("link_3", 1) != nullptr && node->idle(); }));
+  EXPECT_TRUE(seen_.sawEvent("id already stored"));
+  EXPECT_EQ(seen_.version("link_3", 1)->num_states, 5);
+  EXPECT_EQ(seen_.version("link_3", 2), nullptr);
+  // RESET forgets the primitive but keeps its files.
+  const auto reset = command(kitt::teach_command_t::RESET, "link_3", 7);
+  lcm_.publish(channels::kTeachCommand, &reset);
+  ASSERT_TRUE(pump(*node, [&] { return seen_.sawEvent("reset link_3") && node->idle(); }));
+  EXPECT_FALSE(fs::exists(store_ / "models" / "link_3"));
+  EXPECT_FALSE(fs::is_empty(store_ / "reset"));
+}
+
+}  // namespace
+}  // namespace kitt::learner
