@@ -1,0 +1,102 @@
+#pragma once
+/// @file
+/// ControllerNode: the LCM edge of kitt-controller. Subscribes LWR_STATUS, PRIMITIVE and
+/// TEACH_COMMAND; publishes one LWR_COMMAND per LWR_STATUS (utime echoed), TTC_STATUS (every
+/// status_decimation steps) and DEMONSTRATION (after a recording or a corrected execution).
+///
+/// Real-time contract:
+///  1. Clock owner: the status source (kitt-sim or kitt-fri). The node is event driven: each
+///     LWR_STATUS runs one Controller::step, whose clock is the status utime; the node never
+///     reads a clock for control, only to measure the step (steady clock around the call).
+///  2. Period: 1 ms (the FRI cycle); compute budget step_budget (default 200 µs, the step takes
+///     a few µs); a step over budget is counted as an overrun and reported, never acted upon
+///     (the command still goes out).
+///  3. First cycle: the first valid status initialises the command to the measured position
+///     (dt = 0), so the first command is the measured position.
+///  4. Bad input: a status that fails decodeStatus (wrong sizes, NaN/Inf, utime < 0) is
+///     answered with the last commanded position (hold), counted in rejected_inputs; 10 in a
+///     row stop what runs (MODE_FAULT). Before any valid status there is nothing to hold and no
+///     command is sent. A message that does not decode at all has no utime to echo: counted,
+///     not answered.
+///  5. Staleness: the driver/sim owns staleness (it holds when commands stop); a status older
+///     than the last one is answered with dt = 0.
+///  6. Forbidden in the step: allocation, locks, printing, throwing. Handlers decode into
+///     preallocated members (raw subscriptions) and never throw. PRIMITIVE and TEACH_COMMAND
+///     handling, and building DEMONSTRATION messages after an execution, allocate: they run on
+///     the same thread between steps, rarely (documented, not part of the step).
+///  7. No RT scheduling is requested here (main could add mlockall/SCHED_FIFO on a robot PC).
+///
+/// Tests construct the node on an lcm::LCM("memq://") shared with the status source.
+
+#include <chrono>
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include <lcm/lcm-cpp.hpp>
+
+#include "kitt/controller/controller.hpp"
+#include "kitt/demonstration_t.hpp"
+#include "kitt/lwr_command_t.hpp"
+#include "kitt/lwr_status_t.hpp"
+#include "kitt/primitive_t.hpp"
+#include "kitt/teach_command_t.hpp"
+#include "kitt/ttc_status_t.hpp"
+
+namespace kitt::controller {
+
+/// Node statistics.
+struct NodeStats {
+  int64_t statuses = 0;
+  int64_t commands_published = 0;
+  int64_t undecodable = 0;      ///< messages that failed LCM decoding (any channel)
+  int64_t overruns = 0;
+  int64_t max_step_ns = 0;
+  int64_t last_step_ns = 0;
+  int64_t demonstrations_published = 0;
+  int64_t primitives_received = 0;
+  int64_t commands_received = 0;
+  int64_t handler_errors = 0;   ///< exceptions caught in a non-RT handler (e.g. bad_alloc)
+};
+
+class ControllerNode {
+ public:
+  /// Subscribes on @p lcm. @p lcm and @p controller must outlive the node.
+  ControllerNode(lcm::LCM& lcm, Controller& controller);
+  ~ControllerNode();
+  ControllerNode(const ControllerNode&) = delete;
+  ControllerNode& operator=(const ControllerNode&) = delete;
+
+  const NodeStats& stats() const { return stats_; }
+  const StepOutput& lastOutput() const { return out_; }
+
+ private:
+  void onStatus(const lcm::ReceiveBuffer* rbuf, const std::string& channel);
+  void onPrimitive(const lcm::ReceiveBuffer* rbuf, const std::string& channel);
+  void onTeachCommand(const lcm::ReceiveBuffer* rbuf, const std::string& channel);
+  void publishStatus();
+  void publishDemonstrations();
+  template <typename Msg>
+  void publish(const char* channel, const Msg& msg);
+
+  lcm::LCM& lcm_;
+  Controller& controller_;
+  const int n_;
+  lcm::Subscription* sub_status_ = nullptr;
+  lcm::Subscription* sub_primitive_ = nullptr;
+  lcm::Subscription* sub_command_ = nullptr;
+
+  kitt::lwr_status_t status_msg_;
+  kitt::lwr_command_t command_msg_;
+  kitt::ttc_status_t ttc_msg_;
+  kitt::primitive_t primitive_msg_;
+  kitt::teach_command_t teach_msg_;
+  core::RobotStatus status_;
+  StepOutput out_;
+  std::vector<uint8_t> buffer_;
+  std::vector<kitt::demonstration_t> demos_;
+  int64_t decimation_count_ = 0;
+  NodeStats stats_;
+};
+
+}  // namespace kitt::controller

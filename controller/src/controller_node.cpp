@@ -1,0 +1,169 @@
+#include "kitt/controller/controller_node.hpp"
+
+#include <algorithm>
+#include <exception>
+
+#include "kitt/codec/codec.hpp"
+#include "kitt/core/channels.hpp"
+
+namespace kitt::controller {
+
+namespace {
+
+void copy3(const core::Vector3& v, double out[3]) {
+  for (int i = 0; i < 3; ++i) out[i] = v(i);
+}
+
+}  // namespace
+
+ControllerNode::ControllerNode(lcm::LCM& lcm, Controller& controller)
+    : lcm_(lcm), controller_(controller), n_(controller.model().numJoints()) {
+  status_.resize(n_);
+  out_.command.resize(n_);
+  buffer_.resize(4096);
+  // TTC_STATUS fields whose size never changes: set once.
+  ttc_msg_.num_stacks = kNumStacks;
+  ttc_msg_.stack_names.resize(kNumStacks);
+  ttc_msg_.weights.assign(kNumStacks, 0.0);
+  for (int i = 0; i < kNumStacks; ++i) {
+    ttc_msg_.stack_names[static_cast<size_t>(i)] = Controller::stackName(i);
+  }
+  ttc_msg_.contact_link.reserve(64);
+  ttc_msg_.ns_link.reserve(64);
+  ttc_msg_.primitive.reserve(64);
+  // Raw subscriptions: decode ourselves into preallocated members (a typed subscription
+  // prints on decode errors and decodes into a fresh object).
+  sub_status_ = lcm_.subscribe(channels::kLwrStatus, &ControllerNode::onStatus, this);
+  sub_primitive_ = lcm_.subscribe(channels::kPrimitive, &ControllerNode::onPrimitive, this);
+  sub_command_ = lcm_.subscribe(channels::kTeachCommand, &ControllerNode::onTeachCommand, this);
+  // Keep only recent statuses under udpm if the loop ever falls behind.
+  sub_status_->setQueueCapacity(4);
+}
+
+ControllerNode::~ControllerNode() {
+  lcm_.unsubscribe(sub_status_);
+  lcm_.unsubscribe(sub_primitive_);
+  lcm_.unsubscribe(sub_command_);
+}
+
+template <typename Msg>
+void ControllerNode::publish(const char* channel, const Msg& msg) {
+  const int size = msg.getEncodedSize();
+  if (static_cast<size_t>(size) > buffer_.size()) buffer_.resize(static_cast<size_t>(size));
+  const int written = msg.encode(buffer_.data(), 0, size);
+  if (written == size) lcm_.publish(channel, buffer_.data(), static_cast<unsigned>(size));
+}
+
+void ControllerNode::onStatus(const lcm::ReceiveBuffer* rbuf, const std::string& /*channel*/) {
+  ++stats_.statuses;
+  if (status_msg_.decode(rbuf->data, 0, static_cast<int>(rbuf->data_size)) < 0) {
+    ++stats_.undecodable;
+    return;
+  }
+  const codec::DecodeStatus decoded = codec::decodeStatus(status_msg_, n_, status_);
+  const auto t0 = std::chrono::steady_clock::now();
+  const StepStatus result = decoded == codec::DecodeStatus::kOk
+                                ? controller_.step(status_, out_)
+                                : controller_.holdStep(status_msg_.utime, out_);
+  const auto t1 = std::chrono::steady_clock::now();
+  if (result == StepStatus::kUninitialized) return;
+  const int64_t ns = std::chrono::duration_cast<std::chrono::nanoseconds>(t1 - t0).count();
+  stats_.last_step_ns = ns;
+  stats_.max_step_ns = std::max(stats_.max_step_ns, ns);
+  if (static_cast<double>(ns) * 1e-9 > controller_.params().step_budget) ++stats_.overruns;
+  codec::encodeCommand(out_.command, command_msg_);
+  publish(channels::kLwrCommand, command_msg_);
+  ++stats_.commands_published;
+  if (++decimation_count_ >= controller_.params().status_decimation) {
+    decimation_count_ = 0;
+    publishStatus();
+  }
+  if (out_.demonstrations_ready) publishDemonstrations();
+}
+
+void ControllerNode::publishStatus() {
+  kitt::ttc_status_t& m = ttc_msg_;
+  m.utime = out_.command.utime;
+  m.mode = static_cast<int8_t>(out_.mode);
+  m.last_command_sequence = controller_.lastCommandSequence();
+  for (int i = 0; i < kNumStacks; ++i) m.weights[static_cast<size_t>(i)] = out_.weights(i);
+  m.desired_stack = static_cast<int8_t>(out_.desired_stack);
+  copy3(out_.contact.f_W, m.force_external);
+  m.force_norm = out_.force_norm;
+  if (out_.contact.in_contact && out_.contact.body >= 0) {
+    m.contact_link = controller_.model().bodyName(out_.contact.body);
+  } else {
+    m.contact_link.clear();
+  }
+  copy3(out_.contact.p_WC, m.contact_point);
+  copy3(out_.ee_desired, m.ee_position_desired);
+  copy3(out_.ee_measured, m.ee_position_measured);
+  m.ee_position_error = out_.ee_error;
+  copy3(out_.ori_error, m.ee_orientation_error);
+  if (out_.ns_active && out_.ns_body >= 0) {
+    m.ns_link = controller_.model().bodyName(out_.ns_body);
+  } else {
+    m.ns_link.clear();
+  }
+  copy3(out_.ns_desired, m.ns_point_desired);
+  copy3(out_.ns_measured, m.ns_point_measured);
+  m.ns_error = out_.ns_error;
+  const PrimitiveTrajectory* p = controller_.executing();
+  if (p != nullptr) {
+    m.primitive = p->name;
+    m.primitive_version = p->version;
+  } else {
+    m.primitive.clear();
+    m.primitive_version = 0;
+  }
+  m.execution_time = out_.execution_time;
+  m.step_time_ns = stats_.last_step_ns;
+  m.overruns = stats_.overruns;
+  m.rejected_inputs = controller_.counters().rejected_inputs + stats_.undecodable +
+                      controller_.counters().rejected_commands +
+                      controller_.counters().rejected_primitives;
+  m.limited_steps = controller_.counters().limited_steps;
+  publish(channels::kTtcStatus, m);
+}
+
+void ControllerNode::publishDemonstrations() {
+  try {
+    demos_.clear();
+    controller_.takeDemonstrations(demos_);
+    for (const kitt::demonstration_t& d : demos_) {
+      publish(channels::kDemonstration, d);
+      ++stats_.demonstrations_published;
+    }
+  } catch (const std::exception&) {
+    ++stats_.handler_errors;
+  }
+}
+
+void ControllerNode::onPrimitive(const lcm::ReceiveBuffer* rbuf, const std::string& /*channel*/) {
+  try {
+    if (primitive_msg_.decode(rbuf->data, 0, static_cast<int>(rbuf->data_size)) < 0) {
+      ++stats_.undecodable;
+      return;
+    }
+    ++stats_.primitives_received;
+    controller_.setPrimitive(primitive_msg_);
+  } catch (const std::exception&) {
+    ++stats_.handler_errors;
+  }
+}
+
+void ControllerNode::onTeachCommand(const lcm::ReceiveBuffer* rbuf,
+                                    const std::string& /*channel*/) {
+  try {
+    if (teach_msg_.decode(rbuf->data, 0, static_cast<int>(rbuf->data_size)) < 0) {
+      ++stats_.undecodable;
+      return;
+    }
+    ++stats_.commands_received;
+    controller_.applyCommand(teach_msg_);
+  } catch (const std::exception&) {
+    ++stats_.handler_errors;
+  }
+}
+
+}  // namespace kitt::controller

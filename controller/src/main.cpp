@@ -1,0 +1,129 @@
+// kitt-controller: Task Transition Control of the arm over LCM (see controller/README.md).
+
+#include <CLI/CLI.hpp>
+
+#include <atomic>
+#include <csignal>
+#include <cstdio>
+#include <exception>
+#include <filesystem>
+#include <string>
+
+#include <lcm/lcm-cpp.hpp>
+#include <yaml-cpp/yaml.h>
+
+#include "kitt/controller/controller.hpp"
+#include "kitt/controller/controller_node.hpp"
+#include "kitt/controller/params.hpp"
+#include "kitt/core/check.hpp"
+#include "kitt/core/kinematics.hpp"
+
+#ifndef KITT_SOURCE_DIR
+#define KITT_SOURCE_DIR ""
+#endif
+
+namespace {
+
+std::atomic<bool> g_stop{false};
+
+void onSignal(int /*sig*/) { g_stop.store(true); }
+
+// A path as given if it exists, else relative to the source tree (so the defaults work from any
+// directory of a build).
+std::string resolve(const std::string& path) {
+  namespace fs = std::filesystem;
+  if (path.empty() || fs::path(path).is_absolute() || fs::exists(path)) return path;
+  const fs::path in_source = fs::path(KITT_SOURCE_DIR) / path;
+  return fs::exists(in_source) ? in_source.string() : path;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{
+      "kitt-controller: Task Transition Control of a 7-joint arm (default KUKA LWR 4+). "
+      "Subscribes LWR_STATUS, PRIMITIVE, TEACH_COMMAND; publishes one LWR_COMMAND per status, "
+      "TTC_STATUS and DEMONSTRATION."};
+  std::string lcm_url;
+  std::string robot_path = "robots/lwr4plus.yaml";
+  std::string config_path = "robots/controller.yaml";
+  std::string urdf;
+  std::string base;
+  std::string tip;
+  app.add_option("--lcm-url", lcm_url, "LCM URL (default: $LCM_DEFAULT_URL or LCM's default)");
+  app.add_option("--robot", robot_path, "robot configuration (urdf, base_link, tip_link)")
+      ->capture_default_str();
+  app.add_option("--config", config_path, "controller configuration (gains, thresholds, limits)")
+      ->capture_default_str();
+  app.add_option("--urdf", urdf, "URDF of the arm (default: the robot configuration's)");
+  app.add_option("--base", base, "base link (default: the robot configuration's base_link)");
+  app.add_option("--tip", tip, "tip link (default: the robot configuration's tip_link)");
+  CLI11_PARSE(app, argc, argv);
+
+  try {
+    const std::string robot_file = resolve(robot_path);
+    YAML::Node robot;
+    try {
+      robot = YAML::LoadFile(robot_file);
+    } catch (const YAML::Exception& e) {
+      throw kitt::core::ConfigError("robot configuration '" + robot_file + "': " + e.what());
+    }
+    auto field = [&](const char* key) {
+      if (!robot[key]) {
+        throw kitt::core::ConfigError("robot configuration '" + robot_file + "': missing '" +
+                                      key + "'");
+      }
+      return robot[key].as<std::string>();
+    };
+    std::string urdf_path = urdf;
+    if (urdf_path.empty()) {
+      urdf_path = (std::filesystem::path(robot_file).parent_path() / field("urdf")).string();
+    } else {
+      urdf_path = resolve(urdf_path);
+    }
+    const kitt::core::KinematicModel model = kitt::core::KinematicModel::fromUrdfFile(
+        urdf_path, base.empty() ? field("base_link") : base, tip.empty() ? field("tip_link") : tip);
+    const kitt::controller::ControllerParams params =
+        kitt::controller::loadParams(resolve(config_path), model.numJoints());
+    kitt::controller::Controller controller(model, params);
+
+    lcm::LCM lcm(lcm_url);
+    if (!lcm.good()) {
+      std::fprintf(stderr, "kitt-controller: cannot open LCM (url '%s')\n", lcm_url.c_str());
+      return 1;
+    }
+    kitt::controller::ControllerNode node(lcm, controller);
+
+    struct sigaction sa {};
+    sa.sa_handler = &onSignal;
+    sigemptyset(&sa.sa_mask);
+    sigaction(SIGINT, &sa, nullptr);
+    sigaction(SIGTERM, &sa, nullptr);
+
+    std::fprintf(stderr, "kitt-controller: %s (%d joints, %s to %s), config %s\n",
+                 urdf_path.c_str(), model.numJoints(), model.baseLinkName().c_str(),
+                 model.tipLinkName().c_str(), resolve(config_path).c_str());
+    while (!g_stop.load()) {
+      if (lcm.handleTimeout(100) < 0) {
+        std::fprintf(stderr, "kitt-controller: LCM handle failed\n");
+        return 1;
+      }
+    }
+    const kitt::controller::NodeStats& s = node.stats();
+    const kitt::controller::ControllerCounters& c = controller.counters();
+    std::fprintf(stderr,
+                 "kitt-controller: %lld statuses, %lld commands, %lld rejected inputs, %lld "
+                 "undecodable, %lld rejected commands, %lld limited steps, %lld overruns, max "
+                 "step %.1f us, %lld demonstrations\n",
+                 static_cast<long long>(s.statuses), static_cast<long long>(s.commands_published),
+                 static_cast<long long>(c.rejected_inputs), static_cast<long long>(s.undecodable),
+                 static_cast<long long>(c.rejected_commands),
+                 static_cast<long long>(c.limited_steps), static_cast<long long>(s.overruns),
+                 static_cast<double>(s.max_step_ns) * 1e-3,
+                 static_cast<long long>(s.demonstrations_published));
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "kitt-controller: %s\n", e.what());
+    return 1;
+  }
+  return 0;
+}
