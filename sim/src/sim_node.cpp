@@ -180,7 +180,28 @@ void SimNode::publishFriState() {
   m.commands_clamped = o.counters.clamped;
   m.hold_events = o.counters.hold_events;
   m.ext_torque_trips = 0;
+  m.datagrams_duplicate = 0;
+  m.datagrams_late = 0;
+  m.datagrams_lost = 0;
+  m.datagrams_implausible = 0;
+  m.answers_sent = 0;
+  m.resyncs = 0;
+  m.commands_received = stats_.commands_received;
+  m.commands_far = 0;
+  m.commands_step_limited = o.counters.step_limited;
   m.holding = o.holding;
+  m.hold_reason = !o.holding ? "following"
+                  : o.counters.hold_events > 0 ? "no_fresh_command"
+                                               : "not_engaged";
+  // The emulated KRL program is in command mode from the start (kitt-fri's handshake values).
+  m.krl_request = 0;
+  m.krl_status = 20;
+  double max_step = 1e300;
+  for (int j = 0; j < n; ++j) {
+    max_step = std::min(max_step, sim_.model().jointLimits(j).velocity * sim_.params().dt);
+  }
+  m.max_step = max_step;
+  m.answer_time_max = 0.0;
   lcm_.publish(channels::kLwrFriState, &m);
 }
 

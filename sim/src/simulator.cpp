@@ -183,16 +183,18 @@ void Simulator::processCommand(const SimInput& in) {
       ++c.stale;
     } else {
       bool clamped = false;
+      bool step_limited = false;
       if (params_.mode == ControlMode::kPosition) {
         // Clamp to the position limits, then limit the change per cycle to v_max dt from the
         // position the servo tracked last (the driver's velocity limit).
         for (int j = 0; j < n_; ++j) {
           const core::JointLimits& l = model_.jointLimits(j);
-          double v = std::clamp(cmd.q(j), l.lower, l.upper);
-          const double step_max = l.velocity * params_.dt;
-          v = std::clamp(v, q_target_(j) - step_max, q_target_(j) + step_max);
+          const double v = std::clamp(cmd.q(j), l.lower, l.upper);
           if (v != cmd.q(j)) clamped = true;
-          q_target_(j) = v;
+          const double step_max = l.velocity * params_.dt;
+          const double w = std::clamp(v, q_target_(j) - step_max, q_target_(j) + step_max);
+          if (w != v) step_limited = true;
+          q_target_(j) = w;
         }
         q_cmd_pub_ = q_target_;
       } else {
@@ -213,7 +215,8 @@ void Simulator::processCommand(const SimInput& in) {
       }
       ++c.accepted;
       if (clamped) ++c.clamped;
-      outcome = clamped ? CommandOutcome::kClamped : CommandOutcome::kAccepted;
+      if (step_limited) ++c.step_limited;
+      outcome = clamped || step_limited ? CommandOutcome::kClamped : CommandOutcome::kAccepted;
       commanded_ = true;
       last_accept_us_ = t_us;
     }

@@ -65,6 +65,15 @@ TEST_F(SimSafety, PositionCommandsAreClampedToPositionAndVelocityLimits) {
   EXPECT_NEAR(sim.output().status.q(1), upper, 1e-6);
   EXPECT_DOUBLE_EQ(sim.output().status.q_cmd(1), upper);
   EXPECT_EQ(sim.output().counters.clamped - clamped0, 2000);
+  EXPECT_GT(sim.output().counters.step_limited, 0);
+  // A jump within the position limits is only step limited.
+  const int64_t clamped1 = sim.output().counters.clamped;
+  const int64_t limited1 = sim.output().counters.step_limited;
+  q_cmd(1) = 0.0;
+  EXPECT_EQ(sim.step(positionInput(sim, q_cmd)).command, CommandOutcome::kClamped);
+  EXPECT_EQ(sim.output().counters.clamped, clamped1);
+  EXPECT_EQ(sim.output().counters.step_limited, limited1 + 1);
+  EXPECT_NEAR(sim.output().status.q_cmd(1), upper - v_max * 1e-3, 1e-12);
   // Joint velocity never exceeded the limit.
   EXPECT_LE(std::abs(sim.output().qd_true(1)), v_max + 1e-9);
 }

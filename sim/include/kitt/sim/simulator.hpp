@@ -13,9 +13,10 @@
 ///     needs torques) or a non-finite value; counted, ignored;
 ///  2. guarded: simulated time < start_guard; counted, ignored;
 ///  3. stale: its utime is in the future or older than stale_timeout; counted, ignored;
-///  4. accepted: clamped to the position limits and, per cycle, to the velocity limits
-///     (positions) or so that gravity compensation + torque stays within the effort limits
-///     (torques); a clamp is counted once per command.
+///  4. accepted: clamped to the position limits (counted as clamped) and, per cycle, to the
+///     velocity limits (counted as step_limited) for positions; for torques so that gravity
+///     compensation + torque stays within the effort limits (counted as clamped). Each counter
+///     counts a command at most once.
 /// The arm holds (stiff position servo) when no command was accepted within the last
 /// stale_timeout: at the last applied position command (position mode) or at the position
 /// measured when the hold began (torque mode); before the first accepted command it holds the
@@ -98,7 +99,7 @@ struct SimInput {
 enum class CommandOutcome : uint8_t {
   kNone,      ///< no command
   kAccepted,  ///< applied as sent
-  kClamped,   ///< applied after clamping
+  kClamped,   ///< applied after clamping (position / effort limits or per-cycle step limit)
   kRejected,  ///< wrong size for the mode or non-finite
   kGuarded,   ///< inside the start-up guard
   kStale,     ///< utime too old or in the future
@@ -110,7 +111,8 @@ struct SafetyCounters {
   int64_t rejected = 0;
   int64_t stale = 0;
   int64_t guarded = 0;
-  int64_t clamped = 0;
+  int64_t clamped = 0;       ///< altered by the position limits (torques: the effort limits)
+  int64_t step_limited = 0;  ///< altered by the per-cycle step limit (velocity limit x dt)
   int64_t hold_events = 0;
   int64_t misses = 0;
   int64_t pushes_dropped = 0;  ///< pushes beyond kMaxPushes active at once
