@@ -252,6 +252,9 @@ struct FaultCase {
   FaultConfig faults;
 };
 
+// gtest prints parameters byte by byte otherwise (and reads padding).
+void PrintTo(const FaultCase& c, std::ostream* os) { *os << c.name; }
+
 class DriverEmulatorFaultTest : public DriverEmulatorTest,
                                 public ::testing::WithParamInterface<FaultCase> {};
 
