@@ -84,6 +84,10 @@ void computeEmissions(const HmmModel& model, HmmData& data, const Matrix& x) {
   data.log_component.resize(C, T);
   data.log_emission.resize(L, T);
   const double log2pi = std::log(2.0 * std::numbers::pi);
+  // Whitening of every component stacked in one matrix W (C*D x D), so that one product W x
+  // gives z_c = L_c^-1 (x - mu_c) for all components: log N = k_c - |z_c|^2 / 2.
+  Matrix whiten(C * D, D);
+  Vector shift(C * D), constant(C);
   for (int c = 0; c < C; ++c) {
     const Gaussian& g = model.components[static_cast<size_t>(c)];
     Eigen::LLT<Matrix> llt(g.covariance);
@@ -91,13 +95,19 @@ void computeEmissions(const HmmModel& model, HmmData& data, const Matrix& x) {
     Matrix& chol = data.cholesky[static_cast<size_t>(c)];
     chol = llt.matrixL();
     data.log_det(c) = 2.0 * chol.diagonal().array().log().sum();
-    data.scratch = x.colwise() - g.mean;
-    chol.triangularView<Eigen::Lower>().solveInPlace(data.scratch);
+    const Matrix inv = chol.triangularView<Eigen::Lower>().solve(Matrix::Identity(D, D));
+    whiten.middleRows(c * D, D) = inv;
+    shift.segment(c * D, D) = inv * g.mean;
     const double weight = model.mixture_weights(c / M, c % M);
     const double log_w = weight > 0.0 ? std::log(weight) : kNegInf;
-    const double k = -0.5 * (static_cast<double>(D) * log2pi + data.log_det(c)) + log_w;
+    constant(c) = -0.5 * (static_cast<double>(D) * log2pi + data.log_det(c)) + log_w;
+  }
+  data.scratch.noalias() = whiten * x;
+  data.scratch.colwise() -= shift;
+  for (int c = 0; c < C; ++c) {
     data.log_component.row(c) =
-        (k - 0.5 * data.scratch.colwise().squaredNorm().array()).matrix();
+        (constant(c) - 0.5 * data.scratch.middleRows(c * D, D).colwise().squaredNorm().array())
+            .matrix();
   }
   if (M == 1) {
     data.log_emission = data.log_component;
@@ -359,8 +369,18 @@ ForwardBackwardResult forwardBackwardOnEmissions(const Vector& priors, const Mat
     const double inv = 1.0 / norm;
     data.gamma.col(t) *= inv;
     if (t + 1 < T) {
+      // xi_t(i, j) ~ alpha_t(i) a_ij u_t+1(j), normalised over (i, j) on its own: beta_t may
+      // have been rescaled relative to beta_t+1, so norm (of gamma_t) is not its normaliser.
+      double z = 0.0;
       for (Eigen::Index i = 0; i < L; ++i) {
-        const double a = data.alpha(i, t) * inv;
+        double row = transitions(i, i) * data.prediction(i, t + 1);
+        if (i + 1 < L) row += transitions(i, i + 1) * data.prediction(i + 1, t + 1);
+        z += data.alpha(i, t) * row;
+      }
+      KITT_DEMAND(z > 0.0);
+      const double inv_z = 1.0 / z;
+      for (Eigen::Index i = 0; i < L; ++i) {
+        const double a = data.alpha(i, t) * inv_z;
         data.xi_sum(i, 0) += a * transitions(i, i) * data.prediction(i, t + 1);
         if (i + 1 < L) data.xi_sum(i, 1) += a * transitions(i, i + 1) * data.prediction(i + 1, t + 1);
       }
@@ -479,6 +499,7 @@ HmmModel baumWelch(const HmmConfig& config, const HmmModel& initial,
   Matrix s1_acc(D, C), s2_acc(K, C);
   Matrix xi_acc(L, 2), gamma_acc(L, 1);
   double previous = kNegInf;
+  HmmModel previous_model = model;
   for (int iteration = 0;; ++iteration) {
     // E-step over every sequence of positive weight.
     count_acc.setZero();
@@ -520,6 +541,16 @@ HmmModel baumWelch(const HmmConfig& config, const HmmModel& initial,
       s1_acc.noalias() += s.weight * cache.centred * responsibilities->transpose();
       s2_acc.noalias() += s.weight * cache.products * responsibilities->transpose();
     }
+    // Exact EM cannot lower the likelihood, but the scaled forward/backward can: a state
+    // whose forward variable underflows (probability < 1e-308 relative to the best state) while
+    // the rest of the sequence can only be explained through it gets a zero posterior, and the
+    // M-step is then taken on wrong statistics. That happens in refinements whose corrected
+    // execution ends far from every state. The log-domain recursion would avoid it at several
+    // times the cost; instead such a step is not taken: EM stops at the previous model.
+    if (iteration > 0 && ll < previous - 1e-9 * std::abs(previous)) {
+      model = previous_model;
+      break;
+    }
     if (options.history != nullptr) options.history->push_back(ll);
     model.log_likelihood = ll;
     model.iterations = iteration;
@@ -527,6 +558,7 @@ HmmModel baumWelch(const HmmConfig& config, const HmmModel& initial,
                            (ll - previous) < config.tolerance * total_weight;
     if (converged || iteration >= config.max_iterations) break;
     previous = ll;
+    previous_model = model;
     for (int c = 0; c < C; ++c) {
       Moments& mo = moments[static_cast<size_t>(c)];
       mo.n = count_acc(c);

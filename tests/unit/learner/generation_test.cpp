@@ -120,9 +120,13 @@ TEST_F(Generation, RefinementMovesTheEndTowardTheCorrectionAsEtaGrows) {
     const double d = (r.reference.position.col(r.reference.position.cols() - 1) - kNewTarget).norm();
     EXPECT_LT(d, previous) << "eta " << eta;
     previous = d;
+    for (size_t k = 1; k < r.history.size(); ++k) {
+      EXPECT_GE(r.history[k], r.history[k - 1] - 1e-9 * std::abs(r.history[k - 1]))
+          << "eta " << eta << ", iteration " << k;
+    }
     EXPECT_EQ(checkModel(r.model), "");
   }
-  EXPECT_LT(previous, 0.025);  // eta = 1: measured 19.6 mm of a 167 mm move after one update
+  EXPECT_LT(previous, 0.025);  // eta = 1: about 20 mm of a 167 mm move after one update
 }
 
 TEST_F(Generation, ThreeRefinementsReachTheNewTarget) {

@@ -25,14 +25,20 @@ namespace kitt::learner {
 struct RefinementConfig {
   /// Forgetting factor eta in [0, 1]: weight of the corrected execution.
   double eta = 0.5;
-  /// EM settings (num_states/num_mixtures are taken from the model).
-  HmmConfig hmm;
+  /// EM settings (num_states/num_mixtures are taken from the model). The tolerance is looser
+  /// than a batch fit's: starting from the current model, the gain after ~10 iterations is a
+  /// slow creep that moves the end point by < 0.5 mm (learner/README.md).
+  HmmConfig hmm = [] {
+    HmmConfig c;
+    c.tolerance = 1e-3;
+    return c;
+  }();
   /// Method that generates O_gen from the current model.
   GenerationMethod method = kDefaultGenerationMethod;
   /// Keep the parameters of the states whose Viterbi segment on O_new ends before the
   /// correction started (they are only re-estimated on data that both sequences share), so
   /// that the motion before the correction stays unchanged.
-  bool freeze_before_correction = true;
+  bool freeze_before_correction = false;
 };
 
 /// Blend window after the correction start in which the reference passes from the previous
