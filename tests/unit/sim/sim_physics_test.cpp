@@ -65,8 +65,12 @@ TEST(SimPhysics, HingeAnglesReadTheStartPose) {
 TEST(SimPhysics, StaticJointTorquesEqualTheModelGravityVector) {
   std::mt19937 rng(5);
   for (const core::KinematicModel& model : {lwrModel(), testArmModel()}) {
-    for (int trial = 0; trial < 4; ++trial) {
-      const JointVector q0 = randomPose(model, rng);
+    for (int trial = 0; trial < 5; ++trial) {
+      // The home pose (A1 and A3 carry no gravity there), then random poses.
+      const JointVector q0 = trial == 0 ? (model.numJoints() == 7 && model.jointName(0) == "joint_a1"
+                                               ? lwrHome()
+                                               : testArmHome())
+                                        : randomPose(model, rng);
       Simulator sim(model, q0);
       for (int k = 0; k < 50; ++k) sim.step(SimInput{});
       const core::RobotStatus& s = sim.output().status;

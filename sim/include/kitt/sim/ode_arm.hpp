@@ -28,8 +28,10 @@ struct OdeArmParams {
   double stop_margin = 0.02;
   /// World error reduction parameter (anchor drift correction), 0..1.
   double erp = 0.5;
-  /// World constraint force mixing (hard joints).
-  double cfm = 1e-10;
+  /// World constraint force mixing (hard joints). ODE's default 1e-10 softens the hinge rows
+  /// enough to put up to 3e-5 Nm of error into the feedback torques at rest (measured at the LWR
+  /// home pose); the error scales with CFM, and 1e-13 keeps it below 1e-7 Nm.
+  double cfm = 1e-13;
   /// Gravity, world frame, m/s^2.
   core::Vector3 gravity_W = core::Vector3(0.0, 0.0, -9.81);
 };
@@ -96,7 +98,7 @@ class OdeArm {
   void placeBodies(const core::KinematicData& kin);
 
   int n_ = 0;
-  double world_cfm_ = 1e-10;
+  double world_cfm_ = 1e-13;
   dWorldID world_ = nullptr;
   std::vector<dBodyID> bodies_;  // index b - 1 for model body b
   std::vector<dJointID> joints_;
