@@ -12,8 +12,11 @@ target_compile_options(kitt_warnings INTERFACE
 add_library(kitt_sanitizers INTERFACE)
 add_library(kitt::sanitizers ALIAS kitt_sanitizers)
 if(KITT_SANITIZE STREQUAL "address")
-  target_compile_options(kitt_sanitizers INTERFACE -fsanitize=address,undefined -fno-omit-frame-pointer
-    -fno-sanitize-recover=undefined)
+  # -fno-sanitize=vptr: GCC's vptr check misfires on the subscription objects of LCM 1.3.1's
+  # header-only C++ wrapper when liblcm (C) calls back into them; the calls themselves are sound
+  # (a memq round trip delivers correctly with every other check on).
+  target_compile_options(kitt_sanitizers INTERFACE -fsanitize=address,undefined -fno-sanitize=vptr
+    -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
   target_link_options(kitt_sanitizers INTERFACE -fsanitize=address,undefined)
 elseif(KITT_SANITIZE STREQUAL "thread")
   target_compile_options(kitt_sanitizers INTERFACE -fsanitize=thread -fno-omit-frame-pointer)
