@@ -3,6 +3,9 @@
 #include <algorithm>
 #include <cmath>
 
+#include <Eigen/Cholesky>
+#include <Eigen/Eigenvalues>
+
 #include "kitt/core/check.hpp"
 
 namespace kitt::controller {
@@ -26,33 +29,68 @@ void StackSolver::reset() {
 LevelReport StackSolver::addLevel(const TaskJacobian& J, const TaskVector& x_dot) {
   const int m = static_cast<int>(J.rows());
   KITT_DEMAND(m >= 1 && m <= kMaxTaskDim && J.cols() == n_ && x_dot.size() == m);
+  // Fixed-size kernels: the symmetric eigensolver is several times faster on fixed-size
+  // matrices than on dynamic ones with a fixed capacity.
+  switch (m) {
+    case 1: return addLevelFixed<1>(J, x_dot);
+    case 2: return addLevelFixed<2>(J, x_dot);
+    case 3: return addLevelFixed<3>(J, x_dot);
+    case 4: return addLevelFixed<4>(J, x_dot);
+    case 5: return addLevelFixed<5>(J, x_dot);
+    default: return addLevelFixed<6>(J, x_dot);
+  }
+}
+
+template <int M>
+LevelReport StackSolver::addLevelFixed(const TaskJacobian& J, const TaskVector& x_dot) {
+  using MatM = Eigen::Matrix<double, M, M>;
+  using VecM = Eigen::Matrix<double, M, 1>;
+  using JacM = Eigen::Matrix<double, M, Eigen::Dynamic, (M == 1 ? Eigen::RowMajor : Eigen::ColMajor),
+                             M, core::kMaxJoints>;
   // Jt = J N; N is symmetric, so Jt's rows lie in the range of N and Jt^T y moves only within the
   // null space of the levels above.
-  Jt_.noalias() = J * N_;
-  residual_ = x_dot;
-  residual_.noalias() -= J * qdot_;
-  G_.noalias() = Jt_ * Jt_.transpose();
-  eig_.compute(G_, Eigen::ComputeEigenvectors);
-  const auto& U = eig_.eigenvectors();
-  const auto& s2 = eig_.eigenvalues();
+  JacM Jt;
+  Jt.noalias() = J * N_;
+  VecM r = x_dot;
+  r.noalias() -= J * qdot_;
+  const MatM G = Jt * Jt.transpose();
   const double eps2 = eps_ * eps_;
-  // y = U D U^T r with D = diag(1 / max(sigma^2, eps^2)); B = Jt^T U sqrt(D) gives the projector
-  // update N -= B B^T = Jt^# Jt in one symmetric rank-m product.
-  y_.noalias() = U.transpose() * residual_;
-  double s2_min = s2(0);
-  for (int i = 0; i < m; ++i) {
-    const double d = 1.0 / std::max(s2(i), eps2);
-    y_(i) *= d;
-    s2_min = std::min(s2_min, s2(i));
-  }
-  residual_.noalias() = U * y_;
-  qdot_.noalias() += Jt_.transpose() * residual_;
-  B_.noalias() = Jt_.transpose() * U;
-  for (int i = 0; i < m; ++i) B_.col(i) *= 1.0 / std::sqrt(std::max(s2(i), eps2));
-  N_.noalias() -= B_ * B_.transpose();
   LevelReport report;
-  report.sigma_min = std::sqrt(std::max(0.0, s2_min));
-  report.damped = s2_min < eps2;
+  // Fast path: when G - eps^2 I is positive definite every sigma_i^2 > eps^2, nothing is damped
+  // and the damped inverse is the exact one, Jt^# = Jt^T G^-1: two small Cholesky
+  // factorisations instead of an eigendecomposition. Both paths give the same result there, so
+  // the switch between them is continuous.
+  const Eigen::LLT<MatM> shifted(G - eps2 * MatM::Identity());
+  if (shifted.info() == Eigen::Success) {
+    const Eigen::LLT<MatM> llt(G);
+    qdot_.noalias() += Jt.transpose() * llt.solve(r);
+    // N -= Jt^T G^-1 Jt = B B^T with B = (L^-1 Jt)^T.
+    const JacM LinvJt = llt.matrixL().solve(Jt);
+    N_.noalias() -= LinvJt.transpose() * LinvJt;
+    report.sigma_min = eps_;  // a lower bound: sigma_min > eps
+    report.damped = false;
+    return report;
+  }
+  Eigen::SelfAdjointEigenSolver<MatM> eig;
+  if constexpr (M == 3) {
+    eig.computeDirect(G, Eigen::ComputeEigenvectors);  // closed form, several times faster
+  } else {
+    eig.compute(G, Eigen::ComputeEigenvectors);
+  }
+  const MatM& U = eig.eigenvectors();
+  const VecM& s2 = eig.eigenvalues();
+  // y = U D U^T r with D = diag(1 / max(sigma^2, eps^2)); B = Jt^T U sqrt(D) gives the projector
+  // update N -= B B^T = Jt^# Jt in one symmetric rank-M product.
+  VecM d;
+  for (int i = 0; i < M; ++i) d(i) = 1.0 / std::max(s2(i), eps2);
+  const VecM y = U * d.cwiseProduct(U.transpose() * r);
+  qdot_.noalias() += Jt.transpose() * y;
+  Eigen::Matrix<double, Eigen::Dynamic, M, Eigen::ColMajor, core::kMaxJoints, M> B =
+      Jt.transpose() * U;
+  for (int i = 0; i < M; ++i) B.col(i) *= std::sqrt(d(i));
+  N_.noalias() -= B * B.transpose();
+  report.sigma_min = std::sqrt(std::max(0.0, s2.minCoeff()));
+  report.damped = s2.minCoeff() < eps2;
   return report;
 }
 

@@ -27,8 +27,6 @@
 /// eps has the units of the Jacobian's singular values (m/rad for positional rows, 1 for
 /// rotational ones).
 
-#include <Eigen/Eigenvalues>
-
 #include "kitt/core/types.hpp"
 
 namespace kitt::controller {
@@ -46,7 +44,9 @@ using TaskVector = Eigen::Matrix<double, Eigen::Dynamic, 1, Eigen::ColMajor, kMa
 /// What one level of a stack saw: its smallest singular value after projection and whether any
 /// direction was damped.
 struct LevelReport {
-  double sigma_min = 0.0;  ///< smallest singular value of J_k N_{k-1}
+  /// Smallest singular value of J_k N_{k-1} when the level is damped; eps (a lower bound) when
+  /// it is not (the undamped fast path does not compute it).
+  double sigma_min = 0.0;
   bool damped = false;     ///< sigma_min < eps
 };
 
@@ -76,21 +76,13 @@ class StackSolver {
   int numJoints() const { return n_; }
 
  private:
-  using Square = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::ColMajor,
-                               kMaxTaskDim, kMaxTaskDim>;
+  template <int M>
+  LevelReport addLevelFixed(const TaskJacobian& J, const TaskVector& x_dot);
+
   int n_;
   double eps_;
   core::JointVector qdot_;
   core::JointMatrix N_;
-  // Scratch, sized per level within capacity.
-  TaskJacobian Jt_;
-  TaskVector residual_;
-  TaskVector y_;
-  Square G_;
-  Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::ColMajor, core::kMaxJoints,
-                kMaxTaskDim>
-      B_;
-  Eigen::SelfAdjointEigenSolver<Square> eig_;
 };
 
 }  // namespace kitt::controller
