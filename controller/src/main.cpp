@@ -104,7 +104,8 @@ int main(int argc, char** argv) {
                  urdf_path.c_str(), model.numJoints(), model.baseLinkName().c_str(),
                  model.tipLinkName().c_str(), resolve(config_path).c_str());
     while (!g_stop.load()) {
-      if (lcm.handleTimeout(100) < 0) {
+      // A signal interrupts the wait (handleTimeout < 0 with g_stop set): that is a stop.
+      if (lcm.handleTimeout(100) < 0 && !g_stop.load()) {
         std::fprintf(stderr, "kitt-controller: LCM handle failed\n");
         return 1;
       }
