@@ -1,0 +1,161 @@
+// ControllerNode on memq://: one LWR_COMMAND per LWR_STATUS echoing its utime; bad statuses are
+// answered with the held position and counted; undecodable bytes are counted and not answered;
+// TEACH_COMMAND sequences are echoed in TTC_STATUS; TTC_STATUS decimation; PRIMITIVE intake.
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <limits>
+#include <vector>
+
+#include "../../unit/controller/fake_plant.hpp"
+#include "kitt/codec/codec.hpp"
+#include "kitt/controller/controller.hpp"
+#include "kitt/controller/controller_node.hpp"
+#include "kitt/core/channels.hpp"
+#include "kitt/test/paths.hpp"
+
+namespace kitt::controller {
+namespace {
+
+struct Peer {
+  void onCommand(const lcm::ReceiveBuffer*, const std::string&, const kitt::lwr_command_t* m) {
+    commands.push_back(*m);
+  }
+  void onTtc(const lcm::ReceiveBuffer*, const std::string&, const kitt::ttc_status_t* m) {
+    ttc.push_back(*m);
+  }
+  std::vector<kitt::lwr_command_t> commands;
+  std::vector<kitt::ttc_status_t> ttc;
+};
+
+class NodeTest : public ::testing::Test {
+ protected:
+  NodeTest()
+      : model_(core::KinematicModel::fromUrdfFile(test::lwrUrdfPath(), "link_0", "link_7")),
+        lcm_("memq://"),
+        controller_(model_, defaultParams(7)),
+        node_(lcm_, controller_) {
+    lcm_.subscribe(channels::kLwrCommand, &Peer::onCommand, &peer_);
+    lcm_.subscribe(channels::kTtcStatus, &Peer::onTtc, &peer_);
+    status_.resize(7);
+    status_.q << 0.0, 0.85, 0.0, -1.6, 0.0, 0.7, 0.0;
+  }
+
+  void drain() {
+    while (lcm_.handleTimeout(0) > 0) {
+    }
+  }
+  void send(const kitt::lwr_status_t& m) {
+    lcm_.publish(channels::kLwrStatus, &m);
+    drain();
+  }
+  kitt::lwr_status_t statusMsg(int64_t utime) {
+    status_.utime = utime;
+    kitt::lwr_status_t m;
+    codec::encodeStatus(status_, m);
+    return m;
+  }
+
+  core::KinematicModel model_;
+  lcm::LCM lcm_;
+  Controller controller_;
+  ControllerNode node_;
+  Peer peer_;
+  core::RobotStatus status_;
+};
+
+TEST_F(NodeTest, AnswersEveryStatusAndHoldsOnBadInput) {
+  send(statusMsg(1000));
+  ASSERT_EQ(peer_.commands.size(), 1u);
+  EXPECT_EQ(peer_.commands[0].utime, 1000);
+  EXPECT_EQ(peer_.commands[0].num_joints, 7);
+  EXPECT_EQ(peer_.commands[0].num_torques, 0);
+  for (int j = 0; j < 7; ++j) {
+    EXPECT_EQ(peer_.commands[0].joint_position[static_cast<size_t>(j)], status_.q(j));
+  }
+  // NaN in a measured position: held, counted.
+  kitt::lwr_status_t bad = statusMsg(2000);
+  bad.joint_position_measured[3] = std::nan("");
+  send(bad);
+  ASSERT_EQ(peer_.commands.size(), 2u);
+  EXPECT_EQ(peer_.commands[1].utime, 2000);
+  EXPECT_EQ(peer_.commands[1].joint_position, peer_.commands[0].joint_position);
+  // Wrong joint count: held, counted.
+  kitt::lwr_status_t short_msg = statusMsg(3000);
+  short_msg.num_joints = 6;
+  short_msg.joint_position_measured.resize(6);
+  short_msg.joint_velocity_estimated.resize(6);
+  short_msg.joint_position_commanded.resize(6);
+  short_msg.joint_position_ipo.resize(6);
+  short_msg.joint_torque_measured.resize(6);
+  short_msg.joint_torque_commanded.resize(6);
+  short_msg.joint_torque_external.resize(6);
+  send(short_msg);
+  ASSERT_EQ(peer_.commands.size(), 3u);
+  EXPECT_EQ(peer_.commands[2].utime, 3000);
+  // Garbage bytes: nothing to echo, counted.
+  const uint8_t garbage[5] = {1, 2, 3, 4, 5};
+  lcm_.publish(channels::kLwrStatus, garbage, sizeof(garbage));
+  drain();
+  EXPECT_EQ(peer_.commands.size(), 3u);
+  EXPECT_EQ(node_.stats().undecodable, 1);
+  EXPECT_EQ(controller_.counters().rejected_inputs, 2);
+  send(statusMsg(4000));
+  ASSERT_FALSE(peer_.ttc.empty());
+  EXPECT_EQ(peer_.ttc.back().rejected_inputs, 3);
+  EXPECT_EQ(peer_.ttc.back().utime, 4000);
+  EXPECT_GT(peer_.ttc.back().step_time_ns, 0);
+  EXPECT_EQ(peer_.ttc.back().num_stacks, 3);
+  EXPECT_EQ(peer_.ttc.back().stack_names[2], "[Tic,Tee]");
+  EXPECT_DOUBLE_EQ(peer_.ttc.back().weights[0], 1.0);
+}
+
+TEST_F(NodeTest, NoCommandBeforeTheFirstValidStatus) {
+  kitt::lwr_status_t bad = statusMsg(1000);
+  bad.joint_torque_external[0] = std::numeric_limits<double>::infinity();
+  send(bad);
+  EXPECT_TRUE(peer_.commands.empty());
+  send(statusMsg(2000));
+  EXPECT_EQ(peer_.commands.size(), 1u);
+}
+
+TEST_F(NodeTest, EchoesCommandSequenceAndDecimatesStatus) {
+  send(statusMsg(1000));
+  const kitt::teach_command_t c = testing::setParams(42, {{"status_decimation", 10}});
+  lcm_.publish(channels::kTeachCommand, &c);
+  drain();
+  peer_.ttc.clear();
+  for (int k = 2; k <= 41; ++k) send(statusMsg(k * 1000));
+  EXPECT_EQ(peer_.commands.size(), 41u);
+  ASSERT_EQ(peer_.ttc.size(), 4u);
+  EXPECT_EQ(peer_.ttc.back().last_command_sequence, 42);
+  // A rejected command does not change the echoed sequence but is counted.
+  const kitt::teach_command_t bad = testing::setParams(43, {{"no_such_param", 1}});
+  lcm_.publish(channels::kTeachCommand, &bad);
+  drain();
+  for (int k = 42; k <= 51; ++k) send(statusMsg(k * 1000));
+  EXPECT_EQ(peer_.ttc.back().last_command_sequence, 42);
+  EXPECT_EQ(peer_.ttc.back().rejected_inputs, 1);
+}
+
+TEST_F(NodeTest, TakesPrimitivesAndExecutes) {
+  send(statusMsg(1000));
+  core::KinematicData data(model_);
+  core::forwardKinematics(model_, data, status_.q);
+  const core::Vector3 a = core::tipPose(model_, data).translation();
+  const kitt::primitive_t p = testing::linePrimitive(a, a + core::Vector3(0.0, 0.01, 0.0), 0.5);
+  lcm_.publish(channels::kPrimitive, &p);
+  const kitt::teach_command_t c = testing::command(kitt::teach_command_t::EXECUTE, 7);
+  lcm_.publish(channels::kTeachCommand, &c);
+  drain();
+  EXPECT_EQ(node_.stats().primitives_received, 1);
+  send(statusMsg(2000));
+  EXPECT_EQ(peer_.ttc.back().mode, kitt::ttc_status_t::MODE_EXECUTE);
+  EXPECT_EQ(peer_.ttc.back().primitive, "ee");
+  EXPECT_EQ(peer_.ttc.back().primitive_version, 1);
+  EXPECT_EQ(peer_.ttc.back().last_command_sequence, 7);
+}
+
+}  // namespace
+}  // namespace kitt::controller
