@@ -37,7 +37,7 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   app.add_option("--states", config.params.states, "HMM states")->capture_default_str();
   app.add_option("--mixtures", config.params.mixtures, "Gaussians per state")->capture_default_str();
-  app.add_option("--url", url, "LCM URL (default: LCM_DEFAULT_URL)");
+  app.add_option("--lcm-url,--url", url, "LCM URL (default: LCM_DEFAULT_URL)");
   app.add_option("--crash-at", crash_at,
                  "test hook: SIGKILL itself at after-demo-stored, before-model-rename or "
                  "after-model-written");
