@@ -133,6 +133,15 @@ Interaction parseInteraction(const Reader& rd, const YAML::Node& n, const std::s
   it.link = rd.text(n["link"], field + ".link");
   it.p_LP = n["point"] ? rd.vec3(n["point"], field + ".point") : Vector3::Zero();
 
+  if (n["after"]) {
+    const std::string name = rd.text(n["after"], field + ".after");
+    for (size_t i = 0; i < s.interactions.size(); ++i) {
+      if (s.interactions[i].name == name) it.after = static_cast<int>(i);
+    }
+    if (it.after < 0) {
+      rd.fail(field + ".after", "no earlier interaction named '" + name + "'");
+    }
+  }
   const std::string fs = field + ".start";
   const YAML::Node& st = rd.map(n["start"], fs);
   if (st["time"]) {
@@ -361,23 +370,45 @@ void HumanModel::reset(const Scenario& scenario) {
   states.assign(scenario.interactions.size(), InteractionState{});
 }
 
+void armInteractions(const Scenario& scenario, HumanModel& human, double t) {
+  for (size_t k = 0; k < scenario.interactions.size(); ++k) {
+    InteractionState& st = human.states[k];
+    if (st.armed) continue;
+    const int after = scenario.interactions[k].after;
+    if (after < 0) {
+      st.armed = true;
+      st.t_armed = 0.0;
+    } else if (human.states[idx(after)].phase == InteractionPhase::kDone) {
+      st.armed = true;
+      st.t_armed = t;
+    }
+  }
+}
+
 Vector3 humanStep(const Scenario& scenario, int k, InteractionState& st, double t, double dt,
                   const Vector3& p_W, const Vector3& v_W, Vector3& target_W) {
   const Interaction& it = scenario.interactions[idx(k)];
   target_W = p_W;
   if (st.phase == InteractionPhase::kDone) return Vector3::Zero();
   if (st.phase == InteractionPhase::kPending) {
+    if (!st.armed) return Vector3::Zero();
     bool go = false;
     switch (it.start) {
       case Interaction::Start::kTime:
-        go = t >= it.start_time;
+        go = t >= st.t_armed + it.start_time;
         break;
       case Interaction::Start::kNear:
         go = pointObstacleDistance(p_W, scenario.obstacles[idx(it.start_obstacle)]) <=
              it.start_distance;
         break;
       case Interaction::Start::kMoving:
-        if (st.moving_since < 0.0 && v_W.norm() >= it.moving_speed) st.moving_since = t;
+        // A new motion: the point must first be seen at rest after arming (the robot finished
+        // its previous execution), then start moving.
+        if (!st.seen_rest) {
+          st.seen_rest = v_W.norm() < it.moving_speed;
+        } else if (st.moving_since < 0.0 && v_W.norm() >= it.moving_speed) {
+          st.moving_since = t;
+        }
         go = st.moving_since >= 0.0 && t - st.moving_since >= it.moving_for;
         break;
     }
@@ -409,6 +440,7 @@ Vector3 humanStep(const Scenario& scenario, int k, InteractionState& st, double 
   if (reached || t_rel >= it.duration) {
     st.phase = InteractionPhase::kDone;
     st.reached = reached;
+    st.t_end = t;
     return Vector3::Zero();
   }
 

@@ -288,6 +288,7 @@ void Simulator::applyForces() {
   h.force_W.setZero();
   h.completed = 0;
   const double t = static_cast<double>(out_.status.utime) * 1e-6;
+  armInteractions(scenario_, human_, t);
   for (int k = 0; k < static_cast<int>(scenario_.interactions.size()); ++k) {
     const Interaction& it = scenario_.interactions[idx(k)];
     InteractionState& st = human_.states[idx(k)];

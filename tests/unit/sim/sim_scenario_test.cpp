@@ -207,3 +207,77 @@ TEST_F(SimScenario, NearObstacleStartAndPushAway) {
 
 }  // namespace
 }  // namespace kitt::sim
+
+namespace kitt::sim {
+namespace {
+
+// `after` arms an interaction when the earlier one is done; a `time` start then counts from
+// that moment, and a `moving_for` start waits for the point to rest, then move again.
+TEST(SimScenarioSequence, AfterChainsInteractionsAndMovingNeedsRestFirst) {
+  const core::KinematicModel model = testing::lwrModel();
+  const Scenario sc = parseScenario(R"(
+interactions:
+  - name: first
+    link: link_7
+    start: {time: 0.2}
+    pull: {target: [-0.5, 0.0, 0.3]}
+    end: {duration: 0.3}
+  - name: second
+    after: first
+    link: link_7
+    start: {time: 0.4}
+    pull: {target: [-0.5, 0.0, 0.3]}
+    end: {duration: 0.2}
+  - name: third
+    after: second
+    link: link_7
+    start: {moving_for: 0.1, speed: 0.01}
+    pull: {target: [-0.5, 0.0, 0.3]}
+    end: {duration: 0.2}
+)", model, "inline");
+  ASSERT_EQ(sc.interactions[1].after, 0);
+  ASSERT_EQ(sc.interactions[2].after, 1);
+  HumanModel human;
+  human.reset(sc);
+  const double dt = 1e-3;
+  const Vector3 p = Vector3(-0.5, 0.0, 0.6);
+  Vector3 target;
+  double start[3] = {-1, -1, -1};
+  double end[3] = {-1, -1, -1};
+  for (int step = 0; step < 3000; ++step) {
+    const double t = step * dt;
+    // The point moves from 1.5 s to 2.0 s (an execution); at rest otherwise.
+    const Vector3 v = (t >= 1.5 && t < 2.0) ? Vector3(0.05, 0, 0) : Vector3::Zero();
+    armInteractions(sc, human, t);
+    for (int k = 0; k < 3; ++k) {
+      const InteractionPhase before = human.states[static_cast<size_t>(k)].phase;
+      humanStep(sc, k, human.states[static_cast<size_t>(k)], t, dt, p, v, target);
+      const InteractionPhase now = human.states[static_cast<size_t>(k)].phase;
+      if (before == InteractionPhase::kPending && now == InteractionPhase::kActive) start[k] = t;
+      if (before != InteractionPhase::kDone && now == InteractionPhase::kDone) end[k] = t;
+    }
+  }
+  EXPECT_NEAR(start[0], 0.2, 1e-9);
+  EXPECT_NEAR(end[0], 0.5, 1e-9);
+  EXPECT_NEAR(start[1], 0.5 + 0.001 + 0.4, 2e-3);  // armed the step after the first ended
+  // The third is armed when the second ends (~1.1 s) while the point rests, and starts 0.1 s
+  // after the point begins to move at 1.5 s.
+  EXPECT_NEAR(start[2], 1.6, 2e-3);
+  EXPECT_GT(end[2], start[2]);
+}
+
+TEST(SimScenarioSequence, AfterMustNameAnEarlierInteraction) {
+  const core::KinematicModel model = testing::lwrModel();
+  KITT_EXPECT_THROW_MSG(parseScenario(R"(
+interactions:
+  - name: a
+    after: b
+    link: link_7
+    start: {time: 0}
+    pull: {target: [0, 0, 1]}
+)", model, "inline"),
+                        "interactions[0].after");
+}
+
+}  // namespace
+}  // namespace kitt::sim

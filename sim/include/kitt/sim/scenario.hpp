@@ -52,11 +52,15 @@ struct Interaction {
   int body = 0;                               ///< resolved model body (1..n)
   core::Vector3 p_BP = core::Vector3::Zero();  ///< contact point, body frame, m
 
+  /// Index of an earlier interaction this one waits for (-1: none). The start condition is
+  /// evaluated only once that one is done ("armed"); kTime then counts from its end.
+  int after = -1;
   Start start = Start::kTime;
-  double start_time = 0.0;       ///< kTime: simulated time, s
+  double start_time = 0.0;       ///< kTime: s after being armed (simulated time if no `after`)
   int start_obstacle = -1;       ///< kNear: obstacle index
   double start_distance = 0.0;   ///< kNear: contact point within this of its surface, m
-  double moving_for = 0.0;       ///< kMoving: s after the contact point first moved
+  double moving_for = 0.0;       ///< kMoving: s after the contact point, having been at rest
+                                 ///< since the interaction was armed, first moved
   double moving_speed = 0.005;   ///< kMoving: speed that counts as moving, m/s
 
   Intent intent = Intent::kPull;
@@ -112,7 +116,11 @@ enum class InteractionPhase { kPending, kActive, kDone };
 /// State of one interaction (plain, copyable).
 struct InteractionState {
   InteractionPhase phase = InteractionPhase::kPending;
+  bool armed = false;           ///< its `after` interaction (if any) is done
+  double t_armed = 0.0;         ///< s, when it was armed
+  bool seen_rest = false;       ///< kMoving: the point was at rest after arming
   double t_start = 0.0;         ///< s, when it became active
+  double t_end = 0.0;           ///< s, when it ended
   double force_limit = 0.0;     ///< current limit, N
   double moving_since = -1.0;   ///< kMoving: when the point first moved, s (-1: not yet)
   double window_start = 0.0;    ///< s
@@ -140,9 +148,14 @@ struct HumanModel {
   void reset(const Scenario& scenario);
 };
 
+/// Arm pending interactions whose `after` interaction is done (at time @p t, s). Call once per
+/// step before humanStep. RT-safe: yes.
+void armInteractions(const Scenario& scenario, HumanModel& human, double t);
+
 /// Advance interaction @p k at time @p t (s) given the contact point's world position and
-/// velocity; returns the force on the robot (N, world) and fills @p target_W.
-/// Handles start conditions, escalation and the end condition. RT-safe: yes.
+/// velocity; returns the force on the robot (N, world) and fills @p target_W. An interaction
+/// that is not armed stays pending. Handles start conditions, escalation and the end condition.
+/// RT-safe: yes.
 core::Vector3 humanStep(const Scenario& scenario, int k, InteractionState& state, double t,
                         double dt, const core::Vector3& p_W, const core::Vector3& v_W,
                         core::Vector3& target_W);
