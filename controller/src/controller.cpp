@@ -487,7 +487,6 @@ void Controller::waitStep(const core::RobotStatus& status, double dt) {
   if (mode_ == Mode::kWaitGrasp) {
     grasp_ = p;
     grasp_set_ = true;
-    q_cmd_ = q_msr_;  // continue from where the human left the arm
     enterExecuteStart();
   } else {
     release_ = p;

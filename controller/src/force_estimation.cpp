@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <cmath>
 
+#include <Eigen/Cholesky>
+
 #include "kitt/core/check.hpp"
 
 namespace kitt::controller {
@@ -26,16 +28,25 @@ void ForceEstimator::solveForce(const core::KinematicModel& model,
   core::pointPositionJacobian(model, data, body, p_BC, Jc_);
   // f = (J^T)^# tau = U diag(1 / max(sigma^2, eps^2)) U^T J tau with J J^T = U diag(sigma^2) U^T:
   // damped least squares of tau = J^T f with the per-direction damping of prioritized_ik.hpp.
-  const core::Matrix3 G = Jc_ * Jc_.transpose();
-  eig_.compute(G, Eigen::ComputeEigenvectors);
-  const core::Matrix3& U = eig_.eigenvectors();
-  core::Vector3 y = U.transpose() * (Jc_ * tau_ext);
+  const core::Matrix3 G = Jc_.lazyProduct(Jc_.transpose());
+  const core::Vector3 b = Jc_.lazyProduct(tau_ext);
   const double eps2 = eps * eps;
-  for (int i = 0; i < 3; ++i) y(i) /= std::max(eig_.eigenvalues()(i), eps2);
-  f_W = U * y;
+  // Undamped fast path when every sigma^2 > eps^2 (G - eps^2 I positive definite): f = G^-1 J tau,
+  // equal to the damped formula there. Otherwise the closed-form 3 x 3 eigendecomposition.
+  const Eigen::LLT<core::Matrix3> shifted(G - eps2 * core::Matrix3::Identity());
+  if (shifted.info() == Eigen::Success) {
+    f_W = G.llt().solve(b);
+    sigma_min = eps;  // a lower bound
+  } else {
+    eig_.computeDirect(G, Eigen::ComputeEigenvectors);
+    const core::Matrix3& U = eig_.eigenvectors();
+    core::Vector3 y = U.transpose() * b;
+    for (int i = 0; i < 3; ++i) y(i) /= std::max(eig_.eigenvalues()(i), eps2);
+    f_W = U * y;
+    sigma_min = std::sqrt(std::max(0.0, eig_.eigenvalues()(0)));
+  }
   tau_fit_.noalias() = Jc_.transpose() * f_W;
   residual = (tau_fit_ - tau_ext).norm();
-  sigma_min = std::sqrt(std::max(0.0, eig_.eigenvalues()(0)));
 }
 
 void ForceEstimator::estimate(const core::KinematicModel& model, const core::KinematicData& data,

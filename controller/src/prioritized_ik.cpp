@@ -30,7 +30,8 @@ LevelReport StackSolver::addLevel(const TaskJacobian& J, const TaskVector& x_dot
   const int m = static_cast<int>(J.rows());
   KITT_DEMAND(m >= 1 && m <= kMaxTaskDim && J.cols() == n_ && x_dot.size() == m);
   // Fixed-size kernels: the symmetric eigensolver is several times faster on fixed-size
-  // matrices than on dynamic ones with a fixed capacity.
+  // matrices than on dynamic ones with a fixed capacity. Products are lazy (coefficient-wise):
+  // at these sizes Eigen's blocked matrix product costs more than the arithmetic.
   switch (m) {
     case 1: return addLevelFixed<1>(J, x_dot);
     case 2: return addLevelFixed<2>(J, x_dot);
@@ -50,10 +51,10 @@ LevelReport StackSolver::addLevelFixed(const TaskJacobian& J, const TaskVector& 
   // Jt = J N; N is symmetric, so Jt's rows lie in the range of N and Jt^T y moves only within the
   // null space of the levels above.
   JacM Jt;
-  Jt.noalias() = J * N_;
+  Jt.noalias() = J.lazyProduct(N_);
   VecM r = x_dot;
-  r.noalias() -= J * qdot_;
-  const MatM G = Jt * Jt.transpose();
+  r.noalias() -= J.lazyProduct(qdot_);
+  const MatM G = Jt.lazyProduct(Jt.transpose());
   const double eps2 = eps_ * eps_;
   LevelReport report;
   // Fast path: when G - eps^2 I is positive definite every sigma_i^2 > eps^2, nothing is damped
@@ -63,10 +64,11 @@ LevelReport StackSolver::addLevelFixed(const TaskJacobian& J, const TaskVector& 
   const Eigen::LLT<MatM> shifted(G - eps2 * MatM::Identity());
   if (shifted.info() == Eigen::Success) {
     const Eigen::LLT<MatM> llt(G);
-    qdot_.noalias() += Jt.transpose() * llt.solve(r);
+    const VecM y = llt.solve(r);
+    qdot_.noalias() += Jt.transpose().lazyProduct(y);
     // N -= Jt^T G^-1 Jt = B B^T with B = (L^-1 Jt)^T.
     const JacM LinvJt = llt.matrixL().solve(Jt);
-    N_.noalias() -= LinvJt.transpose() * LinvJt;
+    N_.noalias() -= LinvJt.transpose().lazyProduct(LinvJt);
     report.sigma_min = eps_;  // a lower bound: sigma_min > eps
     report.damped = false;
     return report;
@@ -84,11 +86,11 @@ LevelReport StackSolver::addLevelFixed(const TaskJacobian& J, const TaskVector& 
   VecM d;
   for (int i = 0; i < M; ++i) d(i) = 1.0 / std::max(s2(i), eps2);
   const VecM y = U * d.cwiseProduct(U.transpose() * r);
-  qdot_.noalias() += Jt.transpose() * y;
+  qdot_.noalias() += Jt.transpose().lazyProduct(y);
   Eigen::Matrix<double, Eigen::Dynamic, M, Eigen::ColMajor, core::kMaxJoints, M> B =
-      Jt.transpose() * U;
+      Jt.transpose().lazyProduct(U);
   for (int i = 0; i < M; ++i) B.col(i) *= std::sqrt(d(i));
-  N_.noalias() -= B * B.transpose();
+  N_.noalias() -= B.lazyProduct(B.transpose());
   report.sigma_min = std::sqrt(std::max(0.0, s2.minCoeff()));
   report.damped = s2.minCoeff() < eps2;
   return report;

@@ -56,7 +56,7 @@ struct ContactEstimate {
   core::Vector3 p_WC = core::Vector3::Zero();  ///< contact point, m, world
   core::Vector3 f_W = core::Vector3::Zero();   ///< estimated force on the robot, N, world
   double residual = 0.0;           ///< |J_C^T f - tau|, Nm
-  double sigma_min = 0.0;          ///< smallest singular value of J_C, m
+  double sigma_min = 0.0;          ///< smallest singular value of J_C, m (eps if larger)
 };
 
 /// The estimator: preallocated scratch. Construct once (no allocation afterwards).
