@@ -159,6 +159,13 @@ Interaction parseInteraction(const Reader& rd, const YAML::Node& n, const std::s
     it.start = Interaction::Start::kMoving;
     it.moving_for = rd.nonNegative(st, "moving_for", fs, 0.0);
     it.moving_speed = rd.positive(st, "speed", fs, it.moving_speed);
+    if (st["from"]) {
+      const std::string f = fs + ".from";
+      const YAML::Node& fr = rd.map(st["from"], f);
+      it.moving_from = true;
+      it.moving_at = rd.vec3(fr["point"], f + ".point");
+      it.moving_within = rd.positive(fr, "within", f, 0.0);
+    }
   } else {
     rd.fail(fs, "expected 'time', 'near' or 'moving_for'");
   }
@@ -405,7 +412,8 @@ Vector3 humanStep(const Scenario& scenario, int k, InteractionState& st, double 
         // A new motion: the point must first be seen at rest after arming (the robot finished
         // its previous execution), then start moving.
         if (!st.seen_rest) {
-          st.seen_rest = v_W.norm() < it.moving_speed;
+          st.seen_rest = v_W.norm() < it.moving_speed &&
+                         (!it.moving_from || (p_W - it.moving_at).norm() <= it.moving_within);
         } else if (st.moving_since < 0.0 && v_W.norm() >= it.moving_speed) {
           st.moving_since = t;
         }

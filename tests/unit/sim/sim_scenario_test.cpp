@@ -281,3 +281,39 @@ interactions:
 
 }  // namespace
 }  // namespace kitt::sim
+
+namespace kitt::sim {
+namespace {
+
+// With `from`, only a motion that starts from rest near the given point triggers.
+TEST(SimScenarioSequence, MovingFromIgnoresMotionsThatStartElsewhere) {
+  const core::KinematicModel model = testing::lwrModel();
+  const Scenario sc = parseScenario(R"(
+interactions:
+  - link: link_7
+    start: {moving_for: 0.1, speed: 0.01, from: {point: [0, 0, 0], within: 0.02}}
+    pull: {target: [0, 0, 1]}
+    end: {duration: 0.2}
+)", model, "inline");
+  HumanModel human;
+  human.reset(sc);
+  Vector3 target;
+  double start = -1.0;
+  for (int step = 0; step < 3000; ++step) {
+    const double t = step * 1e-3;
+    // At rest 0.5 m away, moving 0.5-1.0 s (ignored), at rest at the point 1.0-1.5 s (the robot
+    // arrived), moving again from 1.5 s.
+    const Vector3 p = t < 1.0 ? Vector3(0.5, 0, 0) : Vector3(0.005, 0, 0);
+    const Vector3 v = ((t >= 0.5 && t < 1.0) || t >= 1.5) ? Vector3(0.05, 0, 0) : Vector3::Zero();
+    armInteractions(sc, human, t);
+    const InteractionPhase before = human.states[0].phase;
+    humanStep(sc, 0, human.states[0], t, 1e-3, p, v, target);
+    if (before == InteractionPhase::kPending && human.states[0].phase == InteractionPhase::kActive) {
+      start = t;
+    }
+  }
+  EXPECT_NEAR(start, 1.6, 2e-3);
+}
+
+}  // namespace
+}  // namespace kitt::sim

@@ -62,6 +62,9 @@ struct Interaction {
   double moving_for = 0.0;       ///< kMoving: s after the contact point, having been at rest
                                  ///< since the interaction was armed, first moved
   double moving_speed = 0.005;   ///< kMoving: speed that counts as moving, m/s
+  bool moving_from = false;      ///< kMoving: the rest must be within moving_within of moving_at
+  core::Vector3 moving_at = core::Vector3::Zero();  ///< kMoving: where the motion starts, world, m
+  double moving_within = 0.0;    ///< kMoving: m
 
   Intent intent = Intent::kPull;
   std::vector<Waypoint> path;    ///< kPull: target (one point) or timed path
