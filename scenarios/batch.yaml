@@ -3,15 +3,13 @@
 # learner fits the 'ee' primitive (7 states, 1 Gaussian per state).
 name: batch
 description: five kinesthetic demonstrations of a pick-and-place, batch fit of 'ee'
-sim: [--scenario, scenarios/sim_batch.yaml]
+sim: [--config, scenarios/robot_task.yaml, --scenario, scenarios/sim_batch.yaml]
+controller: [--config, scenarios/controller_task.yaml]
 phases:
   - name: teach mode
     send: [{command: TEACH}]
     until: {controller_mode: TEACH}
     timeout: 30
-  - name: bring the arm to the grasp position 1
-    until: {human_idle: true}
-    timeout: 120
   - name: demonstration 1
     send: [{command: RECORD_START, primitive: ee}]
     until: {human_idle: true}

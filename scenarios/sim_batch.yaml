@@ -2,16 +2,7 @@
 # Five kinesthetic demonstrations of a pick-and-place for the batch fit (see that
 # script for the task). The controller is in teach mode; the human pulls the flange.
 interactions:
-  - name: approach_1
-    link: link_7
-    start: {time: 1.0}
-    pull: {target: [-0.4500, -0.2000, 0.0500]}
-    stiffness: 400
-    damping: 30
-    force: {initial: 10, max: 40, rate: 20}
-    end: {tolerance: 0.01, duration: 15}
   - name: demonstration_1
-    after: approach_1
     link: link_7
     start: {time: 1.0}
     pull:

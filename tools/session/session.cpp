@@ -5,6 +5,7 @@
 
 #include <chrono>
 #include <csignal>
+#include <cstdlib>
 #include <cstdio>
 #include <filesystem>
 #include <map>
@@ -86,6 +87,8 @@ UntilSpec parseUntil(const std::string& path, const std::string& where, const YA
       u.execution_finished = v.as<bool>();
     } else if (key == "human_idle") {
       u.human_idle = v.as<bool>();
+    } else if (key == "human_inactive") {
+      u.human_inactive = v.as<bool>();
     } else if (key == "primitive_version") {
       if (!v["name"]) bad(path, at, "needs 'name'");
       u.version_name = v["name"].as<std::string>();
@@ -203,6 +206,7 @@ class BusWatcher {
     if (u.controller_mode && mode_ != *u.controller_mode) return false;
     if (u.execution_finished && !execution_finished_) return false;
     if (u.human_idle && !human_idle_) return false;
+    if (u.human_inactive && (!saw_world_ || human_now_)) return false;
     if (u.version_name) {
       const int have = version(versions_, *u.version_name);
       if (u.version_at_least > 0 && have < u.version_at_least) return false;
@@ -274,6 +278,8 @@ class BusWatcher {
   void onWorld(const lcm::ReceiveBuffer* rbuf, const std::string& /*channel*/) {
     kitt::sim_world_t m;
     if (m.decode(rbuf->data, 0, static_cast<int>(rbuf->data_size)) < 0) return;
+    saw_world_ = true;
+    human_now_ = m.human_active;
     if (m.human_active) saw_human_ = true;
     if (saw_human_ && !m.human_active) human_idle_ = true;
   }
@@ -290,6 +296,8 @@ class BusWatcher {
   bool execution_finished_ = false;
   bool saw_human_ = false;
   bool human_idle_ = false;
+  bool saw_world_ = false;
+  bool human_now_ = false;
   std::map<std::string, int> versions_;
   std::map<std::string, int> versions_at_phase_start_;
   std::map<std::string, int> demos_in_phase_;
@@ -345,14 +353,16 @@ ScenarioResult runScenario(const ScenarioSpec& scenario, const SessionOptions& o
       group.start(spec("lcm-logger", "/usr/bin/lcm-logger",
                        {"-f", "-q", "--lcm-url=" + options.lcm_url, result.log_path}));
     }
-    std::vector<std::string> learner = {"--lcm-url", options.lcm_url, "--store",
-                                        options.store_dir};
+    // The bus reaches every process through LCM_DEFAULT_URL (each also takes a flag, but the
+    // environment is the one convention they all share).
+    ::setenv("LCM_DEFAULT_URL", options.lcm_url.c_str(), 1);
+    std::vector<std::string> learner = {"--store", options.store_dir};
     for (std::string& a : args("learner")) learner.push_back(std::move(a));
     group.start(spec("kitt-learner", options.bin_dir + "/kitt-learner", learner));
-    std::vector<std::string> controller = {"--lcm-url", options.lcm_url};
+    std::vector<std::string> controller;
     for (std::string& a : args("controller")) controller.push_back(std::move(a));
     group.start(spec("kitt-controller", options.bin_dir + "/kitt-controller", controller));
-    std::vector<std::string> sim = {"--lcm-url", options.lcm_url, "--lockstep", "--rate", "0"};
+    std::vector<std::string> sim = {"--lockstep", "--rate", "0"};
     for (std::string& a : args("sim")) sim.push_back(std::move(a));
     group.start(spec("kitt-sim", options.bin_dir + "/kitt-sim", sim));
   } catch (const std::exception& e) {

@@ -26,7 +26,8 @@
 /// controller_mode (IDLE, TEACH, WAIT_GRASP, WAIT_RELEASE, EXECUTE, HOME, IMPEDANCE),
 /// execution_finished, primitive_version ({name, at_least} or {name, increase}),
 /// demonstrations ({primitive, count}: DEMONSTRATION messages since the phase started),
-/// human_idle (SIM_WORLD's human became inactive after being active in this phase).
+/// human_idle (SIM_WORLD's human became inactive after being active in this phase),
+/// human_inactive (SIM_WORLD's human is inactive now).
 /// Relative paths in process arguments are taken from the project's source directory.
 
 #include <cstdint>
@@ -56,6 +57,7 @@ struct UntilSpec {
   std::optional<std::string> demonstrations_primitive;
   int demonstrations_count = 0;
   bool human_idle = false;
+  bool human_inactive = false;
 };
 
 struct PhaseSpec {
