@@ -15,6 +15,9 @@ phases:
     send: [{command: EXECUTE, primitive: ee}]
     until: {execution_finished: true, primitive_version: {name: ee, increase: 1}}
     timeout: 120
+  - name: the human lets go 1
+    until: {human_inactive: true}
+    timeout: 60
   - name: home after execution 1
     send: [{command: HOME}]
     until: {command_taken: controller, controller_mode: IDLE, human_inactive: true}
@@ -23,6 +26,9 @@ phases:
     send: [{command: EXECUTE, primitive: ee}]
     until: {execution_finished: true, primitive_version: {name: ee, increase: 1}}
     timeout: 120
+  - name: the human lets go 2
+    until: {human_inactive: true}
+    timeout: 60
   - name: home after execution 2
     send: [{command: HOME}]
     until: {command_taken: controller, controller_mode: IDLE, human_inactive: true}
@@ -31,6 +37,9 @@ phases:
     send: [{command: EXECUTE, primitive: ee}]
     until: {execution_finished: true, primitive_version: {name: ee, increase: 1}}
     timeout: 120
+  - name: the human lets go 3
+    until: {human_inactive: true}
+    timeout: 60
   - name: home after execution 3
     send: [{command: HOME}]
     until: {command_taken: controller, controller_mode: IDLE, human_inactive: true}

@@ -356,9 +356,6 @@ ScenarioResult runScenario(const ScenarioSpec& scenario, const SessionOptions& o
     // The bus reaches every process through LCM_DEFAULT_URL (each also takes a flag, but the
     // environment is the one convention they all share).
     ::setenv("LCM_DEFAULT_URL", options.lcm_url.c_str(), 1);
-    std::vector<std::string> learner = {"--store", options.store_dir};
-    for (std::string& a : args("learner")) learner.push_back(std::move(a));
-    group.start(spec("kitt-learner", options.bin_dir + "/kitt-learner", learner));
     std::vector<std::string> controller;
     for (std::string& a : args("controller")) controller.push_back(std::move(a));
     group.start(spec("kitt-controller", options.bin_dir + "/kitt-controller", controller));
@@ -404,8 +401,20 @@ ScenarioResult runScenario(const ScenarioSpec& scenario, const SessionOptions& o
   };
 
   std::string error;
-  if (!waitFor([&] { return bus.sawStatus() && bus.sawController() && bus.sawLearner(); },
-               30.0, "start-up: status, controller and learner on the bus", error)) {
+  if (!waitFor([&] { return bus.sawStatus() && bus.sawController(); }, 30.0,
+               "start-up: status and controller on the bus", error)) {
+    return fail(error);
+  }
+  // The learner starts last: it republishes its stored primitives when it starts, and the
+  // controller must already be listening then.
+  try {
+    std::vector<std::string> learner = {"--store", options.store_dir};
+    for (std::string& a : args("learner")) learner.push_back(std::move(a));
+    group.start(spec("kitt-learner", options.bin_dir + "/kitt-learner", learner));
+  } catch (const std::exception& e) {
+    return fail(e.what());
+  }
+  if (!waitFor([&] { return bus.sawLearner(); }, 30.0, "start-up: learner on the bus", error)) {
     return fail(error);
   }
   int32_t sequence = 0;
