@@ -2,31 +2,18 @@
 
 #include <benchmark/benchmark.h>
 
-#include <random>
 #include <string>
 
 #include "kitt/core/kinematics.hpp"
+#include "lwr_fixture.hpp"
 
 namespace kitt::core {
 namespace {
 
-KinematicModel lwr() {
-  return KinematicModel::fromUrdfFile(std::string(KITT_SOURCE_DIR) + "/robots/lwr4plus.urdf",
-                                      "link_0", "link_7");
-}
+KinematicModel lwr() { return bench::lwrModel(); }
 
 std::vector<Eigen::VectorXd> configurations(const KinematicModel& model, int count) {
-  std::mt19937 rng(1);
-  std::vector<Eigen::VectorXd> qs;
-  for (int i = 0; i < count; ++i) {
-    Eigen::VectorXd q(model.numJoints());
-    for (int j = 0; j < model.numJoints(); ++j) {
-      const auto& l = model.jointLimits(j);
-      q(j) = std::uniform_real_distribution<double>(l.lower, l.upper)(rng);
-    }
-    qs.push_back(q);
-  }
-  return qs;
+  return bench::randomConfigurations(model, count);
 }
 
 void BM_ForwardKinematics(benchmark::State& state) {
