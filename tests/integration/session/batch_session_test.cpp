@@ -29,7 +29,11 @@ TEST(SessionBatch, FiveDemonstrationsAndAFittedPrimitive) {
   ASSERT_EQ(::geteuid(), 0) << "the session test needs root for its private network namespace";
   const fs::path run = fs::temp_directory_path() / ("kitt_session_batch_" + std::to_string(::getpid()));
   fs::remove_all(run);
-  const std::string cmd = kitt::test::binDir() + "/kitt-session --netns --run-dir " +
+  // The test environment sets LCM_DEFAULT_URL=memq:// for in-process tests; the session's
+  // processes need multicast (in their private namespace).
+  const std::string cmd = kitt::test::binDir() +
+                          "/kitt-session --netns --lcm-url 'udpm://239.255.76.67:7667?ttl=0' "
+                          "--run-dir " +
                           run.string() + " " + kitt::test::sourcePath("scenarios/batch.yaml") +
                           " > " + (run.string() + ".out") + " 2>&1";
   const int rc = std::system(cmd.c_str());
