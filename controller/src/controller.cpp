@@ -566,6 +566,10 @@ void Controller::enterExecuteStart() {
   const double dist = (start - approach_from_).norm();
   approach_T_ = std::max(params_.approach_min_time, 1.875 * dist / params_.approach_speed);
   t_approach_ = 0.0;
+  // A new execution starts without the previous one's correction shift: the approach targets
+  // the primitive's own start.
+  ee_offset_.setZero();
+  ns_offset_.setZero();
   mode_ = exec_impedance_ ? Mode::kImpedance : Mode::kExecute;
   ttc_.reset(kStackEe);
   desired_ = kStackEe;

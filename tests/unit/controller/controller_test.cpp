@@ -135,6 +135,26 @@ TEST_F(ControllerTest, EndEffectorPushAboveFsMakesTheEndEffectorFollow) {
   EXPECT_LT(out_.ori_error.norm(), 1e-3);  // orientation still held by T_ee
 }
 
+// The correction shift of one execution does not leak into the next one's approach (seen in the
+// ee-refine session: the second execution's reference started 18 cm off).
+TEST_F(ControllerTest, NextExecutionStartsWithoutThePreviousCorrectionShift) {
+  make();
+  executeLine(core::Vector3(0.0, 0.0, 0.0), 3.0);
+  run(0.5);
+  plant_->push(7, core::Vector3(0.0, -20.0, 0.0));  // above fs: the arm follows the human
+  run(1.5);
+  plant_->push(0, core::Vector3::Zero());
+  while (controller_->mode() == Mode::kExecute) stepOnce();
+  const core::Vector3 a = plant_->flange() + core::Vector3(0.0, 0.05, 0.0);
+  ASSERT_TRUE(controller_->setPrimitive(linePrimitive(a, a + core::Vector3(0.05, 0, 0), 2.0, "ee", 2)));
+  ASSERT_EQ(controller_->applyCommand(testing::command(T::EXECUTE, 2)), CommandResult::kOk);
+  stepOnce();
+  EXPECT_EQ(out_.execution_time, 0.0);  // approaching from where the arm is
+  EXPECT_LT(out_.ee_error, 1e-3);
+  run(2.2);
+  EXPECT_LT((plant_->flange() - a).norm(), 0.01);
+}
+
 TEST_F(ControllerTest, PushAtTheEndEffectorBetweenFiAndFsDoesNotMoveIt) {
   make();
   executeLine(core::Vector3(0.0, 0.0, 0.0), 3.0);
