@@ -2,17 +2,25 @@
 
 #include <CLI/CLI.hpp>
 
+#include <algorithm>
 #include <atomic>
 #include <chrono>
+#include <cmath>
 #include <csignal>
 #include <cstdio>
 #include <exception>
 #include <string>
+#include <thread>
 
 #include <lcm/lcm-cpp.hpp>
 
+#include "kitt/core/channels.hpp"
 #include "kitt/core/check.hpp"
 #include "kitt/core/kinematics.hpp"
+#include "kitt/fri/emulator.hpp"
+#include "kitt/fri/udp.hpp"
+#include "kitt/sim/fri_plant.hpp"
+#include "kitt/sim_push_t.hpp"
 #include "kitt/sim/robot_config.hpp"
 #include "kitt/sim/scenario.hpp"
 #include "kitt/sim/sim_node.hpp"
@@ -27,6 +35,90 @@ namespace {
 std::atomic<bool> g_stop{false};
 
 void onSignal(int /*sig*/) { g_stop.store(true); }
+
+// --fri: SIM_PUSH (the only LCM traffic kitt-sim takes in this mode) into the plant.
+class PushReceiver {
+ public:
+  PushReceiver(lcm::LCM& lcm, kitt::sim::FriPlant& plant) : plant_(plant) {
+    lcm.subscribe(kitt::channels::kSimPush, &PushReceiver::onPush, this);
+  }
+  int64_t received = 0;
+
+ private:
+  void onPush(const lcm::ReceiveBuffer* rbuf, const std::string& /*channel*/) {
+    ++received;
+    kitt::sim::Push p;
+    bool ok = msg_.decode(rbuf->data, 0, static_cast<int>(rbuf->data_size)) >= 0;
+    if (ok) {
+      const kitt::core::Vector3 point(msg_.point[0], msg_.point[1], msg_.point[2]);
+      const kitt::core::Vector3 force(msg_.force[0], msg_.force[1], msg_.force[2]);
+      ok = plant_.simulator().makePush(msg_.link, point, force, msg_.duration, p);
+    }
+    if (!ok) p.body = 0;  // the Simulator counts it as rejected
+    plant_.addPush(p);
+  }
+  kitt::sim::FriPlant& plant_;
+  kitt::sim_push_t msg_;
+};
+
+// --fri: the KRC side of FRI 1.x toward kitt-fri at `remote`, the Simulator as the plant.
+int runFri(lcm::LCM& lcm, kitt::sim::Simulator& sim, const std::string& remote,
+           const std::string& bind, double cycle, const kitt::sim::SimNodeConfig& node_cfg) {
+  kitt::sim::FriPlant plant(sim);
+  PushReceiver pushes(lcm, plant);
+  kitt::fri::EmulatorConfig ec;
+  ec.remote = remote;
+  ec.bind_address = bind;
+  ec.cycle = cycle;
+  ec.lockstep = node_cfg.lockstep;
+  kitt::fri::KrcEmulator krc(ec, plant);
+  const int timeout_ms =
+      std::max(1, static_cast<int>(std::lround(node_cfg.lockstep_timeout * 1e3)));
+  const auto period = std::chrono::duration_cast<std::chrono::steady_clock::duration>(
+      std::chrono::duration<double>(cycle));
+  auto deadline = std::chrono::steady_clock::now();
+  kitt::fri::State last_state = krc.state();
+  while (!g_stop.load()) {
+    if (node_cfg.duration > 0 && krc.robotTime() >= node_cfg.duration) break;
+    krc.tick();
+    if (node_cfg.lockstep) {
+      krc.awaitAnswer(krc.answerExpected() ? timeout_ms : 1);
+    } else {
+      deadline += period;
+      const auto now = std::chrono::steady_clock::now();
+      if (now > deadline + std::chrono::milliseconds(100)) deadline = now;  // re-synchronise
+      // Wait for the answer until the cycle's deadline, rounded up to whole ms (awaitAnswer
+      // returns as soon as it arrives; a missing answer may overrun the deadline by < 1 ms).
+      const auto left_us =
+          std::chrono::duration_cast<std::chrono::microseconds>(deadline - now).count();
+      if (krc.answerExpected() && left_us > 0) {
+        krc.awaitAnswer(static_cast<int>((left_us + 999) / 1000));
+      }
+    }
+    lcm.handleTimeout(0);
+    if (!node_cfg.lockstep) std::this_thread::sleep_until(deadline);
+    if (krc.state() != last_state) {
+      last_state = krc.state();
+      std::fprintf(stderr, "kitt-sim: FRI state %s at robot time %.3f s\n",
+                   last_state == kitt::fri::State::kCmd
+                       ? "command"
+                       : (last_state == kitt::fri::State::kMon ? "monitor" : "off"),
+                   krc.robotTime());
+    }
+  }
+  const kitt::fri::EmulatorStats& st = krc.stats();
+  std::fprintf(stderr,
+               "kitt-sim: FRI cycles %lld, answers %lld (on time %lld), missed %lld, "
+               "interpolation errors %lld, command entries %lld, cycles in command %lld, "
+               "pushes %lld\n",
+               static_cast<long long>(st.cycles), static_cast<long long>(st.answers),
+               static_cast<long long>(st.answers_on_time), static_cast<long long>(st.missed),
+               static_cast<long long>(st.interpolation_errors),
+               static_cast<long long>(st.command_entries),
+               static_cast<long long>(st.cycles_in_command),
+               static_cast<long long>(pushes.received));
+  return 0;
+}
 
 }  // namespace
 
@@ -80,6 +172,18 @@ int main(int argc, char** argv) {
   app.add_option("--torque-damping", params.torque_mode_damping,
                  "viscous joint damping in torque mode (Nm s/rad)")
       ->capture_default_str();
+  std::string fri_remote;
+  double fri_cycle = 0.001;
+  std::string fri_bind = "0.0.0.0";
+  app.add_option("--fri", fri_remote,
+                 "play the KUKA robot side of FRI 1.x over UDP toward a kitt-fri driver at "
+                 "HOST:PORT (IPv4); kitt-fri then publishes LWR_STATUS and takes LWR_COMMAND, "
+                 "kitt-sim only takes SIM_PUSH; --lockstep waits for each answer "
+                 "(--lockstep-timeout), otherwise paced by the wall clock at --fri-cycle");
+  app.add_option("--fri-cycle", fri_cycle, "--fri: FRI cycle, s (0.001..0.1)")
+      ->capture_default_str();
+  app.add_option("--fri-bind", fri_bind, "--fri: local IPv4 address of the KRC's UDP socket")
+      ->capture_default_str();
   CLI11_PARSE(app, argc, argv);
 
   try {
@@ -102,12 +206,52 @@ int main(int argc, char** argv) {
       scenario = kitt::sim::loadScenario(kitt::sim::resolvePath(scenario_path, src), model);
     }
     params.mode = mode == "torque" ? ControlMode::kTorque : ControlMode::kPosition;
+    if (!fri_remote.empty()) {
+      try {
+        (void)kitt::fri::Endpoint::parse(fri_remote);
+      } catch (const kitt::core::ConfigError& e) {
+        throw kitt::core::ConfigError("--fri '" + fri_remote +
+                                      "': expected HOST:PORT (IPv4 or localhost, port "
+                                      "1..65535): " + e.what());
+      }
+      if (params.mode != ControlMode::kPosition) {
+        throw kitt::core::ConfigError("--mode " + mode + " with --fri: FRI plays joint "
+                                      "position control, use --mode position");
+      }
+      if (!(fri_cycle >= 0.001 && fri_cycle <= 0.1)) {
+        throw kitt::core::ConfigError("--fri-cycle " + std::to_string(fri_cycle) +
+                                      ": must be within 0.001..0.1 s");
+      }
+      if (!(node_cfg.lockstep_timeout > 0)) {
+        throw kitt::core::ConfigError("--lockstep-timeout " +
+                                      std::to_string(node_cfg.lockstep_timeout) +
+                                      ": must be > 0 s");
+      }
+    }
     kitt::sim::Simulator sim(model, q0, params, scenario);
 
     lcm::LCM lcm(lcm_url);
     if (!lcm.good()) {
       std::fprintf(stderr, "kitt-sim: cannot open LCM (url '%s')\n", lcm_url.c_str());
       return 1;
+    }
+    if (!fri_remote.empty()) {
+      struct sigaction sa {};
+      sa.sa_handler = &onSignal;
+      sigemptyset(&sa.sa_mask);
+      sigaction(SIGINT, &sa, nullptr);
+      sigaction(SIGTERM, &sa, nullptr);
+      std::fprintf(stderr, "kitt-sim: %s (%d joints), FRI robot side toward %s, cycle %.3f s, %s, "
+                   "scenario %s\n",
+                   urdf_path.c_str(), model.numJoints(), fri_remote.c_str(), fri_cycle,
+                   node_cfg.lockstep ? "lockstep" : "paced to wall clock",
+                   scenario_path.empty() ? "(none)" : scenario_path.c_str());
+      const int rc_fri = runFri(lcm, sim, fri_remote, fri_bind, fri_cycle, node_cfg);
+      if (!sim.output().healthy) {
+        std::fprintf(stderr, "kitt-sim: the simulation became non-finite and was frozen\n");
+        return 2;
+      }
+      return rc_fri;
     }
     kitt::sim::SimNode node(lcm, sim, node_cfg);
 

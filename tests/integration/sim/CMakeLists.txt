@@ -6,3 +6,8 @@ target_link_libraries(sim_commander PRIVATE kitt::core kitt::lcmtypes PkgConfig:
 set_target_properties(sim_commander PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/tests)
 kitt_add_test(NAME sim_exe_test LABEL integration SOURCES sim_exe_test.cpp TIMEOUT 120)
 add_dependencies(sim_exe_test kitt-sim sim_commander)
+
+# kitt-sim's FRI plant + the KRC emulator against kitt-fri's node over loopback UDP.
+kitt_add_test(NAME sim_fri_test LABEL integration SOURCES sim_fri_test.cpp
+  LIBS kitt::sim kitt::fri_driver kitt::fri_emulator TIMEOUT 60)
+add_dependencies(sim_fri_test kitt-sim)
