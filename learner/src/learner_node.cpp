@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <stdexcept>
 
 #include "kitt/core/channels.hpp"
 #include "kitt/core/check.hpp"
@@ -14,6 +15,12 @@ namespace {
 using core::ConfigError;
 
 constexpr int64_t kStatusPeriodUs = 1'000'000;
+
+// The new model could not be written (disk full, read-only store): the request stays in the
+// store and is redone at the next start; it is not the request's fault.
+struct ModelWriteError : std::runtime_error {
+  using std::runtime_error::runtime_error;
+};
 
 std::vector<double> toStd(const Vector& v) { return {v.data(), v.data() + v.size()}; }
 
@@ -420,12 +427,21 @@ void LearnerNode::workerLoop() {
     Result r;
     try {
       r = runJob(job);
+    } catch (const ModelWriteError& e) {
+      r.primitive = job.primitive;
+      r.error = true;
+      r.event = "update of " + job.primitive + " failed: " + e.what() +
+                "; the request stays stored and is redone at the next start";
     } catch (const std::exception& e) {
       r.primitive = job.primitive;
       r.error = true;
       r.event = "update of " + job.primitive + " failed: " + e.what();
-      if (job.kind == Job::Kind::kFit || job.kind == Job::Kind::kReset) store_.removeJob(job);
-      if (job.kind == Job::Kind::kLearn) store_.rejectStored(job.demo_path, e.what());
+      try {
+        if (job.kind == Job::Kind::kFit || job.kind == Job::Kind::kReset) store_.removeJob(job);
+        if (job.kind == Job::Kind::kLearn) store_.rejectStored(job.demo_path, e.what());
+      } catch (const std::exception& e2) {
+        r.event += std::string("; ") + e2.what();  // never let it end the worker
+      }
     }
     r.duration = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     {
@@ -561,7 +577,11 @@ LearnerNode::Result LearnerNode::learnDemonstration(const Job& job) {
 
 LearnerNode::Result LearnerNode::finish(PrimitiveModel model, const Job& job,
                                         const std::string& what) {
-  store_.saveModel(model);
+  try {
+    store_.saveModel(model);
+  } catch (const std::exception& e) {
+    throw ModelWriteError(e.what());
+  }
   if (job.kind == Job::Kind::kFit) store_.removeJob(job);
   Result r;
   r.primitive = model.name;

@@ -1,0 +1,12 @@
+# Fault injection: the kitt processes killed, starved of disk, fed malformed LCM traffic and
+# FRI link faults. The process tests run the real executables over udpm inside private network
+# (and mount) namespaces: they need root, as in CI.
+add_library(kitt_fault_support STATIC fault_support.cpp)
+add_library(kitt::fault_support ALIAS kitt_fault_support)
+target_include_directories(kitt_fault_support PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(kitt_fault_support PUBLIC kitt::core kitt::lcmtypes PkgConfig::LCM
+  PRIVATE kitt::options)
+
+kitt_add_test(NAME faults_learner_disk_test LABEL integration
+  SOURCES learner_disk_test.cpp LIBS kitt::fault_support kitt::learner TIMEOUT 120)
+add_dependencies(faults_learner_disk_test kitt-learner)
