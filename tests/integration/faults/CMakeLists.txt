@@ -7,6 +7,12 @@ target_include_directories(kitt_fault_support PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}
 target_link_libraries(kitt_fault_support PUBLIC kitt::core kitt::lcmtypes PkgConfig::LCM
   PRIVATE kitt::options)
 
+kitt_add_test(NAME faults_controller_kill_test LABEL integration
+  SOURCES controller_kill_test.cpp LIBS kitt::fault_support TIMEOUT 120)
+add_dependencies(faults_controller_kill_test kitt-sim kitt-controller)
+kitt_add_test(NAME faults_learner_kill_test LABEL integration
+  SOURCES learner_kill_test.cpp LIBS kitt::fault_support kitt::learner TIMEOUT 120)
+add_dependencies(faults_learner_kill_test kitt-learner)
 kitt_add_test(NAME faults_learner_disk_test LABEL integration
   SOURCES learner_disk_test.cpp LIBS kitt::fault_support kitt::learner TIMEOUT 120)
 add_dependencies(faults_learner_disk_test kitt-learner)
