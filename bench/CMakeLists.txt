@@ -15,6 +15,28 @@ if(orocos_kdl_FOUND)
   target_include_directories(bench_kinematics_peer SYSTEM PRIVATE ${orocos_kdl_INCLUDE_DIRS})
   target_link_libraries(bench_kinematics_peer PRIVATE ${orocos_kdl_LIBRARIES})
   target_compile_definitions(bench_kinematics_peer PRIVATE KITT_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
+  # Damped least-squares velocity IK: kitt-controller's StackSolver vs KDL's ChainIkSolverVel_wdls.
+  kitt_add_bench(NAME bench_ik_peer SOURCES ik_peer_bench.cpp LIBS kitt::controller)
+  target_include_directories(bench_ik_peer SYSTEM PRIVATE ${orocos_kdl_INCLUDE_DIRS})
+  target_link_libraries(bench_ik_peer PRIVATE ${orocos_kdl_LIBRARIES})
+  target_compile_definitions(bench_ik_peer PRIVATE KITT_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
 else()
   message(STATUS "kitt: Orocos KDL not found; the kinematics peer benchmark is not built")
+endif()
+
+# Peer benchmark against GHMM (libghmm-dev, bench only; no CMake or pkg-config file ships).
+find_path(GHMM_INCLUDE_DIR ghmm/sreestimate.h)
+find_library(GHMM_LIBRARY ghmm)
+if(GHMM_INCLUDE_DIR AND GHMM_LIBRARY AND TARGET kitt::learner)
+  kitt_add_bench(NAME bench_hmm_peer
+    SOURCES hmm_peer_bench.cpp ghmm_clapack_shim.cpp
+            ${CMAKE_SOURCE_DIR}/tests/unit/learner/synthetic.cpp
+    LIBS kitt::learner)
+  target_include_directories(bench_hmm_peer PRIVATE ${CMAKE_SOURCE_DIR}/tests/unit/learner)
+  target_include_directories(bench_hmm_peer SYSTEM PRIVATE ${GHMM_INCLUDE_DIR})
+  # libghmm's missing clapack_* symbols come from ghmm_clapack_shim.cpp over Fortran LAPACK.
+  find_library(KITT_LAPACK_LIBRARY NAMES liblapack.so.3 lapack)
+  target_link_libraries(bench_hmm_peer PRIVATE ${GHMM_LIBRARY} ${KITT_LAPACK_LIBRARY})
+else()
+  message(STATUS "kitt: GHMM not found (libghmm-dev); the HMM peer benchmark is not built")
 endif()
