@@ -277,12 +277,14 @@ int main(int argc, char** argv) {
     std::fprintf(stderr,
                  "kitt-sim: %.3f s simulated in %.3f s wall (x%.1f); commands accepted %lld, "
                  "rejected %lld, stale %lld, guarded %lld, clamped %lld; hold events %lld; "
-                 "lockstep misses %lld\n",
+                 "lockstep misses %lld; pushes received %lld, rejected %lld\n",
                  simulated, wall, wall > 0 ? simulated / wall : 0.0,
                  static_cast<long long>(c.accepted), static_cast<long long>(c.rejected),
                  static_cast<long long>(c.stale), static_cast<long long>(c.guarded),
                  static_cast<long long>(c.clamped), static_cast<long long>(c.hold_events),
-                 static_cast<long long>(c.misses));
+                 static_cast<long long>(c.misses),
+                 static_cast<long long>(node.stats().pushes_received),
+                 static_cast<long long>(c.pushes_rejected));
     if (!sim.output().healthy) {
       std::fprintf(stderr, "kitt-sim: the simulation became non-finite and was frozen\n");
       return 2;
