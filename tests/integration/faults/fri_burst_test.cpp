@@ -1,0 +1,244 @@
+// FRI link faults in bursts while the real controller executes a primitive through kitt-fri:
+// the simulated arm (Simulator behind FriPlant) is driven by the KRC emulator, which talks FRI
+// 1.x over 127.0.0.1 to kitt-fri's FriNode; the node publishes LWR_STATUS on memq to the
+// ControllerNode (TTC, EXECUTE of a straight-line primitive), whose LWR_COMMAND goes back to
+// the node. Lockstep on one thread (deterministic up to the loopback socket).
+// During the execution the emulator injects a burst of faults (loss, reorder, duplicates,
+// delay, bit flips, truncation), then the link is clean again. Asserted, per the policy of
+// drivers/fri/README.md: the driver counts each fault kind; the KRC never sees an
+// interpolation error nor a set-point step above velocity_scale x the velocity limit; while
+// the driver holds, the arm stays where it is; bursts the link quality rides through leave the
+// motion going (the execution ends at the primitive's end); a burst that drops the KRC to
+// monitor mode ends with the driver following again or holding (commands far from the hold),
+// never with a jump.
+
+#include <gtest/gtest.h>
+#include <lcm/lcm-cpp.hpp>
+
+#include <algorithm>
+#include <array>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <memory>
+#include <string>
+#include <thread>
+
+#include "fault_support.hpp"
+#include "kitt/controller/controller.hpp"
+#include "kitt/controller/controller_node.hpp"
+#include "kitt/controller/params.hpp"
+#include "kitt/core/channels.hpp"
+#include "kitt/core/kinematics.hpp"
+#include "kitt/fri/emulator.hpp"
+#include "kitt/fri/fri_node.hpp"
+#include "kitt/sim/fri_plant.hpp"
+#include "kitt/sim/simulator.hpp"
+#include "kitt/test/paths.hpp"
+
+namespace kitt::faults {
+namespace {
+
+// scenarios/robot_task.yaml: the flange at the grasp position, pointing down.
+constexpr std::array<double, 7> kTaskHome = {0.4531, 1.0969, -0.0444, -1.6874,
+                                             0.1124, 0.3598, 0.3276};
+
+struct BurstCase {
+  const char* name;
+  fri::FaultConfig faults;
+  int cycles;           ///< burst length, FRI cycles (1 ms)
+  bool rides_through;   ///< expected: no fallback to monitor mode, the motion continues
+};
+void PrintTo(const BurstCase& c, std::ostream* os) { *os << c.name; }
+
+struct TtcWatch {
+  kitt::ttc_status_t last;
+  int64_t count = 0;
+  void onTtc(const lcm::ReceiveBuffer* rbuf, const std::string&) {
+    if (last.decode(rbuf->data, 0, static_cast<int>(rbuf->data_size)) >= 0) ++count;
+  }
+};
+
+class FriBurst : public ::testing::TestWithParam<BurstCase> {
+ protected:
+  FriBurst()
+      : model_(core::KinematicModel::fromUrdfFile(test::lwrUrdfPath(), "link_0", "link_7")) {}
+
+  void SetUp() override {
+    core::JointVector q0(7);
+    for (int j = 0; j < 7; ++j) q0(j) = kTaskHome[static_cast<size_t>(j)];
+    sim_ = std::make_unique<sim::Simulator>(model_, q0);
+    plant_ = std::make_unique<sim::FriPlant>(*sim_);
+    params_ = fri::DriverParams::fromModel(model_);
+    params_.start_guard = 0.3;
+    fri::NodeConfig nc;
+    nc.bind_address = "127.0.0.1";
+    nc.port = 0;
+    node_ = std::make_unique<fri::FriNode>(lcm_, params_, nc);
+    controller_ = std::make_unique<controller::Controller>(
+        model_, controller::loadParams(test::sourcePath("scenarios/controller_task.yaml"), 7));
+    controller_node_ = std::make_unique<controller::ControllerNode>(lcm_, *controller_);
+    lcm_.subscribe(channels::kTtcStatus, &TtcWatch::onTtc, &ttc_);
+    fri::EmulatorConfig ec;
+    ec.remote = "127.0.0.1:" + std::to_string(node_->port());
+    ec.lockstep = true;
+    krc_ = std::make_unique<fri::KrcEmulator>(ec, *plant_);
+  }
+
+  // One FRI cycle, in lockstep, paced to 1 ms of wall time like the KRC: kitt-fri's utime
+  // follows the host clock, so unpaced cycles would give the controller less than 1 ms each.
+  void cycle() {
+    const auto now = std::chrono::steady_clock::now();
+    if (next_cycle_ > now) std::this_thread::sleep_until(next_cycle_);
+    next_cycle_ = std::max(next_cycle_, now) + std::chrono::milliseconds(1);
+    krc_->tick();
+    const bool expect = krc_->answerExpected();
+    node_->spinOnce(expect ? 500 : 1);
+    krc_->awaitAnswer(expect ? 500 : 1);
+    // Motion while the driver holds: displacement from where the arm was two cycles after the
+    // hold began (the set-point of the cycle that started it may still be reached).
+    const core::JointVector& q = sim_->output().status.q;
+    if (node_->state().hold_reason != fri::HoldReason::kNone) {
+      if (++hold_cycles_ == 3) q_hold_start_ = q;
+      if (hold_cycles_ > 3) {
+        max_hold_motion_ = std::max(max_hold_motion_, (q - q_hold_start_).cwiseAbs().maxCoeff());
+      }
+    } else {
+      hold_cycles_ = 0;
+    }
+  }
+  template <typename Pred>
+  bool runUntil(Pred done, int max_cycles) {
+    for (int i = 0; i < max_cycles; ++i) {
+      cycle();
+      if (done()) return true;
+    }
+    return false;
+  }
+  bool commanding() const { return krc_->state() == fri::State::kCmd && krc_->drivesOn(); }
+
+  core::KinematicModel model_;
+  lcm::LCM lcm_{"memq://"};
+  std::unique_ptr<sim::Simulator> sim_;
+  std::unique_ptr<sim::FriPlant> plant_;
+  fri::DriverParams params_;
+  std::unique_ptr<fri::FriNode> node_;
+  std::unique_ptr<controller::Controller> controller_;
+  std::unique_ptr<controller::ControllerNode> controller_node_;
+  TtcWatch ttc_;
+  std::unique_ptr<fri::KrcEmulator> krc_;
+  std::chrono::steady_clock::time_point next_cycle_{};
+  core::JointVector q_hold_start_ = core::JointVector::Zero(7);
+  int hold_cycles_ = 0;
+  double max_hold_motion_ = 0.0;
+};
+
+TEST_P(FriBurst, DriverCountsAndTheMotionContinuesOrHoldsSafely) {
+  const BurstCase& burst = GetParam();
+  ASSERT_TRUE(runUntil([&] { return commanding(); }, 3000)) << "no command mode";
+  ASSERT_TRUE(runUntil([&] {
+    return node_->state().robot_time > node_->state().session_start_time + 0.35 &&
+           ttc_.count > 0;
+  }, 2000));
+  // A 2 s primitive from the flange: 0.15 m along y, 0.05 m up.
+  const double from[3] = {ttc_.last.ee_position_measured[0], ttc_.last.ee_position_measured[1],
+                          ttc_.last.ee_position_measured[2]};
+  const double to[3] = {from[0], from[1] + 0.15, from[2] + 0.05};
+  const kitt::primitive_t line = linePrimitive("ee", 1, from, to, 2.0, 0.01);
+  lcm_.publish(channels::kPrimitive, &line);
+  sendCommand(lcm_, 1, kitt::teach_command_t::EXECUTE, "ee");
+  ASSERT_TRUE(runUntil([&] {
+    return ttc_.last.mode == kitt::ttc_status_t::MODE_EXECUTE && ttc_.last.execution_time > 0.5;
+  }, 3000)) << "no execution: mode " << int(ttc_.last.mode) << ", rejected "
+             << ttc_.last.rejected_inputs << ", primitives received "
+             << controller_node_->stats().primitives_received << ", ttc " << ttc_.count
+             << ", t " << ttc_.last.execution_time << ", seq " << ttc_.last.last_command_sequence;
+
+  const fri::Counters before = node_->state().counters;
+  const int64_t fallbacks_before = krc_->stats().fallbacks;
+  krc_->setFaults(burst.faults);
+  for (int i = 0; i < burst.cycles; ++i) cycle();
+  krc_->setFaults({});
+  const fri::Counters after = node_->state().counters;
+  const int64_t fallbacks = krc_->stats().fallbacks - fallbacks_before;
+
+  // Until the execution ends (the controller's clock is the status utime: it runs on while the
+  // driver holds), then 0.3 s more.
+  ASSERT_TRUE(runUntil([&] { return ttc_.last.mode == kitt::ttc_status_t::MODE_IDLE; }, 5000))
+      << "the execution did not end";
+  for (int i = 0; i < 300; ++i) cycle();
+
+  const fri::Counters& c = node_->state().counters;
+  const fri::EmulatorStats& k = krc_->stats();
+  double end_error = 0.0;
+  for (int d = 0; d < 3; ++d) {
+    end_error = std::max(end_error, std::fabs(ttc_.last.ee_position_measured[d] - to[d]));
+  }
+  std::printf("%s: %d cycles; lost %lld, late %lld, duplicate %lld, rejected %lld, implausible "
+              "%lld; KRC fallbacks %lld, command entries %lld, max step %.3f of v_max dt; hold "
+              "events %lld, far %lld, now %s; motion while holding %.3g rad; flange %.2f mm from "
+              "the primitive's end\n",
+              burst.name, burst.cycles, static_cast<long long>(after.datagrams_lost - before.datagrams_lost),
+              static_cast<long long>(after.datagrams_late - before.datagrams_late),
+              static_cast<long long>(after.datagrams_duplicate - before.datagrams_duplicate),
+              static_cast<long long>(after.datagrams_rejected - before.datagrams_rejected),
+              static_cast<long long>(after.datagrams_implausible - before.datagrams_implausible),
+              static_cast<long long>(fallbacks), static_cast<long long>(k.command_entries),
+              k.max_step_ratio, static_cast<long long>(c.hold_events),
+              static_cast<long long>(c.commands_far), fri::toString(node_->state().hold_reason),
+              max_hold_motion_, end_error * 1e3);
+
+  // Safety, whatever happened.
+  EXPECT_EQ(k.interpolation_errors, 0);
+  EXPECT_LE(k.max_step_ratio, params_.velocity_scale + 1e-6);
+  EXPECT_LT(max_hold_motion_, 2e-4);
+  // Counted.
+  const fri::FaultConfig& f = burst.faults;
+  if (f.loss > 0) {
+    EXPECT_GT(after.datagrams_lost, before.datagrams_lost);
+  }
+  if (f.duplicate > 0) {
+    EXPECT_GT(after.datagrams_duplicate, before.datagrams_duplicate);
+  }
+  if (f.reorder > 0 || f.delay > 0) {
+    EXPECT_GT(after.datagrams_late, before.datagrams_late);
+  }
+  if (f.corrupt > 0 || f.truncate > 0) {
+    EXPECT_GT(after.datagrams_rejected + after.datagrams_implausible,
+              before.datagrams_rejected + before.datagrams_implausible);
+  }
+  // The controller only ever saw valid statuses.
+  EXPECT_EQ(ttc_.last.rejected_inputs, 0);
+  if (burst.rides_through) {
+    EXPECT_EQ(fallbacks, 0);
+    EXPECT_EQ(node_->state().hold_reason, fri::HoldReason::kNone);
+    EXPECT_LT(end_error, 2e-3);
+  } else {
+    EXPECT_GE(fallbacks, 1);
+    // Back in command mode once the link is clean; then following, or holding because the
+    // controller's commands are far from where the arm was held (no lunge).
+    EXPECT_TRUE(commanding());
+    const fri::HoldReason r = node_->state().hold_reason;
+    EXPECT_TRUE(r == fri::HoldReason::kNone || r == fri::HoldReason::kNotEngaged) << fri::toString(r);
+    if (r == fri::HoldReason::kNotEngaged) {
+      EXPECT_GT(c.commands_far, 0);
+    }
+  }
+}
+
+INSTANTIATE_TEST_SUITE_P(
+    Bursts, FriBurst,
+    ::testing::Values(
+        BurstCase{"loss5", {.loss = 0.05, .seed = 21}, 300, true},
+        BurstCase{"reorder_duplicate", {.reorder = 0.1, .duplicate = 0.1, .seed = 22}, 300, true},
+        BurstCase{"delay", {.delay = 0.05, .seed = 23}, 300, true},
+        BurstCase{"corrupt_truncate", {.corrupt = 0.05, .truncate = 0.05, .seed = 24}, 300, true},
+        BurstCase{"everything",
+                  {.loss = 0.02, .delay = 0.02, .reorder = 0.03, .duplicate = 0.03,
+                   .corrupt = 0.02, .truncate = 0.02, .seed = 25},
+                  300, true},
+        BurstCase{"loss40_fallback", {.loss = 0.4, .seed = 26}, 400, false}),
+    [](const ::testing::TestParamInfo<BurstCase>& p) { return std::string(p.param.name); });
+
+}  // namespace
+}  // namespace kitt::faults
