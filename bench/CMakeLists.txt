@@ -40,3 +40,8 @@ if(GHMM_INCLUDE_DIR AND GHMM_LIBRARY AND TARGET kitt::learner)
 else()
   message(STATUS "kitt: GHMM not found (libghmm-dev); the HMM peer benchmark is not built")
 endif()
+
+# The real-time loop soak (tools/soak/, executable kitt-soak in bin/).
+if(TARGET kitt::session)
+  add_subdirectory(${CMAKE_SOURCE_DIR}/tools/soak ${CMAKE_BINARY_DIR}/tools/soak)
+endif()
