@@ -239,11 +239,38 @@ int BusMonitor::primitiveVersion(const std::string& name) const {
   return v;
 }
 
+int BusMonitor::learnerVersion(const std::string& name) const {
+  for (const auto& p : learner.primitives) {
+    if (p.name == name) return p.version;
+  }
+  return 0;
+}
+
+int BusMonitor::learnerQueue(const std::string& name) const {
+  for (const auto& p : learner.primitives) {
+    if (p.name == name) return p.queue_length;
+  }
+  return 0;
+}
+
 bool BusMonitor::learnerSaid(const std::string& text) const {
   for (const auto& e : learner_events) {
     if (e.find(text) != std::string::npos) return true;
   }
   return false;
+}
+
+std::string BusMonitor::summary() const {
+  std::string out = "bus: " + std::to_string(statuses) + " LWR_STATUS (last utime " +
+                    std::to_string(status.utime) + "), " + std::to_string(commands) +
+                    " LWR_COMMAND, " + std::to_string(ttcs) + " TTC_STATUS (mode " +
+                    std::to_string(ttc.mode) + "), " + std::to_string(learner_statuses) +
+                    " LEARNER_STATUS, " + std::to_string(primitives.size()) + " PRIMITIVE, " +
+                    std::to_string(demonstrations.size()) + " DEMONSTRATION, " +
+                    std::to_string(undecodable) + " undecodable\n";
+  const size_t first = learner_events.size() > 10 ? learner_events.size() - 10 : 0;
+  for (size_t i = first; i < learner_events.size(); ++i) out += "  learner: " + learner_events[i] + "\n";
+  return out;
 }
 
 void BusMonitor::onStatus(const lcm::ReceiveBuffer* rbuf, const std::string&) {
@@ -345,23 +372,48 @@ RoundTrip runRoundTrip(lcm::LCM& lcm, BusMonitor& bus, const std::function<bool(
   }
   const double start[3] = {bus.ttc.ee_position_measured[0], bus.ttc.ee_position_measured[1],
                            bus.ttc.ee_position_measured[2]};
-  for (int k = 0; k < 5; ++k) {
-    const kitt::demonstration_t d = batchDemonstration("batch-" + std::to_string(k), k, 400, start);
-    lcm.publish(channels::kDemonstration, &d);
-  }
-  if (!wait([&] { return bus.learnerSaid("(5 stored)"); }, "five batch demonstrations stored")) {
+  // TTC_STATUS every 10th step instead of every step: half the bus load (every process reads
+  // every message of the multicast group).
+  sendCommand(lcm, 1, kitt::teach_command_t::SET_PARAMS, "", {{"status_decimation", 10}});
+  // UDP multicast may drop a message under load: the operator's messages are sent again until
+  // the learner reports them (it ignores a demonstration id it already stored).
+  auto resend = [&](const std::function<void()>& send, const std::function<bool()>& done,
+                    const std::string& what) {
+    const auto deadline = Clock::now() + std::chrono::duration<double>(step_timeout_s);
+    while (Clock::now() < deadline) {
+      send();
+      if (waitFor(lcm, done, 3.0, abort, each)) return true;
+      if (abort && abort()) break;
+    }
+    r.failed = what;
+    return false;
+  };
+  if (!resend([&] {
+        for (int k = 0; k < 5; ++k) {
+          const kitt::demonstration_t d =
+              batchDemonstration("batch-" + std::to_string(k), k, 400, start);
+          lcm.publish(channels::kDemonstration, &d);
+        }
+      }, [&] { return bus.learnerSaid("(5 stored)"); }, "five batch demonstrations stored")) {
     return r;
   }
-  sendCommand(lcm, 1, kitt::teach_command_t::FIT, "ee");
+  if (!resend([&] { sendCommand(lcm, 2, kitt::teach_command_t::FIT, "ee"); },
+              [&] {
+                return bus.learnerSaid("fit ee queued") || bus.learnerQueue("ee") > 0 ||
+                       bus.learnerVersion("ee") > 0 || bus.primitiveVersion("ee") > 0;
+              },
+              "FIT queued by the learner")) {
+    return r;
+  }
   if (!wait([&] { return bus.primitiveVersion("ee") >= 1; }, "PRIMITIVE ee v1 after FIT")) return r;
   for (const auto& p : bus.primitives) {
     if (p.name == "ee" && p.version == 1) r.v1 = p;
   }
 
   // Executes v1; pushes the flange from 0.8 s of the run on for 1 s.
-  sendCommand(lcm, 2, kitt::teach_command_t::EXECUTE, "ee");
-  if (!wait([&] { return bus.ttc.mode == T::MODE_EXECUTE && bus.ttc.primitive_version == 1; },
-            "EXECUTE of v1")) {
+  if (!resend([&] { sendCommand(lcm, 3, kitt::teach_command_t::EXECUTE, "ee"); },
+              [&] { return bus.ttc.mode == T::MODE_EXECUTE && bus.ttc.primitive_version == 1; },
+              "EXECUTE of v1")) {
     return r;
   }
   if (!wait([&] { return bus.ttc.mode == T::MODE_EXECUTE && bus.ttc.execution_time > 0.8; },
@@ -376,8 +428,13 @@ RoundTrip runRoundTrip(lcm::LCM& lcm, BusMonitor& bus, const std::function<bool(
   push.force[1] = -25.0;
   push.force[2] = 0.0;
   push.duration = 1.0;
-  lcm.publish(channels::kSimPush, &push);
   const size_t demos_before = bus.demonstrations.size();
+  // The controller feels it within a few ms (f > fi = 5 N); else the push was lost: again.
+  for (int attempt = 0; attempt < 3 && bus.ttc.force_norm < 5.0; ++attempt) {
+    lcm.publish(channels::kSimPush, &push);
+    waitFor(lcm, [&] { return bus.ttc.force_norm >= 5.0 || bus.ttc.mode != T::MODE_EXECUTE; },
+            0.5, abort, each);
+  }
   if (!wait([&] {
         if (bus.ttc.mode == T::MODE_EXECUTE && r.v1.num_samples > 0) {
           const auto k = static_cast<size_t>(std::clamp<long>(
@@ -393,12 +450,9 @@ RoundTrip runRoundTrip(lcm::LCM& lcm, BusMonitor& bus, const std::function<bool(
       }, "end of the corrected execution")) {
     return r;
   }
-  if (!wait([&] {
-        for (size_t i = demos_before; i < bus.demonstrations.size(); ++i) {
-          if (bus.demonstrations[i].kind == kitt::demonstration_t::KIND_REFINEMENT) return true;
-        }
-        return false;
-      }, "the controller's REFINEMENT demonstration")) {
+  // The controller's REFINEMENT, as this monitor saw it; the learner says it stored it.
+  if (!wait([&] { return bus.learnerSaid("stored refinement ee-"); },
+            "the controller's REFINEMENT stored by the learner")) {
     return r;
   }
   for (size_t i = demos_before; i < bus.demonstrations.size(); ++i) {
@@ -414,8 +468,10 @@ RoundTrip runRoundTrip(lcm::LCM& lcm, BusMonitor& bus, const std::function<bool(
   }
 
   // The controller takes v2: the next execution runs it to the end.
-  sendCommand(lcm, 3, kitt::teach_command_t::EXECUTE, "ee");
-  if (!wait([&] { return bus.ttc.mode == T::MODE_EXECUTE; }, "EXECUTE of v2")) return r;
+  if (!resend([&] { sendCommand(lcm, 4, kitt::teach_command_t::EXECUTE, "ee"); },
+              [&] { return bus.ttc.mode == T::MODE_EXECUTE; }, "EXECUTE of v2")) {
+    return r;
+  }
   r.executed_version = bus.ttc.primitive_version;
   if (!wait([&] { return bus.ttc.mode == T::MODE_IDLE; }, "end of the execution of v2")) return r;
   r.wall_s = std::chrono::duration<double>(Clock::now() - t0).count();

@@ -127,8 +127,13 @@ class BusMonitor {
 
   /// Highest version of @p name seen on PRIMITIVE (0: none).
   int primitiveVersion(const std::string& name) const;
+  /// Version and queue length of @p name in the last LEARNER_STATUS (0 when absent).
+  int learnerVersion(const std::string& name) const;
+  int learnerQueue(const std::string& name) const;
   /// True when some LEARNER_STATUS event contains @p text.
   bool learnerSaid(const std::string& text) const;
+  /// What was seen, in a few lines (for failure messages).
+  std::string summary() const;
 
  private:
   bool ignored(const lcm::ReceiveBuffer* rbuf) const;

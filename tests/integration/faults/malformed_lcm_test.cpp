@@ -301,7 +301,7 @@ TEST(MalformedLcm, EveryChannelIsCountedAndIgnoredAndTheSessionCompletes) {
   const RoundTrip r = runRoundTrip(lcm, bus, abort, [&] {
     if (bus.ttcs > 0 && bus.learner_statuses > 0) garbage.tick();
   });
-  ASSERT_TRUE(r.failed.empty()) << "failed at: " << r.failed << "\n" << garbage.table() << logs();
+  ASSERT_TRUE(r.failed.empty()) << "failed at: " << r.failed << "\n" << bus.summary() << garbage.table() << logs();
   EXPECT_EQ(r.v2.version, 2);
   EXPECT_EQ(r.executed_version, 2);
   std::printf("the loop completed in %.1f s wall with %d malformed messages:\n%s", r.wall_s,
