@@ -1,20 +1,36 @@
 #!/usr/bin/env python3
 """kitt-report: figures (PNG), series (CSV) and a Markdown summary of teaching-session logs.
 
-Usage: kitt-report [--out DIR] LOG.lcmlog...
+Usage: kitt-report [--out DIR] [--target X Y Z] [--ttc-period S] [--contact-force N] LOG.lcmlog...
 
 Each log is read with the pure-Python message classes lcm-gen wrote into the build tree
 (KITT_PYTHON_TYPES, set by the build/bin/kitt-report wrapper). What is drawn depends on what a
-log holds: demonstrations and primitives (Fig. 2 style: demonstrations, the learned Gaussians'
-ellipses and the generated trajectory), executions (end-effector paths per execution, Fig. 3),
-null-space executions and obstacle distances (Fig. 4), tracking error per controller mode
-(Fig. 6) and the barycentric weights with the end-effector error (Fig. 7).
+log holds, in the paper's numbering:
+
+  Fig. 2  demonstrations, the learned Gaussians' ellipses and the generated trajectory
+  Fig. 3  executions approaching the new release position p̄ (x/y/z against time, x-y path,
+          release distance to p̄, change of the first 3 s, z change)
+  Fig. 4  null-space (elbow) point of each execution and its distance to the obstacles
+  Fig. 6  end-effector tracking error of position control, impedance control and TTC, with and
+          without contact
+  Fig. 7  barycentric weights and end-effector error of each execution, labelled (fi, fs)
+
+and a table of the measured numbers against the paper's claims with PASS / FAIL / n.a.
+Every figure's series are also written as CSV. A log that lacks what a figure needs gets a line
+saying so; the report never stops on a log with missing or damaged parts.
+
+Speed: the log is memory-mapped and only the channels used are read. TTC_STATUS (1 kHz) is
+parsed at full rate only for the statistics (weights, desired stack, force, EE error; a partial
+parse, ~5 µs a message); full messages are decoded every --ttc-period seconds (default 5 ms)
+inside executions for the plots and CSV files, and the last message of every execution always.
 """
 import argparse
 import csv
 import math
 import os
+import struct
 import sys
+import time
 
 sys.path.insert(0, os.environ.get("KITT_PYTHON_TYPES", ""))
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
@@ -29,37 +45,322 @@ import lcmlog  # noqa: E402
 
 try:
     from kitt import (demonstration_t, learner_status_t, primitive_t, sim_world_t,  # noqa: E402
-                      ttc_status_t)
+                      teach_command_t, ttc_status_t)
 except ImportError as e:  # pragma: no cover - a build problem, said clearly
     sys.exit("kitt-report: cannot import the generated message classes (%s); run it as "
              "build/bin/kitt-report or set KITT_PYTHON_TYPES=build/lcmtypes/python" % e)
 
-CHANNELS = {
-    "TTC_STATUS": ttc_status_t,
-    "DEMONSTRATION": demonstration_t,
-    "PRIMITIVE": primitive_t,
-    "SIM_WORLD": sim_world_t,
-    "LEARNER_STATUS": learner_status_t,
-}
 MODE_EXECUTE = ttc_status_t.MODE_EXECUTE
 MODE_IMPEDANCE = ttc_status_t.MODE_IMPEDANCE
+RUN_MODES = (MODE_EXECUTE, MODE_IMPEDANCE)
+
+# The paper's experiment 2 (Fig. 3): the release position is moved to p̄.
+P_BAR = (-0.5, 0.006, 0.027)
+# A run whose fi is at least this is position control: the interaction can never be inserted,
+# the arm only follows T_ee (no human push in the scenarios exceeds 30 N).
+POSITION_CONTROL_FI = 100.0
+# Acceptance limits (paper.md "Experiments and their reported results").
+LIMIT_REACH = 0.005          # m, release position to p̄ after <= 3 refinements
+LIMIT_REFINEMENTS = 3
+LIMIT_FIRST_3S = 0.001       # m, change of the first 3 s
+LIMIT_Z = 0.002              # m, z change
+LIMIT_ELBOW_CLEARANCE = 0.05  # m, elbow to obstacle
+LIMIT_ELBOW_EE_ERROR = 0.003  # m
+LIMIT_THRESHOLD_EE_ERROR = 0.003  # m, fi = fs = 5 N
+LIMIT_IMPEDANCE_RATIO = 5.0  # impedance EE error / TTC EE error, no contact
+FIRST_WINDOW = 3.0           # s
+FIG7_MAX_RUNS = 12
+
+NOT_IN_LOG = "not in this log"
+
+_TTC_HEAD = struct.Struct(">qbii")
+_U32 = struct.Struct(">I")
+_B = struct.Struct(">b")
+_D = struct.Struct(">d")
+_ID = struct.Struct(">id")
+_TTC_FP = ttc_status_t._get_packed_fingerprint()
 
 
-def executions(ttc):
-    """Split TTC_STATUS messages into executions: maximal runs in EXECUTE or IMPEDANCE mode."""
-    runs, cur = [], []
-    for m in ttc:
-        if m.mode in (MODE_EXECUTE, MODE_IMPEDANCE):
-            if cur and cur[-1].mode != m.mode:
-                runs.append(cur)
-                cur = []
-            cur.append(m)
-        elif cur:
-            runs.append(cur)
-            cur = []
-    if cur:
-        runs.append(cur)
-    return runs
+def ttc_peek(data):
+    """The fields of an encoded ttc_status_t (fingerprint included) that the statistics need,
+    without building the message: (utime, mode, sequence, weights, desired_stack, force_norm,
+    has_contact_link, ee_position_error, has_ns_link, ns_error, primitive_version,
+    execution_time). Follows the field order of lcmtypes/ttc_status_t.lcm; the unit test checks
+    it against the generated decoder."""
+    utime, mode, seq, n = _TTC_HEAD.unpack_from(data, 8)
+    off = 25
+    for _ in range(n):
+        off += 4 + _U32.unpack_from(data, off)[0]
+    weights = struct.unpack_from(">%dd" % n, data, off)
+    off += 8 * n
+    desired = _B.unpack_from(data, off)[0]
+    force_norm = _D.unpack_from(data, off + 25)[0]
+    off += 33
+    clen = _U32.unpack_from(data, off)[0]
+    off += 4 + clen
+    ee_err = _D.unpack_from(data, off + 72)[0]
+    off += 104
+    nlen = _U32.unpack_from(data, off)[0]
+    off += 4 + nlen
+    ns_err = _D.unpack_from(data, off + 48)[0]
+    off += 56
+    off += 4 + _U32.unpack_from(data, off)[0]
+    version, exec_time = _ID.unpack_from(data, off)
+    return (utime, mode, seq, weights, desired, force_norm, clen > 1, ee_err, nlen > 1, ns_err,
+            version, exec_time)
+
+
+class ErrStats:
+    """Count, sum of squares and maximum of an error series."""
+    __slots__ = ("n", "ss", "max")
+
+    def __init__(self):
+        self.n, self.ss, self.max = 0, 0.0, 0.0
+
+    def add(self, e):
+        self.n += 1
+        self.ss += e * e
+        if e > self.max:
+            self.max = e
+
+    def merge(self, o):
+        self.n += o.n
+        self.ss += o.ss
+        self.max = max(self.max, o.max)
+
+    def rms(self):
+        return math.sqrt(self.ss / self.n) if self.n else float("nan")
+
+
+class Run:
+    """One execution: a maximal stretch of TTC_STATUS in EXECUTE or IMPEDANCE mode."""
+
+    def __init__(self, index, mode, fi, fs):
+        self.index = index
+        self.mode = mode
+        self.fi, self.fs = fi, fs
+        self.params_changed = False
+        self.samples = []          # decoded ttc_status_t, decimated
+        self.last = None           # the last message, decoded
+        self.first_utime = None
+        self.last_utime = None
+        self.last_exec_time = 0.0
+        self.version = 0
+        self.n = 0
+        self.n_run = 0             # samples of the primitive's run (execution_time > 0)
+        self.free = ErrStats()     # EE error without contact, m
+        self.contact = ErrStats()  # EE error in contact, m
+        self.ns = ErrStats()       # null-space error while a null-space primitive runs, m
+        self.desired = []          # steps per desired stack
+        self.weight_max = []
+        self.transitions = 0
+        self.max_force = 0.0
+        self.first_contact = None  # execution time of the first contact, s
+        self.has_ns = False
+        self._prev_desired = None
+        self._last_decoded = None
+        self._pending = None
+
+    @property
+    def label(self):
+        if self.mode == MODE_IMPEDANCE:
+            return "impedance"
+        if self.fi is not None and self.fi >= POSITION_CONTROL_FI:
+            return "position"
+        return "TTC"
+
+    @property
+    def stack_names(self):
+        m = self.last or (self.samples[0] if self.samples else None)
+        return list(m.stack_names) if m else []
+
+    @property
+    def primitive(self):
+        m = self.last or (self.samples[0] if self.samples else None)
+        return m.primitive if m else ""
+
+    @property
+    def ns_link(self):
+        for m in reversed(self.samples):
+            if m.ns_link:
+                return m.ns_link
+        return self.last.ns_link if self.last else ""
+
+    @property
+    def had_contact(self):
+        return self.contact.n > 0
+
+    def duration(self):
+        return (self.last_utime - self.first_utime) * 1e-6 if self.n else 0.0
+
+    def run_samples(self):
+        """Decoded samples of the primitive's run (execution_time > 0), else all."""
+        s = [m for m in self.samples if m.execution_time > 0.0]
+        return s or self.samples
+
+
+def stack_index(names, lead, second=None):
+    """Index of the stack whose first task is `lead` (and second `second`), or None."""
+    for i, name in enumerate(names):
+        tasks = [t.strip().lower() for t in name.strip("[] ").split(",") if t.strip()]
+        if tasks and tasks[0] == lead and (second is None or (len(tasks) > 1 and
+                                                              tasks[1] == second)):
+            return i
+    return None
+
+
+class LogData:
+    """Everything the report uses from one log, read in one pass."""
+
+    def __init__(self, path, ttc_period=0.005, contact_force=2.0):
+        self.path = path
+        self.name = os.path.splitext(os.path.basename(path))[0]
+        self.counts = {}
+        self.rejected = {}
+        self.demos, self.prims, self.world, self.learner = [], [], [], []
+        self.commands = []        # (log timestamp, teach_command_t)
+        self.param_sets = []      # (log timestamp, name, value) of fi / fs
+        self.runs = []
+        self.ttc_total = 0
+        self.ttc_decoded = 0
+        self.contact_force = contact_force
+        self.seconds = 0.0
+        t0 = time.time()
+        self._read(int(round(ttc_period * 1e6)))
+        self.seconds = time.time() - t0
+
+    def _reject(self, channel):
+        self.rejected[channel] = self.rejected.get(channel, 0) + 1
+
+    def _read(self, period_us):
+        types = {"DEMONSTRATION": (demonstration_t, self.demos),
+                 "PRIMITIVE": (primitive_t, self.prims),
+                 "SIM_WORLD": (sim_world_t, self.world),
+                 "LEARNER_STATUS": (learner_status_t, self.learner)}
+        fps = {c: t._get_packed_fingerprint() for c, (t, _) in types.items()}
+        cmd_fp = teach_command_t._get_packed_fingerprint()
+        fi = fs = None
+        run = None
+        contact_force = self.contact_force
+        for channel, timestamp, data in lcmlog.scan(
+                self.path, set(types) | {"TTC_STATUS", "TEACH_COMMAND"}, self.counts):
+            if channel == "TTC_STATUS":
+                self.ttc_total += 1
+                if data[:8] != _TTC_FP:
+                    self._reject(channel)
+                    continue
+                try:
+                    p = ttc_peek(data)
+                except struct.error:
+                    self._reject(channel)
+                    continue
+                mode = p[1]
+                if mode not in RUN_MODES:
+                    if run is not None:
+                        self._close(run)
+                        run = None
+                    continue
+                if run is not None and (run.mode != mode or p[11] < run.last_exec_time - 1e-9
+                                        or p[10] != run.version):
+                    self._close(run)
+                    run = None
+                if run is None:
+                    run = Run(len(self.runs) + 1, mode, fi, fs)
+                    run.version = p[10]
+                    run.first_utime = p[0]
+                    self.runs.append(run)
+                elif (fi, fs) != (run.fi, run.fs):
+                    run.params_changed = True
+                self._sample(run, p, data, period_us, contact_force)
+            elif channel == "TEACH_COMMAND":
+                if data[:8] != cmd_fp:
+                    self._reject(channel)
+                    continue
+                try:
+                    c = teach_command_t.decode(data)
+                except (ValueError, struct.error, UnicodeDecodeError):
+                    self._reject(channel)
+                    continue
+                self.commands.append((timestamp, c))
+                if c.command == teach_command_t.SET_PARAMS:
+                    for name, value in zip(c.param_names, c.param_values):
+                        if name in ("fi", "fs") and math.isfinite(value):
+                            self.param_sets.append((timestamp, name, value))
+                            if name == "fi":
+                                fi = value
+                            else:
+                                fs = value
+            else:
+                cls, out = types[channel]
+                if data[:8] != fps[channel]:
+                    self._reject(channel)
+                    continue
+                try:
+                    out.append(cls.decode(data))
+                except (ValueError, struct.error, UnicodeDecodeError):
+                    self._reject(channel)
+        if run is not None:
+            self._close(run)
+
+    def _sample(self, run, p, data, period_us, contact_force):
+        (utime, _, _, weights, desired, force_norm, has_contact, ee_err, has_ns, ns_err, _,
+         exec_time) = p
+        run.n += 1
+        run.last_utime = utime
+        run.last_exec_time = exec_time
+        if run._last_decoded is None or utime - run._last_decoded >= period_us:
+            try:
+                run.samples.append(ttc_status_t.decode(data))
+                run._last_decoded = utime
+                run._pending = None
+                self.ttc_decoded += 1
+            except (ValueError, struct.error, UnicodeDecodeError):
+                self._reject("TTC_STATUS")
+        else:
+            run._pending = data
+        if exec_time <= 0.0:
+            return
+        run.n_run += 1
+        contact = has_contact or force_norm >= contact_force
+        if contact:
+            run.contact.add(ee_err)
+            if run.first_contact is None:
+                run.first_contact = exec_time
+        else:
+            run.free.add(ee_err)
+        if has_ns:
+            run.has_ns = True
+            run.ns.add(ns_err)
+        if force_norm > run.max_force:
+            run.max_force = force_norm
+        n = len(weights)
+        if len(run.desired) < n:
+            run.desired += [0] * (n - len(run.desired))
+            run.weight_max += [0.0] * (n - len(run.weight_max))
+        if 0 <= desired < n:
+            run.desired[desired] += 1
+        for i, w in enumerate(weights):
+            if w > run.weight_max[i]:
+                run.weight_max[i] = w
+        if run._prev_desired is not None and desired != run._prev_desired:
+            run.transitions += 1
+        run._prev_desired = desired
+
+    def _close(self, run):
+        if run._pending is not None:
+            try:
+                run.samples.append(ttc_status_t.decode(run._pending))
+                self.ttc_decoded += 1
+            except (ValueError, struct.error, UnicodeDecodeError):
+                self._reject("TTC_STATUS")
+            run._pending = None
+        run.last = run.samples[-1] if run.samples else None
+
+    def count(self, channel):
+        return self.counts.get(channel, 0)
+
+
+# ---------------------------------------------------------------------------------- helpers
 
 
 def write_csv(path, header, rows):
@@ -69,6 +370,86 @@ def write_csv(path, header, rows):
         w.writerows(rows)
 
 
+def dist(a, b):
+    return math.sqrt(sum((x - y) ** 2 for x, y in zip(a, b)))
+
+
+def interp(ts, vs, t):
+    """Linear interpolation of the series vs (tuples) at t; None outside [ts[0], ts[-1]]."""
+    if not ts or t < ts[0] or t > ts[-1]:
+        return None
+    lo, hi = 0, len(ts) - 1
+    while hi - lo > 1:
+        mid = (lo + hi) // 2
+        if ts[mid] <= t:
+            lo = mid
+        else:
+            hi = mid
+    if ts[hi] == ts[lo]:
+        return vs[lo]
+    u = (t - ts[lo]) / (ts[hi] - ts[lo])
+    return tuple(a + u * (b - a) for a, b in zip(vs[lo], vs[hi]))
+
+
+def mm(x):
+    return "n.a." if x is None or (isinstance(x, float) and math.isnan(x)) else "%.2f" % (1e3 * x)
+
+
+def fmt_params(fi, fs):
+    f = lambda v: "?" if v is None else ("%g" % v)  # noqa: E731
+    return "fi=%s, fs=%s" % (f(fi), f(fs))
+
+
+def save(fig, out, name, summary):
+    path = os.path.join(out, name)
+    fig.tight_layout()
+    fig.savefig(path, dpi=100)
+    plt.close(fig)
+    summary.append("![%s](%s)" % (name, name))
+    summary.append("")
+
+
+class Claim:
+    def __init__(self, key, text, limit):
+        self.key, self.text, self.limit = key, text, limit
+        self.rows = []  # (log name, measured text, status)
+
+    def add(self, log, measured, status):
+        self.rows.append((log, measured, status))
+
+
+def make_claims():
+    claims = [
+        Claim("batch", "Fig. 2: batch fit of 'ee' from 5 demonstrations, 7 states, 1 Gaussian",
+              "L = 7, M = 1, 5 demonstrations"),
+        Claim("reach", "Fig. 3: the robot reaches p̄ after three refinements",
+              "release ≤ %.0f mm from p̄ after ≤ %d refinements" %
+              (LIMIT_REACH * 1e3, LIMIT_REFINEMENTS)),
+        Claim("first3", "Fig. 3: the first 3 s (before the interaction) stay unchanged",
+              "< %.0f mm vs the first execution" % (LIMIT_FIRST_3S * 1e3)),
+        Claim("z", "Fig. 3: z is not changed by the teaching", "< %.0f mm" % (LIMIT_Z * 1e3)),
+        Claim("elbow", "Fig. 4: after the elbow refinements both tasks run and the obstacle is "
+              "avoided", "elbow ≥ %.0f cm from the obstacle, EE error ≤ %.0f mm" %
+              (LIMIT_ELBOW_CLEARANCE * 1e2, LIMIT_ELBOW_EE_ERROR * 1e3)),
+        Claim("fs30", "Fig. 7: fs = 30 N keeps T_ic in the null space of T_ee",
+              "[T_ic, T_ee] never desired"),
+        Claim("fifs5", "Fig. 7: fi = fs = 5 N gives T_ic the first priority directly",
+              "[T_ic, T_ee] the only interaction stack ([T_ee, T_ic] never desired)"),
+        Claim("fifs5err", "Fig. 7: fi = fs = 5 N, tasks not in conflict: EE tracking error",
+              "< %.0f mm" % (LIMIT_THRESHOLD_EE_ERROR * 1e3)),
+        Claim("impedance", "Fig. 6: impedance control tracks worse than TTC also without contact",
+              "impedance EE error ≥ %.0f× TTC's (RMS, no contact)" % LIMIT_IMPEDANCE_RATIO),
+    ]
+    return {c.key: c for c in claims}
+
+
+def passfail(ok):
+    return "PASS" if ok else "FAIL"
+
+
+# ---------------------------------------------------------------------------------- Fig. 2
+
+
 def ellipse(ax, mean, cov, i, j, **kw):
     c = [[cov[i][i], cov[i][j]], [cov[j][i], cov[j][j]]]
     tr, det = c[0][0] + c[1][1], c[0][0] * c[1][1] - c[0][1] * c[1][0]
@@ -76,35 +457,39 @@ def ellipse(ax, mean, cov, i, j, **kw):
     l1, l2 = tr / 2 + disc, max(tr / 2 - disc, 0.0)
     angle = math.degrees(math.atan2(l1 - c[0][0], c[0][1])) if abs(c[0][1]) > 1e-15 else (
         0.0 if c[0][0] >= c[1][1] else 90.0)
-    ax.add_patch(Ellipse((mean[i], mean[j]), 2 * 2 * math.sqrt(l1), 2 * 2 * math.sqrt(l2),
-                         angle=angle, fill=False, **kw))
+    ax.add_patch(Ellipse((mean[i], mean[j]), 2 * 2 * math.sqrt(max(l1, 0.0)),
+                         2 * 2 * math.sqrt(l2), angle=angle, fill=False, **kw))
 
 
-def fig_primitives(name, data, out, summary):
-    demos = [d for d in data["DEMONSTRATION"]]
-    prims = data["PRIMITIVE"]
+def fig_primitives(log, out, summary, claims):
+    summary.append("### Fig. 2: demonstrations and primitives")
+    summary.append("")
+    demos, prims = log.demos, log.prims
     if not demos and not prims:
+        summary.append("Fig. 2: %s (no DEMONSTRATION or PRIMITIVE messages)." % NOT_IN_LOG)
+        summary.append("")
         return
     by_name = {}
     for p in prims:
         by_name.setdefault(p.name, []).append(p)
-    names = sorted(set([d.primitive for d in demos]) | set(by_name))
+    names = sorted(set(d.primitive for d in demos) | set(by_name))
     for prim in names:
         ds = [d for d in demos if d.primitive == prim]
         ps = by_name.get(prim, [])
         fig, axes = plt.subplots(1, 2, figsize=(11, 4.5))
         for ax, (i, j, li, lj) in zip(axes, [(0, 1, "x [m]", "y [m]"), (0, 2, "x [m]", "z [m]")]):
             for k, d in enumerate(ds):
+                if d.num_dims <= max(i, j):
+                    continue
                 ax.plot([s[i] for s in d.position], [s[j] for s in d.position], lw=0.8,
                         color="0.6" if d.kind == demonstration_t.KIND_BATCH else "tab:orange",
                         label="demonstrations" if k == 0 else None)
             if ps:
                 p = ps[-1]
-                for g in range(p.num_gaussians):
-                    cov = [p.covariances[g][r * p.dim:(r + 1) * p.dim] for r in range(p.dim)]
-                    if p.dim > max(i, j):
-                        ellipse(ax, p.means[g], cov, i, j, color="tab:blue", lw=1.0)
                 if p.dim > max(i, j):
+                    for g in range(p.num_gaussians):
+                        cov = [p.covariances[g][r * p.dim:(r + 1) * p.dim] for r in range(p.dim)]
+                        ellipse(ax, p.means[g], cov, i, j, color="tab:blue", lw=1.0)
                     ax.plot([s[i] for s in p.position], [s[j] for s in p.position], "k", lw=1.6,
                             label="generated (v%d)" % p.version)
             ax.set_xlabel(li)
@@ -113,132 +498,634 @@ def fig_primitives(name, data, out, summary):
             ax.grid(True, lw=0.3)
         axes[0].legend(loc="best", fontsize=8)
         fig.suptitle("%s: primitive '%s' (%d demonstrations, %d versions)" %
-                     (name, prim, len(ds), len(ps)))
-        path = os.path.join(out, "%s_primitive_%s.png" % (name, prim))
-        fig.tight_layout()
-        fig.savefig(path, dpi=110)
-        plt.close(fig)
-        summary.append("- ![%s](%s)" % (os.path.basename(path), os.path.basename(path)))
+                     (log.name, prim, len(ds), len(ps)))
+        save(fig, out, "%s_fig2_%s.png" % (log.name, prim), summary)
         for p in ps:
-            write_csv(os.path.join(out, "%s_primitive_%s_v%d.csv" % (name, prim, p.version)),
+            write_csv(os.path.join(out, "%s_fig2_%s_v%d.csv" % (log.name, prim, p.version)),
                       ["t"] + ["p%d" % k for k in range(p.dim)],
                       [[k * p.sample_period] + list(row) for k, row in enumerate(p.position)])
         if ps:
-            summary.append("  - '%s': %d versions, newest v%d, log-likelihood %.1f, %d samples "
-                           "at %.3f s" % (prim, len(ps), ps[-1].version, ps[-1].log_likelihood,
+            summary.append("'%s': %d versions, newest v%d (%s), log-likelihood %.1f, %d samples "
+                           "at %.3f s" % (prim, len(ps), ps[-1].version,
+                                          ps[-1].generation_method, ps[-1].log_likelihood,
                                           ps[-1].num_samples, ps[-1].sample_period))
+            summary.append("")
+    # Claim: the batch fit of 'ee'.
+    batch = [d for d in demos if d.primitive == "ee" and d.kind == demonstration_t.KIND_BATCH]
+    fitted = [p for p in by_name.get("ee", []) if not p.generation_method.endswith("+reference")]
+    if batch and fitted:
+        p = fitted[-1]
+        ok = p.num_states == 7 and p.num_mixtures == 1 and len(batch) == 5
+        claims["batch"].add(log.name, "v%d: L = %d, M = %d, %d batch demonstrations" %
+                            (p.version, p.num_states, p.num_mixtures, len(batch)), passfail(ok))
 
 
-def fig_executions(name, data, out, summary):
-    runs = executions(data["TTC_STATUS"])
+# ---------------------------------------------------------------------------------- Fig. 3
+
+
+def fig_refinement(log, out, summary, claims, target):
+    summary.append("### Fig. 3: executions approaching p̄")
+    summary.append("")
+    runs = [r for r in log.runs if r.mode == MODE_EXECUTE and r.primitive == "ee" and r.last]
     if not runs:
+        summary.append("Fig. 3: %s (no execution of 'ee' in TTC_STATUS)." % NOT_IN_LOG)
+        summary.append("")
         return
-    fig, axes = plt.subplots(3, 1, figsize=(10, 9))
+    series = []
+    for r in runs:
+        s = r.run_samples()
+        series.append(([m.execution_time for m in s], [tuple(m.ee_position_measured) for m in s]))
+    fig, axes = plt.subplots(2, 2, figsize=(11, 8))
     rows = []
-    for k, run in enumerate(runs):
-        t0 = run[0].utime
-        t = [(m.utime - t0) * 1e-6 for m in run]
-        mode = "impedance" if run[0].mode == MODE_IMPEDANCE else "TTC"
-        label = "%d: %s v%d" % (k + 1, mode, run[0].primitive_version)
-        axes[0].plot([m.ee_position_measured[0] for m in run],
-                     [m.ee_position_measured[1] for m in run], lw=1.0, label=label)
-        axes[1].plot(t, [1e3 * m.ee_position_error for m in run], lw=0.8, label=label)
-        for s in range(run[0].num_stacks):
-            axes[2].plot(t, [m.weights[s] for m in run], lw=0.8,
-                         label="%d %s" % (k + 1, run[0].stack_names[s]) if k < 3 else None)
-        last = run[-1]
-        err = [m.ee_position_error for m in run]
-        rows.append([k + 1, mode, run[0].primitive_version, t[-1],
-                     last.ee_position_measured[0], last.ee_position_measured[1],
-                     last.ee_position_measured[2], max(err), max(m.force_norm for m in run)])
-        write_csv(os.path.join(out, "%s_execution_%d.csv" % (name, k + 1)),
-                  ["t", "x", "y", "z", "ee_error", "force_norm", "desired_stack"] +
-                  ["w%d" % s for s in range(run[0].num_stacks)] + ["ns_error"],
-                  [[ti, m.ee_position_measured[0], m.ee_position_measured[1],
-                    m.ee_position_measured[2], m.ee_position_error, m.force_norm,
-                    m.desired_stack] + list(m.weights) + [m.ns_error]
-                   for ti, m in zip(t, run)])
-    axes[0].set_xlabel("x [m]")
-    axes[0].set_ylabel("y [m]")
-    axes[0].axis("equal")
-    axes[0].legend(fontsize=7)
-    axes[1].set_xlabel("t [s]")
-    axes[1].set_ylabel("EE error [mm]")
-    axes[2].set_xlabel("t [s]")
-    axes[2].set_ylabel("stack weights")
-    axes[2].legend(fontsize=7, ncol=3)
-    for ax in axes:
+    for r, (ts, ps) in zip(runs, series):
+        label = "%d: %s v%d%s" % (r.index, r.label, r.version, "" if r.had_contact else
+                                  " (no contact)")
+        for k, ax in enumerate((axes[0][0], axes[0][1], axes[1][0])):
+            ax.plot(ts, [p[k] for p in ps], lw=0.9, label=label)
+        axes[1][1].plot([p[0] for p in ps], [p[1] for p in ps], lw=0.9, label=label)
+        for t, p in zip(ts, ps):
+            rows.append([r.index, r.version, r.label, int(r.had_contact), t, p[0], p[1], p[2]])
+    for k, (ax, name) in enumerate(zip((axes[0][0], axes[0][1], axes[1][0]), "xyz")):
+        ax.axhline(target[k], color="k", ls="--", lw=0.8)
+        ax.set_xlabel("execution time [s]")
+        ax.set_ylabel("%s [m]" % name)
         ax.grid(True, lw=0.3)
-    fig.suptitle("%s: executions" % name)
-    fig.tight_layout()
-    path = os.path.join(out, "%s_executions.png" % name)
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    summary.append("- ![%s](%s)" % (os.path.basename(path), os.path.basename(path)))
+    axes[1][1].plot([target[0]], [target[1]], "k*", ms=10, label="p̄")
+    axes[1][1].set_xlabel("x [m]")
+    axes[1][1].set_ylabel("y [m]")
+    axes[1][1].axis("equal")
+    axes[1][1].grid(True, lw=0.3)
+    axes[1][1].legend(fontsize=7)
+    fig.suptitle("%s: end-effector refinement (measured flange position)" % log.name)
+    save(fig, out, "%s_fig3_refinement.png" % log.name, summary)
+    write_csv(os.path.join(out, "%s_fig3_refinement.csv" % log.name),
+              ["run", "version", "controller", "contact", "t", "x", "y", "z"], rows)
+
+    # Per execution: release distance to p̄, first-3-s change and z change vs the first.
+    first = runs[0]
+    ts0, ps0 = series[0]
+    c0 = first.first_contact
+    table = []
+    for r, (ts, ps) in zip(runs, series):
+        rel = tuple(r.last.ee_position_measured)
+        d3 = dist(rel, target)
+        dxy = dist(rel[:2], target[:2])
+        dz = rel[2] - first.last.ee_position_measured[2]
+        change, window = None, None
+        if r is not first:
+            end = FIRST_WINDOW
+            for c in (c0, r.first_contact):
+                if c is not None:
+                    end = min(end, c)
+            change = 0.0
+            for t, p in zip(ts, ps):
+                if t > end:
+                    break
+                q = interp(ts0, ps0, t)
+                if q is not None:
+                    change = max(change, dist(p, q))
+            window = end
+        table.append((r, rel, d3, dxy, dz, change, window))
+    write_csv(os.path.join(out, "%s_fig3_summary.csv" % log.name),
+              ["run", "version", "controller", "contact", "release_x", "release_y", "release_z",
+               "dist_pbar", "dist_pbar_xy", "dz_vs_first", "first_window_change",
+               "first_window_end"],
+              [[r.index, r.version, r.label, int(r.had_contact), rel[0], rel[1], rel[2], d3, dxy,
+                dz, "" if ch is None else ch, "" if w is None else w]
+               for r, rel, d3, dxy, dz, ch, w in table])
+    summary.append("p̄ = [%g, %g, %g] m. First-window change: largest distance to execution %d at "
+                   "the same execution time, over 0–3 s and before either execution's first "
+                   "contact (‖f_e‖ ≥ %g N or a contact link)." %
+                   (target[0], target[1], target[2], first.index, log.contact_force))
     summary.append("")
-    summary.append("| # | controller | version | duration [s] | end x [m] | end y [m] | end z [m] "
-                   "| max EE error [mm] | max ‖f_e‖ [N] |")
-    summary.append("|---|---|---|---|---|---|---|---|---|")
-    for r in rows:
-        summary.append("| %d | %s | %d | %.2f | %.4f | %.4f | %.4f | %.2f | %.1f |" %
-                       (r[0], r[1], r[2], r[3], r[4], r[5], r[6], 1e3 * r[7], r[8]))
+    summary.append("| # | version | contact | release x, y, z [m] | to p̄ [mm] | to p̄ in x–y [mm] "
+                   "| z − z₁ [mm] | first-window change [mm] (window) |")
+    summary.append("|---|---|---|---|---|---|---|---|")
+    for r, rel, d3, dxy, dz, ch, w in table:
+        summary.append("| %d | %d | %s | %.4f, %.4f, %.4f | %.1f | %.1f | %.1f | %s |" %
+                       (r.index, r.version, "yes" if r.had_contact else "no", rel[0], rel[1],
+                        rel[2], 1e3 * d3, 1e3 * dxy, 1e3 * dz,
+                        "—" if ch is None else "%.3f (0–%.2f s)" % (1e3 * ch, w)))
     summary.append("")
 
+    # Claims, only where the primitive was refined between executions (a later execution runs
+    # a newer version than the first).
+    v0 = first.version
+    refined = [t for t in table if t[0].version > v0]
+    if not refined:
+        summary.append("No execution of a refined version in this log: the Fig. 3 claims are "
+                       "not evaluated on it.")
+        summary.append("")
+        return
+    prims = [p for p in log.prims if p.name == "ee"]
+    candidates = [t for t in refined if not t[0].had_contact and
+                  t[0].version - v0 <= LIMIT_REFINEMENTS]
+    if candidates:
+        r, rel, d3, dxy = candidates[-1][:4]
+        claims["reach"].add(log.name, "execution %d (v%d = %d refinements, no contact): %.1f mm "
+                            "(x–y %.1f mm)" % (r.index, r.version, r.version - v0, 1e3 * d3,
+                                               1e3 * dxy), passfail(d3 <= LIMIT_REACH))
+    else:
+        newer = [p for p in prims if v0 < p.version <= v0 + LIMIT_REFINEMENTS]
+        if newer and newer[-1].num_samples:
+            p = newer[-1]
+            d3 = dist(p.position[-1], target)
+            claims["reach"].add(log.name, "no execution without contact after a refinement; "
+                                "reference of v%d ends %.1f mm from p̄" % (p.version, 1e3 * d3),
+                                passfail(d3 <= LIMIT_REACH))
+    changes = [(t[0], t[5], t[6]) for t in refined if t[5] is not None]
+    if changes:
+        r, ch, w = max(changes, key=lambda c: c[1])
+        over = ("execution %d" % refined[0][0].index if len(refined) == 1 else
+                "executions %d–%d" % (refined[0][0].index, refined[-1][0].index))
+        claims["first3"].add(log.name, "largest over %s: %.3f mm (execution %d, 0–%.2f s)" %
+                             (over, 1e3 * ch, r.index, w), passfail(ch < LIMIT_FIRST_3S))
+    # z: the release height of the last refined execution without contact (else the last one)
+    # against the end of the first version's reference (the taught end point before any
+    # refinement); the largest time-aligned z difference of the references is shown too (it
+    # also holds the timing changes of the refinements).
+    base = [p for p in prims if p.version == v0 and p.dim >= 3 and p.num_samples]
+    last = ([t for t in refined if not t[0].had_contact] or refined)[-1]
+    if base:
+        b = base[0]
+        dz = last[1][2] - b.position[-1][2]
+        extra = ""
+        newest = prims[-1]
+        if newest.version > v0 and newest.dim >= 3:
+            n = min(b.num_samples, newest.num_samples)
+            dzmax = max((abs(newest.position[k][2] - b.position[k][2]) for k in range(n)),
+                        default=0.0)
+            extra = "; references v%d vs v%d at the same time: max |Δz| %.1f mm" % (
+                newest.version, v0, 1e3 * dzmax)
+        claims["z"].add(log.name, "release z of execution %d − end z of v%d's reference: %.1f mm%s"
+                        % (last[0].index, v0, 1e3 * dz, extra), passfail(abs(dz) < LIMIT_Z))
+    else:
+        claims["z"].add(log.name, "release z of execution %d − execution %d: %.1f mm" %
+                        (last[0].index, first.index, 1e3 * last[4]),
+                        passfail(abs(last[4]) < LIMIT_Z))
 
-def fig_world(name, data, out, summary):
-    world = data["SIM_WORLD"]
-    if not world or world[0].num_obstacles == 0:
+
+# ---------------------------------------------------------------------------------- Fig. 4
+
+
+def world_link_distances(log, link, u0, u1):
+    """[(utime, [distance per obstacle])] of `link` between utimes u0 and u1."""
+    out = []
+    for w in log.world:
+        if w.utime < u0 or w.utime > u1 or link not in w.link_names or w.num_obstacles == 0:
+            continue
+        li = w.link_names.index(link)
+        row = w.link_obstacle_distance[li * w.num_obstacles:(li + 1) * w.num_obstacles]
+        if len(row) == w.num_obstacles:
+            out.append((w.utime, list(row)))
+    return out
+
+
+def obstacle_names(log):
+    for w in reversed(log.world):
+        if w.num_obstacles:
+            return [o.name for o in w.obstacles]
+    return []
+
+
+def fig_elbow(log, out, summary, claims, elbow_default):
+    summary.append("### Fig. 4: null-space (elbow) motion and obstacle distance")
+    summary.append("")
+    runs = [r for r in log.runs if r.last]
+    ns_runs = [r for r in runs if r.has_ns]
+    obstacles = obstacle_names(log)
+    if not ns_runs and not obstacles:
+        summary.append("Fig. 4: %s (no null-space primitive executed, no obstacles in "
+                       "SIM_WORLD)." % NOT_IN_LOG)
+        summary.append("")
+        return
+    show = ns_runs or runs
+    if not show:
+        summary.append("Fig. 4: %s (obstacles, but no execution)." % NOT_IN_LOG)
+        summary.append("")
+        return
+    fig, axes = plt.subplots(2, 2, figsize=(11, 8))
+    rows, drows, table = [], [], []
+    for r in show:
+        link = r.ns_link or elbow_default
+        s = r.run_samples()
+        label = "%d: v%d %s" % (r.index, r.version, link)
+        if r.has_ns:
+            axes[0][0].plot([m.ns_point_measured[0] for m in s],
+                            [m.ns_point_measured[1] for m in s], lw=0.9, label=label)
+            axes[0][1].plot([m.execution_time for m in s],
+                            [m.ns_point_measured[2] for m in s], lw=0.9, label=label)
+            axes[1][0].plot([m.execution_time for m in s], [1e3 * m.ns_error for m in s],
+                            lw=0.9, label=label)
+        for m in s:
+            rows.append([r.index, r.version, m.ns_link, m.execution_time] +
+                        list(m.ns_point_desired) + list(m.ns_point_measured) +
+                        [m.ns_error, m.ee_position_error])
+        # SIM_WORLD utime is the simulated time, the clock of TTC_STATUS.utime.
+        ds = world_link_distances(log, link, r.first_utime, r.last_utime)
+        t_start = r.first_utime
+        for m in r.samples:
+            if m.execution_time > 0:
+                t_start = m.utime - int(m.execution_time * 1e6)
+                break
+        mind = None
+        if ds:
+            closest = [min(d) for _, d in ds]
+            mind = min(closest)
+            axes[1][1].plot([(u - t_start) * 1e-6 for u, _ in ds], closest, lw=0.9, label=label)
+            for u, d in ds:
+                drows.append([r.index, link, (u - t_start) * 1e-6, u] + d)
+        table.append((r, link, mind))
+    for a in (axes[0][0], axes[0][1], axes[1][0], axes[1][1]):
+        a.grid(True, lw=0.3)
+    axes[0][0].set_xlabel("x [m]")
+    axes[0][0].set_ylabel("y [m]")
+    axes[0][0].axis("equal")
+    axes[0][0].set_title("null-space point, x–y", fontsize=9)
+    axes[0][1].set_xlabel("execution time [s]")
+    axes[0][1].set_ylabel("z [m]")
+    axes[1][0].set_xlabel("execution time [s]")
+    axes[1][0].set_ylabel("null-space error [mm]")
+    axes[1][1].set_xlabel("execution time [s]")
+    axes[1][1].set_ylabel("link–obstacle distance [m]")
+    axes[1][1].axhline(LIMIT_ELBOW_CLEARANCE, color="k", ls="--", lw=0.8)
+    if not drows:
+        axes[1][1].text(0.5, 0.5, "no obstacle distances in SIM_WORLD", ha="center",
+                        transform=axes[1][1].transAxes)
+    for a in axes.flat:
+        if a.get_legend_handles_labels()[0]:
+            a.legend(fontsize=7)
+    fig.suptitle("%s: elbow (null-space) motion" % log.name)
+    save(fig, out, "%s_fig4_elbow.png" % log.name, summary)
+    write_csv(os.path.join(out, "%s_fig4_elbow.csv" % log.name),
+              ["run", "version", "ns_link", "t", "xd", "yd", "zd", "x", "y", "z", "ns_error",
+               "ee_error"], rows)
+    write_csv(os.path.join(out, "%s_fig4_distance.csv" % log.name),
+              ["run", "link", "t", "utime"] + obstacles, drows)
+    if not ns_runs:
+        summary.append("No null-space primitive ran in this log; distances of %s shown." %
+                       elbow_default)
+        summary.append("")
+    if not obstacles:
+        summary.append("Obstacle distances: %s (no obstacles in SIM_WORLD)." % NOT_IN_LOG)
+        summary.append("")
+    summary.append("| # | version | null-space link | contact | max null-space error [mm] | "
+                   "max EE error [mm] | min distance to obstacles [mm] |")
+    summary.append("|---|---|---|---|---|---|---|")
+    for r, link, mind in table:
+        ee = max(r.free.max, r.contact.max) if r.n_run else None
+        summary.append("| %d | %d | %s | %s | %s | %s | %s |" %
+                       (r.index, r.version, link if r.has_ns else link + " (none running)",
+                        "yes" if r.had_contact else "no", mm(r.ns.max) if r.ns.n else "—",
+                        mm(ee), mm(mind)))
+    summary.append("")
+    # Claim: the last execution with a null-space primitive (preferably without contact).
+    cand = [t for t in table if t[0].has_ns and t[2] is not None]
+    free = [t for t in cand if not t[0].had_contact]
+    pick = (free or cand)[-1] if cand else None
+    if pick:
+        r, link, mind = pick
+        ee = max(r.free.max, r.contact.max)
+        claims["elbow"].add(log.name, "execution %d (%s%s): %s %.1f cm from the obstacle, EE "
+                            "error %.2f mm" % (r.index, "v%d" % r.version,
+                                               ", with contact" if r.had_contact else "",
+                                               link, 1e2 * mind, 1e3 * ee),
+                            passfail(mind >= LIMIT_ELBOW_CLEARANCE and
+                                     ee <= LIMIT_ELBOW_EE_ERROR))
+
+
+# ---------------------------------------------------------------------------------- Fig. 6
+
+
+def fig_tracking(log, out, summary, claims):
+    summary.append("### Fig. 6: end-effector tracking error by controller")
+    summary.append("")
+    runs = [r for r in log.runs if r.last and r.n_run]
+    if not runs:
+        summary.append("Fig. 6: %s (no execution in TTC_STATUS)." % NOT_IN_LOG)
+        summary.append("")
+        return
+    colours = {"position": "tab:green", "impedance": "tab:red", "TTC": "tab:blue"}
+    fig, (ax, bx) = plt.subplots(1, 2, figsize=(12, 4.5), gridspec_kw={"width_ratios": [3, 1]})
+    rows = []
+    seen = set()
+    nan = float("nan")
+    for r in runs:
+        s = r.run_samples()
+        lab = r.label
+        t = [m.execution_time for m in s]
+        e = [1e3 * m.ee_position_error for m in s]
+        c = [bool(m.contact_link) or m.force_norm >= log.contact_force for m in s]
+        ax.plot(t, [v if not k else nan for v, k in zip(e, c)], lw=0.8, color=colours[lab],
+                label=lab + " (solid: no contact, dotted: contact)" if lab not in seen else None)
+        ax.plot(t, [v if k else nan for v, k in zip(e, c)], lw=1.0, ls=":", color=colours[lab])
+        seen.add(lab)
+        for m, k in zip(s, c):
+            rows.append([r.index, lab, m.execution_time, m.ee_position_error, m.force_norm,
+                         int(k)])
+    ax.set_xlabel("execution time [s]")
+    ax.set_ylabel("EE position error [mm]")
+    ax.set_yscale("symlog", linthresh=0.01)
+    ax.grid(True, lw=0.3)
+    ax.legend(fontsize=8)
+    agg = {}
+    for r in runs:
+        a = agg.setdefault(r.label, (ErrStats(), ErrStats(), []))
+        a[0].merge(r.free)
+        a[1].merge(r.contact)
+        a[2].append(r.index)
+    labels = [lab for lab in ("position", "impedance", "TTC") if lab in agg]
+    for k, lab in enumerate(labels):
+        for j, st in enumerate(agg[lab][:2]):
+            if st.n:
+                bx.bar(k + 0.4 * j - 0.2, 1e3 * st.rms(), width=0.38, color=colours[lab],
+                       alpha=1.0 if j == 0 else 0.5, hatch=None if j == 0 else "//")
+    bx.set_xticks(range(len(labels)))
+    bx.set_xticklabels(labels)
+    bx.set_yscale("log")
+    bx.set_ylabel("RMS EE error [mm] (left: no contact, hatched: contact)", fontsize=8)
+    bx.grid(True, lw=0.3, axis="y")
+    fig.suptitle("%s: tracking error (position control: fi ≥ %g N; impedance: IMPEDANCE mode)" %
+                 (log.name, POSITION_CONTROL_FI))
+    save(fig, out, "%s_fig6_tracking.png" % log.name, summary)
+    write_csv(os.path.join(out, "%s_fig6_tracking.csv" % log.name),
+              ["run", "controller", "t", "ee_error", "force_norm", "contact"], rows)
+    summary.append("Statistics over every step of the primitive's run (1 kHz, execution time > "
+                   "0); contact = ‖f_e‖ ≥ %g N or a contact link reported." % log.contact_force)
+    summary.append("")
+    summary.append("| controller | executions | no contact: steps, RMS / max [mm] | contact: steps, "
+                   "RMS / max [mm] |")
+    summary.append("|---|---|---|---|")
+    srows = []
+    for lab in ("position", "impedance", "TTC"):
+        if lab not in agg:
+            continue
+        free, con, idx = agg[lab]
+        summary.append("| %s | %s | %d, %s / %s | %d, %s / %s |" %
+                       (lab, ", ".join(str(i) for i in idx), free.n, mm(free.rms()),
+                        mm(free.max if free.n else None), con.n, mm(con.rms()),
+                        mm(con.max if con.n else None)))
+        srows.append([lab, 0, free.n, free.rms() if free.n else "", free.max if free.n else ""])
+        srows.append([lab, 1, con.n, con.rms() if con.n else "", con.max if con.n else ""])
+    summary.append("")
+    write_csv(os.path.join(out, "%s_fig6_summary.csv" % log.name),
+              ["controller", "contact", "steps", "rms", "max"], srows)
+    missing = [lab for lab in ("position", "impedance", "TTC") if lab not in agg]
+    if missing:
+        summary.append("Not in this log: %s." % ", ".join(missing))
+        summary.append("")
+    if "impedance" in agg and "TTC" in agg and agg["impedance"][0].n and agg["TTC"][0].n:
+        imp, ttc = agg["impedance"][0].rms(), agg["TTC"][0].rms()
+        ratio = imp / ttc if ttc > 0 else float("inf")
+        claims["impedance"].add(log.name, "RMS without contact: impedance %s mm, TTC %s mm: "
+                                "%.1f×" % (mm(imp), mm(ttc), ratio),
+                                passfail(ratio >= LIMIT_IMPEDANCE_RATIO))
+
+
+# ---------------------------------------------------------------------------------- Fig. 7
+
+
+def fig_weights(log, out, summary, claims):
+    summary.append("### Fig. 7: barycentric weights and EE error, by (fi, fs)")
+    summary.append("")
+    runs = [r for r in log.runs if r.last and r.mode == MODE_EXECUTE and r.n_run]
+    if not runs:
+        summary.append("Fig. 7: %s (no TTC execution in TTC_STATUS)." % NOT_IN_LOG)
+        summary.append("")
+        return
+    if not log.param_sets:
+        summary.append("fi, fs: %s (no TEACH_COMMAND SET_PARAMS with fi or fs; the controller's "
+                       "configuration applied)." % NOT_IN_LOG)
+        summary.append("")
+    shown = runs[:FIG7_MAX_RUNS]
+    if len(runs) > len(shown):
+        summary.append("The figure shows the first %d of %d executions; the CSV file has all." %
+                       (len(shown), len(runs)))
+        summary.append("")
+    fig, axes = plt.subplots(len(shown), 1, figsize=(11, 2.2 * len(shown) + 0.8), squeeze=False)
+    rows = []
+    nmax = max(len(r.stack_names) for r in runs)
+    for r in runs[len(shown):]:
+        for m in r.run_samples():
+            w = list(m.weights) + [""] * (nmax - len(m.weights))
+            rows.append([r.index, "" if r.fi is None else r.fi, "" if r.fs is None else r.fs,
+                         m.execution_time, m.desired_stack] + w +
+                        [m.ee_position_error, m.force_norm])
+    for ax, r in zip(axes[:, 0], shown):
+        s = r.run_samples()
+        t = [m.execution_time for m in s]
+        names = r.stack_names
+        for i, name in enumerate(names):
+            ax.plot(t, [m.weights[i] if i < len(m.weights) else float("nan") for m in s],
+                    lw=1.0, label=name)
+        ax.set_ylabel("weights")
+        ax.set_ylim(-0.05, 1.05)
+        ax2 = ax.twinx()
+        ax2.plot(t, [1e3 * m.ee_position_error for m in s], color="k", lw=0.6, alpha=0.6)
+        ax2.set_ylabel("EE error [mm]", fontsize=8)
+        ax.set_title("execution %d (v%d): %s%s" % (r.index, r.version, fmt_params(r.fi, r.fs),
+                                                   " (changed during it)" if r.params_changed
+                                                   else ""), fontsize=9)
+        ax.grid(True, lw=0.3)
+        ax.legend(fontsize=7, loc="upper left")
+        for m in s:
+            w = list(m.weights) + [""] * (nmax - len(m.weights))
+            rows.append([r.index, "" if r.fi is None else r.fi, "" if r.fs is None else r.fs,
+                         m.execution_time, m.desired_stack] + w +
+                        [m.ee_position_error, m.force_norm])
+    axes[-1][0].set_xlabel("execution time [s]")
+    fig.suptitle("%s: barycentric weights (lines) and EE error (grey)" % log.name)
+    save(fig, out, "%s_fig7_weights.png" % log.name, summary)
+    rows.sort(key=lambda row: row[0])
+    write_csv(os.path.join(out, "%s_fig7_weights.csv" % log.name),
+              ["run", "fi", "fs", "t", "desired_stack"] + ["w%d" % i for i in range(nmax)] +
+              ["ee_error", "force_norm"], rows)
+    summary.append("Steps with each stack desired and its largest weight (1 kHz, the primitive's "
+                   "run):")
+    summary.append("")
+    summary.append("| # | fi, fs [N] | stacks: desired steps (max weight) | transitions | max "
+                   "‖f_e‖ [N] | max EE error [mm] |")
+    summary.append("|---|---|---|---|---|---|")
+    for r in runs:
+        names = r.stack_names
+        parts = ["%s %d (%.2f)" % (names[i] if i < len(names) else "#%d" % i, r.desired[i],
+                                   r.weight_max[i]) for i in range(len(r.desired))]
+        summary.append("| %d | %s | %s | %d | %.1f | %s |" %
+                       (r.index, fmt_params(r.fi, r.fs), "; ".join(parts), r.transitions,
+                        r.max_force, mm(max(r.free.max, r.contact.max))))
+    summary.append("")
+
+    def stacks(r):
+        names = r.stack_names
+        return stack_index(names, "tic", "tee"), stack_index(names, "tee", "tic")
+
+    def count(r, i):
+        return r.desired[i] if i is not None and i < len(r.desired) else 0
+
+    def wmax(r, i):
+        return r.weight_max[i] if i is not None and i < len(r.weight_max) else 0.0
+
+    fs30 = [r for r in runs if r.fs == 30.0 and not r.params_changed]
+    if fs30:
+        n = sum(count(r, stacks(r)[0]) for r in fs30)
+        w = max(wmax(r, stacks(r)[0]) for r in fs30)
+        f = max(r.max_force for r in fs30)
+        claims["fs30"].add(log.name, "executions %s: [T_ic, T_ee] desired in %d steps, max "
+                           "weight %.3f (max ‖f_e‖ %.1f N)" %
+                           (", ".join(str(r.index) for r in fs30), n, w, f), passfail(n == 0))
+    eq5 = [r for r in runs if r.fi == 5.0 and r.fs == 5.0 and not r.params_changed]
+    if eq5:
+        n_mid = sum(count(r, stacks(r)[1]) for r in eq5)
+        n_top = sum(count(r, stacks(r)[0]) for r in eq5)
+        w_mid = max(wmax(r, stacks(r)[1]) for r in eq5)
+        idx = ", ".join(str(r.index) for r in eq5)
+        contact = any(r.had_contact for r in eq5)
+        claims["fifs5"].add(log.name, "executions %s: [T_ee, T_ic] desired in %d steps (max "
+                            "weight %.3f), [T_ic, T_ee] in %d" % (idx, n_mid, w_mid, n_top),
+                            passfail(n_mid == 0 and (n_top > 0 or not contact)))
+        err = max(max(r.free.max, r.contact.max) for r in eq5)
+        claims["fifs5err"].add(log.name, "executions %s: max EE error %.2f mm" % (idx, 1e3 * err),
+                               passfail(err < LIMIT_THRESHOLD_EE_ERROR))
+
+
+# ---------------------------------------------------------------------------------- world
+
+
+def fig_world(log, out, summary):
+    world = [w for w in log.world if w.num_obstacles and w.num_links]
+    if not world:
         return
     w0 = world[0]
     t0 = w0.utime
     fig, ax = plt.subplots(figsize=(10, 4))
+    rows = []
     for li in range(w0.num_links):
         for oi in range(w0.num_obstacles):
             k = li * w0.num_obstacles + oi
-            series = [m.link_obstacle_distance[k] for m in world]
-            if min(series) < 0.3:
-                ax.plot([(m.utime - t0) * 1e-6 for m in world], series, lw=0.8,
+            series = [(m.utime, m.link_obstacle_distance[k]) for m in world
+                      if m.num_links == w0.num_links and m.num_obstacles == w0.num_obstacles and
+                      k < len(m.link_obstacle_distance)]
+            if series and min(d for _, d in series) < 0.3:
+                ax.plot([(u - t0) * 1e-6 for u, _ in series], [d for _, d in series], lw=0.8,
                         label="%s – %s" % (w0.link_names[li], w0.obstacles[oi].name))
-    ax.set_xlabel("t [s]")
+            for u, d in series:
+                rows.append([(u - t0) * 1e-6, w0.link_names[li], w0.obstacles[oi].name, d])
+    ax.set_xlabel("simulated time [s]")
     ax.set_ylabel("distance [m]")
     ax.grid(True, lw=0.3)
-    ax.legend(fontsize=7)
-    fig.suptitle("%s: link–obstacle distances" % name)
-    fig.tight_layout()
-    path = os.path.join(out, "%s_obstacles.png" % name)
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    summary.append("- ![%s](%s)" % (os.path.basename(path), os.path.basename(path)))
+    if ax.get_legend_handles_labels()[0]:
+        ax.legend(fontsize=7)
+    fig.suptitle("%s: link–obstacle distances (links closer than 0.3 m)" % log.name)
+    summary.append("### World: link–obstacle distances")
+    summary.append("")
+    save(fig, out, "%s_world.png" % log.name, summary)
+    write_csv(os.path.join(out, "%s_world.csv" % log.name), ["t", "link", "obstacle", "distance"],
+              rows)
+
+
+# ---------------------------------------------------------------------------------- main
+
+
+def runs_table(log, out, summary, target):
+    if not log.runs:
+        summary.append("Executions: %s (TTC_STATUS never in EXECUTE or IMPEDANCE mode)." %
+                       NOT_IN_LOG)
+        summary.append("")
+        return
+    summary.append("| # | controller | primitive | version | fi, fs [N] | duration [s] | release "
+                   "x, y, z [m] | to p̄ [mm] | max EE error [mm] | max ‖f_e‖ [N] |")
+    summary.append("|---|---|---|---|---|---|---|---|---|---|")
+    rows = []
+    for r in log.runs:
+        rel = tuple(r.last.ee_position_measured) if r.last else (float("nan"),) * 3
+        ee = max(r.free.max, r.contact.max) if r.n_run else None
+        summary.append("| %d | %s | %s | %d | %s | %.2f | %.4f, %.4f, %.4f | %.1f | %s | %.1f |" %
+                       (r.index, r.label, r.primitive, r.version, fmt_params(r.fi, r.fs),
+                        r.duration(), rel[0], rel[1], rel[2], 1e3 * dist(rel, target), mm(ee),
+                        r.max_force))
+        rows.append([r.index, r.label, r.primitive, r.version, "" if r.fi is None else r.fi,
+                     "" if r.fs is None else r.fs, r.duration(), rel[0], rel[1], rel[2],
+                     "" if ee is None else ee, r.max_force, int(r.had_contact), r.n])
+    summary.append("")
+    write_csv(os.path.join(out, "%s_runs.csv" % log.name),
+              ["run", "controller", "primitive", "version", "fi", "fs", "duration", "release_x",
+               "release_y", "release_z", "max_ee_error", "max_force", "contact", "steps"], rows)
+
+
+def guarded(section, log, summary, fn, *args):
+    """Runs one section; a failure is reported (stderr and report) instead of ending the report."""
+    try:
+        fn(log, *args)
+    except Exception as e:  # noqa: BLE001 - the report must survive any log
+        msg = "%s: %s section failed: %s: %s" % (log.name, section, type(e).__name__, e)
+        print("kitt-report: warning: " + msg, file=sys.stderr)
+        summary.append("**%s**" % msg)
+        summary.append("")
+        plt.close("all")
 
 
 def main(argv):
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("logs", nargs="+")
     parser.add_argument("--out", default=None, help="output directory (default: LOG dir/report)")
+    parser.add_argument("--target", nargs=3, type=float, default=list(P_BAR),
+                        metavar=("X", "Y", "Z"), help="new release position p̄, m")
+    parser.add_argument("--ttc-period", type=float, default=0.005,
+                        help="period of the decoded TTC_STATUS samples for plots and CSV, s")
+    parser.add_argument("--contact-force", type=float, default=2.0,
+                        help="‖f_e‖ from which a step counts as contact, N")
+    parser.add_argument("--elbow", default="link_4",
+                        help="link whose obstacle distance is shown when no null-space "
+                        "primitive ran")
     args = parser.parse_args(argv)
     out = args.out or os.path.join(os.path.dirname(os.path.abspath(args.logs[0])), "report")
     os.makedirs(out, exist_ok=True)
-    summary = ["# kitt session report", ""]
     for log in args.logs:
         if not os.path.isfile(log):
             sys.exit("kitt-report: %s: no such log file" % log)
-        name = os.path.splitext(os.path.basename(log))[0]
-        data = lcmlog.decode_all(log, CHANNELS)
-        summary.append("## %s" % name)
-        summary.append("")
-        summary.append("%s: %d TTC_STATUS, %d DEMONSTRATION, %d PRIMITIVE, %d SIM_WORLD messages"
-                       "%s" % (os.path.basename(log), len(data["TTC_STATUS"]),
-                               len(data["DEMONSTRATION"]), len(data["PRIMITIVE"]),
-                               len(data["SIM_WORLD"]),
-                               ", %d undecodable" % data["rejected"] if data["rejected"] else ""))
-        summary.append("")
-        fig_primitives(name, data, out, summary)
-        fig_executions(name, data, out, summary)
-        fig_world(name, data, out, summary)
-        summary.append("")
+    target = tuple(args.target)
+    claims = make_claims()
+    summary = ["# kitt session report", ""]
+    body = []
+    for path in args.logs:
+        log = LogData(path, args.ttc_period, args.contact_force)
+        body.append("## %s" % log.name)
+        body.append("")
+        body.append("%s: %d TTC_STATUS (%d decoded), %d DEMONSTRATION, %d PRIMITIVE, "
+                    "%d SIM_WORLD, %d TEACH_COMMAND messages; %d executions; read in %.1f s%s" %
+                    (os.path.basename(path), log.ttc_total, log.ttc_decoded, len(log.demos),
+                     len(log.prims), len(log.world), len(log.commands), len(log.runs),
+                     log.seconds,
+                     "; undecodable: " + ", ".join("%s %d" % kv for kv in
+                                                   sorted(log.rejected.items()))
+                     if log.rejected else ""))
+        body.append("")
+        guarded("executions", log, body, runs_table, out, body, target)
+        guarded("Fig. 2", log, body, fig_primitives, out, body, claims)
+        guarded("Fig. 3", log, body, fig_refinement, out, body, claims, target)
+        guarded("Fig. 4", log, body, fig_elbow, out, body, claims, args.elbow)
+        guarded("Fig. 6", log, body, fig_tracking, out, body, claims)
+        guarded("Fig. 7", log, body, fig_weights, out, body, claims)
+        guarded("world", log, body, fig_world, out, body)
+    summary.append("## The paper's claims, measured")
+    summary.append("")
+    summary.append("| claim | limit | log | measured | result |")
+    summary.append("|---|---|---|---|---|")
+    crow = []
+    for c in claims.values():
+        rows = c.rows or [("—", NOT_IN_LOG if len(args.logs) == 1 else "not in these logs",
+                           "n.a.")]
+        for log_name, measured, status in rows:
+            summary.append("| %s | %s | %s | %s | **%s** |" % (c.text, c.limit, log_name, measured,
+                                                              status))
+            crow.append([c.key, c.text, c.limit, log_name, measured, status])
+            print("kitt-report: %-5s %s (%s): %s" % (status, c.text, log_name, measured))
+    summary.append("")
+    write_csv(os.path.join(out, "claims.csv"),
+              ["key", "claim", "limit", "log", "measured", "result"], crow)
     path = os.path.join(out, "report.md")
     with open(path, "w", encoding="utf-8") as f:
-        f.write("\n".join(summary) + "\n")
+        f.write("\n".join(summary + body) + "\n")
     print("kitt-report: %s" % path)
     return 0
 

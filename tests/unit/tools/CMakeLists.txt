@@ -1,1 +1,7 @@
 kitt_add_test(NAME tools_session_test LABEL unit SOURCES session_test.cpp LIBS kitt::session)
+
+# kitt-report on synthetic logs written with the generated Python classes (claims, figures, CSV,
+# damaged and empty logs). /usr/bin/python3: Debian's, with matplotlib and numpy.
+add_test(NAME tools_report_test COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/report_test.py)
+set_tests_properties(tools_report_test PROPERTIES LABELS unit TIMEOUT 180
+  ENVIRONMENT "KITT_PYTHON_TYPES=${CMAKE_BINARY_DIR}/lcmtypes/python;KITT_REPORT_DIR=${CMAKE_SOURCE_DIR}/tools/report;MPLBACKEND=Agg")
