@@ -23,3 +23,10 @@ set(KITT_REPORT_SCRIPT ${CMAKE_CURRENT_SOURCE_DIR}/report/kitt_report.py)
 configure_file(report/kitt-report.in ${CMAKE_BINARY_DIR}/bin/kitt-report @ONLY
   FILE_PERMISSIONS OWNER_READ OWNER_WRITE OWNER_EXECUTE GROUP_READ GROUP_EXECUTE WORLD_READ
   WORLD_EXECUTE)
+
+# kitt-logcut: copies some channels or an event range of an LCM log (the curated replay logs of
+# tests/data/replay/ are cut with it).
+set(KITT_LOGCUT_SCRIPT ${CMAKE_CURRENT_SOURCE_DIR}/report/kitt_logcut.py)
+configure_file(report/kitt-logcut.in ${CMAKE_BINARY_DIR}/bin/kitt-logcut @ONLY
+  FILE_PERMISSIONS OWNER_READ OWNER_WRITE OWNER_EXECUTE GROUP_READ GROUP_EXECUTE WORLD_READ
+  WORLD_EXECUTE)
