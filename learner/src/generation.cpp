@@ -101,6 +101,28 @@ std::vector<GenerationMethod> allMethods() {
           GenerationMethod::kPhaseForwardBackward, GenerationMethod::kPhaseGmr};
 }
 
+namespace {
+
+// Every method evaluates the states' regressions x_i(s) = mu_x + Sigma_xs / sigma_s (s - mu_s),
+// and the last state of a point-to-point motion holds both the final descent and the rest: its
+// line, evaluated at the end, overshoots the rest position (a descent over a fifth of the
+// segment puts the end 16 % of the descent height below the rest). The end is therefore moved
+// to the model's end point, by a quintic blend over the last state's share of the time (at
+// least 10 %), which adds no velocity or acceleration at either end of the blend.
+void anchorEnd(const HmmModel& model, Trajectory& out) {
+  if (model.end_mean.size() != model.dim) return;
+  const auto n = out.position.cols();
+  const Vector shift = model.end_mean - out.position.col(n - 1);
+  const double span = std::clamp(model.occupancy(model.num_states - 1), 0.1, 1.0);
+  const double t_end = out.t(n - 1);
+  for (Eigen::Index k = 0; k < n; ++k) {
+    const double u = std::clamp((out.t(k) / t_end - (1.0 - span)) / span, 0.0, 1.0);
+    out.position.col(k) += u * u * u * (10.0 - 15.0 * u + 6.0 * u * u) * shift;
+  }
+}
+
+}  // namespace
+
 Trajectory generate(const HmmModel& model, const GenerationRequest& request) {
   const std::string problem = checkModel(model);
   if (!problem.empty()) throw ConfigError("generate: invalid model: " + problem);
@@ -254,6 +276,7 @@ Trajectory generate(const HmmModel& model, const GenerationRequest& request) {
     }
   }
 
+  anchorEnd(model, out);
   out.velocity.resize(D, n);
   out.velocity.col(0) = (out.position.col(1) - out.position.col(0)) / dt;
   out.velocity.col(n - 1) = (out.position.col(n - 1) - out.position.col(n - 2)) / dt;

@@ -271,21 +271,24 @@ HmmModel initKbins(const HmmConfig& config, const std::vector<Sequence>& sequenc
   return model;
 }
 
-ForwardBackwardResult forwardBackwardOnEmissions(const Vector& priors, const Matrix& transitions,
-                                                 HmmData& data, int num_samples) {
+namespace {
+
+// The scaled pass (algorithms note 1.2, Rabiner's scaling): alpha_t = pred_t o b_t / C_t with
+// C_t = p(o_t | o_1..t-1), and beta_t(i) = sum_j a_ij (b_j(t+1) / C_t+1) beta_t+1(j), so that
+// sum_i alpha_t(i) beta_t(i) = 1 at every t in exact arithmetic. Returns false when that sum
+// leaves 1 or a value overflows (the caller then redoes the sequence in the log domain). What it
+// cannot see: a path the filter dropped below 1e-308 that later observations need; the identity
+// holds for the truncated model as well. Sequences far from the model (corrections) therefore
+// run in the log domain from the start (HmmConfig::log_domain).
+bool scaledForwardBackward(const Vector& priors, const Matrix& transitions, HmmData& data,
+                           int num_samples, bool end_in_last_state,
+                           ForwardBackwardResult& result) {
   const auto L = transitions.rows();
   const int T = num_samples;
-  data.alpha.resize(L, T);
-  data.prediction.resize(L, T);
-  data.beta.resize(L, T);
-  data.gamma.resize(L, T);
   data.xi_sum = Matrix::Zero(L, 2);
-  ForwardBackwardResult result;
   result.num_samples = T;
-  // Forward with scaling: alpha_t = pred_t o b_t / C_t, C_t = p(o_t | o_1..t-1),
-  // log p(O) = sum_t log C_t (algorithms note 1.2). Emissions enter as b_i / max_j b_j (one exp
-  // per state and sample); if that underflows for every reachable state (a sample far from all
-  // of them), the step is redone in the log domain.
+  // Emissions enter as b_i / max_j b_j (one exp per state and sample); if that underflows for
+  // every reachable state (a sample far from all of them), the step is redone in the log domain.
   double log_likelihood = 0.0;
   for (int t = 0; t < T; ++t) {
     double emission_max = kNegInf;
@@ -318,10 +321,7 @@ ForwardBackwardResult forwardBackwardOnEmissions(const Vector& priors, const Mat
         data.alpha(i, t) = la;
         m = std::max(m, la);
       }
-      if (!std::isfinite(m)) {
-        result.log_likelihood = kNegInf;
-        return result;
-      }
+      if (!std::isfinite(m)) return false;
       s = 0.0;
       for (Eigen::Index i = 0; i < L; ++i) {
         const double a = std::exp(data.alpha(i, t) - m);
@@ -331,75 +331,187 @@ ForwardBackwardResult forwardBackwardOnEmissions(const Vector& priors, const Mat
       log_scale = m;
     }
     data.alpha.col(t) /= s;
-    log_likelihood += log_scale + std::log(s);
+    data.log_scale(t) = log_scale + std::log(s);
+    log_likelihood += data.log_scale(t);
+  }
+  double end_scale = 1.0;
+  if (end_in_last_state) {
+    // p(O, q_T = L) = prod_t C_t * alpha_T(L); beta_T = e_L / alpha_T(L) keeps
+    // sum_i alpha_t(i) beta_t(i) = 1.
+    const double a_end = data.alpha(L - 1, T - 1);
+    if (!(a_end > 0.0)) return false;
+    log_likelihood += std::log(a_end);
+    end_scale = 1.0 / a_end;
   }
   result.log_likelihood = log_likelihood;
-  // Backward in the same scaling: beta_t(i) = sum_j a_ij (b_j(t+1) / C_t+1) beta_t+1(j), where
-  // b_j / C = alpha_t+1(j) / pred_t+1(j) for reachable j. Unreachable successors (pred = 0)
-  // only matter for states with alpha = 0, so they are skipped. prediction is overwritten by
-  // u_t(j) = (alpha_t(j) / pred_t(j)) beta_t(j), the term shared by beta and xi.
-  data.beta.col(T - 1).setOnes();
-  for (Eigen::Index j = 0; j < L; ++j) {
-    const double pred = data.prediction(j, T - 1);
-    data.prediction(j, T - 1) = pred > 0.0 ? data.alpha(j, T - 1) / pred : 0.0;
-  }
-  for (int t = T - 2; t >= 0; --t) {
-    double mx = 0.0;
-    for (Eigen::Index i = 0; i < L; ++i) {
-      double b = transitions(i, i) * data.prediction(i, t + 1);
-      if (i + 1 < L) b += transitions(i, i + 1) * data.prediction(i + 1, t + 1);
-      data.beta(i, t) = b;
-      mx = std::max(mx, b);
-    }
-    // Any positive rescaling of beta_t is allowed (gamma and xi are normalised below); keep it
-    // in range.
-    if (mx > 1e100 || (mx > 0.0 && mx < 1e-100)) data.beta.col(t) /= mx;
+  if (!std::isfinite(log_likelihood)) return false;
+  // prediction is overwritten by r_t(j) = b_j(t) / C_t: alpha_t(j) / pred_t(j) where the
+  // forward kept the state, one exp where it truncated it, 0 where it is unreachable (pred = 0;
+  // such a state's beta only feeds states that are unreachable too). Then by
+  // u_t(j) = r_t(j) beta_t(j), the term shared by beta_t-1 and xi_t-1.
+  for (int t = 0; t < T; ++t) {
     for (Eigen::Index j = 0; j < L; ++j) {
       const double pred = data.prediction(j, t);
-      data.prediction(j, t) = pred > 0.0 ? data.alpha(j, t) / pred * data.beta(j, t) : 0.0;
+      double r = 0.0;
+      if (pred > 0.0) {
+        r = data.alpha(j, t) > 0.0
+                ? data.alpha(j, t) / pred
+                : std::exp(std::min(data.log_emission(j, t) - data.log_scale(t), 709.0));
+      }
+      data.prediction(j, t) = r;
     }
   }
+  if (end_in_last_state) {
+    data.beta.col(T - 1).setZero();
+    data.beta(L - 1, T - 1) = end_scale;
+  } else {
+    data.beta.col(T - 1).setOnes();
+  }
+  for (int t = T - 2; t >= 0; --t) {
+    for (Eigen::Index i = 0; i < L; ++i) {
+      double b = transitions(i, i) * data.prediction(i, t + 1) * data.beta(i, t + 1);
+      if (i + 1 < L) b += transitions(i, i + 1) * data.prediction(i + 1, t + 1) * data.beta(i + 1, t + 1);
+      data.beta(i, t) = b;
+    }
+  }
+  constexpr double kNormTolerance = 1e-6;
   for (int t = 0; t < T; ++t) {
     double norm = 0.0;
     for (Eigen::Index i = 0; i < L; ++i) {
       data.gamma(i, t) = data.alpha(i, t) * data.beta(i, t);
       norm += data.gamma(i, t);
     }
-    KITT_DEMAND(norm > 0.0);
-    const double inv = 1.0 / norm;
-    data.gamma.col(t) *= inv;
+    if (!(std::abs(norm - 1.0) <= kNormTolerance)) return false;
+    data.gamma.col(t) /= norm;
     if (t + 1 < T) {
-      // xi_t(i, j) ~ alpha_t(i) a_ij u_t+1(j), normalised over (i, j) on its own: beta_t may
-      // have been rescaled relative to beta_t+1, so norm (of gamma_t) is not its normaliser.
+      // xi_t(i, j) = alpha_t(i) a_ij r_t+1(j) beta_t+1(j); it sums to 1 over (i, j) like gamma_t.
       double z = 0.0;
       for (Eigen::Index i = 0; i < L; ++i) {
-        double row = transitions(i, i) * data.prediction(i, t + 1);
-        if (i + 1 < L) row += transitions(i, i + 1) * data.prediction(i + 1, t + 1);
+        double row = transitions(i, i) * data.prediction(i, t + 1) * data.beta(i, t + 1);
+        if (i + 1 < L) row += transitions(i, i + 1) * data.prediction(i + 1, t + 1) * data.beta(i + 1, t + 1);
         z += data.alpha(i, t) * row;
       }
-      KITT_DEMAND(z > 0.0);
+      if (!(std::abs(z - 1.0) <= kNormTolerance)) return false;
       const double inv_z = 1.0 / z;
       for (Eigen::Index i = 0; i < L; ++i) {
         const double a = data.alpha(i, t) * inv_z;
-        data.xi_sum(i, 0) += a * transitions(i, i) * data.prediction(i, t + 1);
-        if (i + 1 < L) data.xi_sum(i, 1) += a * transitions(i, i + 1) * data.prediction(i + 1, t + 1);
+        data.xi_sum(i, 0) += a * transitions(i, i) * data.prediction(i, t + 1) * data.beta(i, t + 1);
+        if (i + 1 < L) {
+          data.xi_sum(i, 1) +=
+              a * transitions(i, i + 1) * data.prediction(i + 1, t + 1) * data.beta(i + 1, t + 1);
+        }
       }
     }
+  }
+  return data.xi_sum.allFinite();
+}
+
+double logAdd(double a, double b) {
+  if (a == kNegInf) return b;
+  if (b == kNegInf) return a;
+  return a > b ? a + std::log1p(std::exp(b - a)) : b + std::log1p(std::exp(a - b));
+}
+
+// The same pass on log alpha and log beta (log-sum-exps on the band): it cannot underflow, at
+// about five times the cost; used with HmmConfig::log_domain or when the scaled pass fails.
+// Afterwards alpha and beta hold the log variables; gamma and xi_sum are as after the scaled pass.
+void logForwardBackward(const Vector& priors, const Matrix& transitions, HmmData& data,
+                        int num_samples, bool end_in_last_state,
+                        ForwardBackwardResult& result) {
+  const auto L = transitions.rows();
+  const int T = num_samples;
+  data.xi_sum = Matrix::Zero(L, 2);
+  result.num_samples = T;
+  auto log_a = [&](Eigen::Index i, Eigen::Index j) {
+    const double a = transitions(i, j);
+    return a > 0.0 ? std::log(a) : kNegInf;
+  };
+  for (Eigen::Index i = 0; i < L; ++i) {
+    data.alpha(i, 0) = (priors(i) > 0.0 ? std::log(priors(i)) : kNegInf) + data.log_emission(i, 0);
+  }
+  for (int t = 1; t < T; ++t) {
+    for (Eigen::Index j = 0; j < L; ++j) {
+      double v = data.alpha(j, t - 1) + log_a(j, j);
+      if (j > 0) v = logAdd(v, data.alpha(j - 1, t - 1) + log_a(j - 1, j));
+      data.alpha(j, t) = v + data.log_emission(j, t);
+    }
+  }
+  double ll = kNegInf;
+  if (end_in_last_state) {
+    ll = data.alpha(L - 1, T - 1);
+  } else {
+    for (Eigen::Index i = 0; i < L; ++i) ll = logAdd(ll, data.alpha(i, T - 1));
+  }
+  result.log_likelihood = ll;
+  if (!std::isfinite(ll)) return;
+  data.beta.col(T - 1).setZero();
+  if (end_in_last_state) {
+    data.beta.col(T - 1).setConstant(kNegInf);
+    data.beta(L - 1, T - 1) = 0.0;
+  }
+  for (int t = T - 2; t >= 0; --t) {
+    for (Eigen::Index i = 0; i < L; ++i) {
+      double v = log_a(i, i) + data.log_emission(i, t + 1) + data.beta(i, t + 1);
+      if (i + 1 < L) {
+        v = logAdd(v, log_a(i, i + 1) + data.log_emission(i + 1, t + 1) + data.beta(i + 1, t + 1));
+      }
+      data.beta(i, t) = v;
+    }
+  }
+  for (int t = 0; t < T; ++t) {
+    for (Eigen::Index i = 0; i < L; ++i) {
+      data.gamma(i, t) = std::exp(data.alpha(i, t) + data.beta(i, t) - ll);
+    }
+    // Exact up to rounding; normalised so that the statistics sum to the sample count.
+    data.gamma.col(t) /= data.gamma.col(t).sum();
+    if (t + 1 < T) {
+      for (Eigen::Index i = 0; i < L; ++i) {
+        const double base = data.alpha(i, t) - ll;
+        data.xi_sum(i, 0) +=
+            std::exp(base + log_a(i, i) + data.log_emission(i, t + 1) + data.beta(i, t + 1));
+        if (i + 1 < L) {
+          data.xi_sum(i, 1) += std::exp(base + log_a(i, i + 1) + data.log_emission(i + 1, t + 1) +
+                                        data.beta(i + 1, t + 1));
+        }
+      }
+    }
+  }
+}
+
+}  // namespace
+
+ForwardBackwardResult forwardBackwardOnEmissions(const Vector& priors, const Matrix& transitions,
+                                                 HmmData& data, int num_samples,
+                                                 const PassOptions& options) {
+  const auto L = transitions.rows();
+  data.alpha.resize(L, num_samples);
+  data.prediction.resize(L, num_samples);
+  data.beta.resize(L, num_samples);
+  data.gamma.resize(L, num_samples);
+  data.log_scale.resize(num_samples);
+  ForwardBackwardResult result;
+  if (options.log_domain || !scaledForwardBackward(priors, transitions, data, num_samples,
+                                                   options.end_in_last_state, result)) {
+    result = ForwardBackwardResult{};
+    logForwardBackward(priors, transitions, data, num_samples, options.end_in_last_state, result);
+    if (!options.log_domain) ++data.log_domain_passes;
   }
   return result;
 }
 
-ForwardBackwardResult forwardBackward(const HmmModel& model, HmmData& data, const Matrix& x) {
+ForwardBackwardResult forwardBackward(const HmmModel& model, HmmData& data, const Matrix& x,
+                                      const PassOptions& options) {
   computeEmissions(model, data, x);
   return forwardBackwardOnEmissions(model.priors, model.transitions, data,
-                                    static_cast<int>(x.cols()));
+                                    static_cast<int>(x.cols()), options);
 }
 
 double logLikelihood(const HmmModel& model, HmmData& data, const Matrix& x) {
   return forwardBackward(model, data, x).log_likelihood;
 }
 
-std::vector<int> viterbi(const HmmModel& model, HmmData& data, const Matrix& x) {
+std::vector<int> viterbi(const HmmModel& model, HmmData& data, const Matrix& x,
+                         bool end_in_last_state) {
   computeEmissions(model, data, x);
   const int L = model.num_states;
   const auto T = x.cols();
@@ -429,9 +541,9 @@ std::vector<int> viterbi(const HmmModel& model, HmmData& data, const Matrix& x) 
     }
   }
   std::vector<int> path(static_cast<size_t>(T));
-  int state = 0;
+  int state = end_in_last_state ? L - 1 : 0;
   double best = kNegInf;
-  for (int i = 0; i < L; ++i) {
+  for (int i = 0; i < L && !end_in_last_state; ++i) {
     if (data.delta(i, T - 1) > best) {
       best = data.delta(i, T - 1);
       state = i;
@@ -512,9 +624,17 @@ HmmModel baumWelch(const HmmConfig& config, const HmmModel& initial,
     for (size_t k = 0; k < sequences.size(); ++k) {
       const Sequence& s = sequences[k];
       if (s.weight <= 0.0) continue;
-      const ForwardBackwardResult fb = forwardBackward(model, data, s.x);
+      const ForwardBackwardResult fb = forwardBackward(model, data, s.x, passOptions(config));
       if (!std::isfinite(fb.log_likelihood)) {
-        throw ConfigError("baumWelch: a training sequence has zero likelihood under the model");
+        // Gaussian emissions make every sequence possible under any valid model; only a model
+        // with non-finite parameters gets here. From the initial model that is the caller's
+        // error; after an M-step, EM stops at the last model that explains every sequence.
+        if (iteration == 0) {
+          throw ConfigError("baumWelch: training sequence " + std::to_string(k) +
+                            " has zero likelihood under the initial model");
+        }
+        ll = kNegInf;
+        break;
       }
       ll += s.weight * fb.log_likelihood;
       const auto T = s.x.cols();
@@ -541,13 +661,9 @@ HmmModel baumWelch(const HmmConfig& config, const HmmModel& initial,
       s1_acc.noalias() += s.weight * cache.centred * responsibilities->transpose();
       s2_acc.noalias() += s.weight * cache.products * responsibilities->transpose();
     }
-    // Exact EM cannot lower the likelihood, but the scaled forward/backward can: a state
-    // whose forward variable underflows (probability < 1e-308 relative to the best state) while
-    // the rest of the sequence can only be explained through it gets a zero posterior, and the
-    // M-step is then taken on wrong statistics. That happens in refinements whose corrected
-    // execution ends far from every state. The log-domain recursion would avoid it at several
-    // times the cost; instead such a step is not taken: EM stops at the previous model.
-    if (iteration > 0 && ll < previous - 1e-9 * std::abs(previous)) {
+    // Exact EM cannot lower the likelihood; rounding can, by a few ulps of the total. A step
+    // that lowers it by more is not taken: EM stops at the previous model.
+    if (iteration > 0 && !(ll >= previous - 1e-9 * std::abs(previous))) {
       model = previous_model;
       break;
     }
@@ -604,7 +720,7 @@ HmmModel baumWelch(const HmmConfig& config, const HmmModel& initial,
 }
 
 void computeTimeSpace(HmmModel& model, const std::vector<Sequence>& sequences, HmmData& data,
-                      double floor) {
+                      double floor, const PassOptions& options) {
   const int L = model.num_states, D = model.dim;
   const Vector offset = weightedMean(sequences);
   // Joint moments of [s; x - offset] per state for s = tau (local) and s = phi (global).
@@ -617,6 +733,7 @@ void computeTimeSpace(HmmModel& model, const std::vector<Sequence>& sequences, H
     soft_phase[static_cast<size_t>(i)].reset(D + 1);
   }
   Vector count = Vector::Zero(L), raw_count = Vector::Zero(L), duration_sum = Vector::Zero(L), duration_w = Vector::Zero(L);
+  Vector end_sum = Vector::Zero(D);
   double w_total = 0.0, samples_total = 0.0, duration = 0.0, period = 0.0;
   Vector z(D + 1);
   for (const auto& s : sequences) {
@@ -624,11 +741,12 @@ void computeTimeSpace(HmmModel& model, const std::vector<Sequence>& sequences, H
     const auto T = s.x.cols();
     const double span = s.t(T - 1) - s.t(0);
     w_total += s.weight;
+    end_sum += s.weight * s.x.col(T - 1);
     samples_total += s.weight * static_cast<double>(T);
     duration += s.weight * span;
     period += s.weight * span / static_cast<double>(T - 1);
-    const std::vector<int> path = viterbi(model, data, s.x);
-    forwardBackward(model, data, s.x);
+    const std::vector<int> path = viterbi(model, data, s.x, options.end_in_last_state);
+    forwardBackward(model, data, s.x, options);
     Eigen::Index start = 0;
     for (Eigen::Index t = 0; t <= T; ++t) {
       if (t < T && path[static_cast<size_t>(t)] == path[static_cast<size_t>(start)]) continue;
@@ -665,6 +783,7 @@ void computeTimeSpace(HmmModel& model, const std::vector<Sequence>& sequences, H
   }
   model.duration = duration / w_total;
   model.sample_period = period / w_total;
+  model.end_mean = end_sum / w_total;
   model.local.resize(static_cast<size_t>(L));
   model.phase.resize(static_cast<size_t>(L));
   model.occupancy = count / samples_total;
@@ -729,7 +848,8 @@ HmmModel fit(const HmmConfig& config, const std::vector<Sequence>& sequences,
   options.history = history;
   HmmModel model = baumWelch(config, init, sequences, data, options);
   computeTimeSpace(model, sequences, data,
-                   std::max(config.covariance_floor * model.data_scale, kMinAbsoluteFloor));
+                   std::max(config.covariance_floor * model.data_scale, kMinAbsoluteFloor),
+                   passOptions(config));
   return model;
 }
 
@@ -797,6 +917,10 @@ std::string checkModel(const HmmModel& model) {
   }
   if (!model.occupancy.allFinite() || !model.state_durations.allFinite()) {
     return "non-finite occupancy or durations";
+  }
+  if (model.end_mean.size() != 0 &&
+      (model.end_mean.size() != D || !model.end_mean.allFinite())) {
+    return "end_mean: expected " + std::to_string(D) + " finite values or none";
   }
   if (!(model.duration > 0.0) || !(model.sample_period > 0.0) || !(model.data_scale >= 0.0) ||
       !std::isfinite(model.duration) || !std::isfinite(model.sample_period)) {

@@ -73,6 +73,7 @@ int main(int argc, char** argv) {
   app.require_subcommand(1);
 
   HmmConfig config;
+  config.end_in_last_state = true;  // as kitt-learner: primitives end at rest at their target
   std::string out_path, model_path, name = "primitive", method_name(methodName(kDefaultGenerationMethod));
   std::vector<std::string> demo_files;
   auto* fit_cmd = app.add_subcommand("fit", "batch-fit a model from demonstration CSVs");

@@ -507,6 +507,7 @@ LearnerNode::Result LearnerNode::fitBatch(const Job& job) {
   HmmConfig config;
   config.num_states = job.params.states;
   config.num_mixtures = job.params.mixtures;
+  config.end_in_last_state = true;  // point-to-point primitives end at rest at their target
   PrimitiveModel m;
   m.name = job.primitive;
   const auto it = models_.find(job.primitive);
@@ -535,6 +536,7 @@ LearnerNode::Result LearnerNode::learnDemonstration(const Job& job) {
     HmmConfig config;
     config.num_states = job.params.states;
     config.num_mixtures = job.params.mixtures;
+    config.end_in_last_state = true;
     PrimitiveModel m;
     m.name = job.primitive;
     m.version = 1;

@@ -173,6 +173,7 @@ std::string formatModelJson(const PrimitiveModel& model) {
   hmm["duration"] = h.duration;
   hmm["sample_period"] = h.sample_period;
   hmm["data_scale"] = h.data_scale;
+  if (h.end_mean.size() > 0) hmm["end_mean"] = toJson(h.end_mean);
   hmm["log_likelihood"] = h.log_likelihood;
   hmm["iterations"] = h.iterations;
   json body;
@@ -268,6 +269,8 @@ PrimitiveModel parseModelJson(const std::string& contents, const std::string& fi
   h.duration = number(field(hj, "duration", hw), hw + ".duration");
   h.sample_period = number(field(hj, "sample_period", hw), hw + ".sample_period");
   h.data_scale = number(field(hj, "data_scale", hw), hw + ".data_scale");
+  // Optional (models written before it existed have none).
+  if (hj.contains("end_mean")) h.end_mean = vec(hj["end_mean"], hw + ".end_mean", D);
   h.log_likelihood = number(field(hj, "log_likelihood", hw), hw + ".log_likelihood");
   h.iterations = integer(field(hj, "iterations", hw), hw + ".iterations");
   const std::string problem = checkModel(h);

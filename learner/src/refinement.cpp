@@ -75,6 +75,14 @@ RefinementResult refine(const HmmModel& current, const Sequence& corrected,
   HmmConfig hmm = config.hmm;
   hmm.num_states = current.num_states;
   hmm.num_mixtures = current.num_mixtures;
+  // A corrected execution departs from the model by construction: the scaled pass can lose
+  // the path that explains it for good (on the recorded correction of the learner's hmm_test:
+  // log-likelihood -69609 scaled against -27674 exact), so refinement runs in the log domain.
+  hmm.log_domain = true;
+  // Both sequences end in the last state: its mean becomes the eta-weighted end point (the
+  // refined release), instead of O_new and O_gen ending in different states that generation
+  // then mixes.
+  hmm.end_in_last_state = true;
   validateSequences(hmm, {Sequence{corrected.x, corrected.t, 1.0}});
 
   RefinementResult result;
@@ -97,7 +105,7 @@ RefinementResult refine(const HmmModel& current, const Sequence& corrected,
   options.floor = std::max(hmm.covariance_floor * current.data_scale, 1e-12);
   options.history = &result.history;
   if (config.freeze_before_correction && correction_start >= 0.0) {
-    const std::vector<int> path = viterbi(current, data, corrected.x);
+    const std::vector<int> path = viterbi(current, data, corrected.x, hmm.end_in_last_state);
     Eigen::Index first = 0;
     while (first < T && t(first) < correction_start) ++first;
     options.frozen.assign(static_cast<size_t>(current.num_states), false);
@@ -113,7 +121,7 @@ RefinementResult refine(const HmmModel& current, const Sequence& corrected,
     }
   }
   HmmModel model = baumWelch(hmm, current, sequences, data, options);
-  computeTimeSpace(model, sequences, data, options.floor);
+  computeTimeSpace(model, sequences, data, options.floor, passOptions(hmm));
   model.data_scale = current.data_scale;
   if (result.frozen_states > 0) {
     // Frozen states keep their generation terms and their share of the occupancy; the other

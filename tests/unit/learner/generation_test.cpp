@@ -168,6 +168,40 @@ TEST_F(Generation, TheMotionBeforeTheCorrectionStaysUnchanged) {
   EXPECT_GT(after, 0.05);
 }
 
+TEST_F(Generation, TheTrajectoryEndsAtTheDemonstrationsMeanEnd) {
+  Vector mean_end = Vector::Zero(3);
+  for (const Sequence& d : demos_) mean_end += d.x.col(d.x.cols() - 1) / static_cast<double>(demos_.size());
+  for (GenerationMethod method : {GenerationMethod::kPhaseGmr, GenerationMethod::kPhaseForwardBackward,
+                                  GenerationMethod::kSoft, GenerationMethod::kHard}) {
+    GenerationRequest request;
+    request.method = method;
+    const Trajectory tr = generate(model_, request);
+    EXPECT_LT((tr.position.col(tr.position.cols() - 1) - mean_end).norm(), 1e-12)
+        << methodName(method);
+    // The blend adds no jump: the largest step is the method's own (hard switching has jumps).
+    HmmModel unanchored = model_;
+    unanchored.end_mean.resize(0);
+    EXPECT_LT(maxStep(tr.position), maxStep(generate(unanchored, request).position) + 2e-4)
+        << methodName(method);
+  }
+  // Without an end point (models written before it existed) the regression's end stands.
+  HmmModel old = model_;
+  old.end_mean.resize(0);
+  const Trajectory tr = generate(old, GenerationRequest{});
+  EXPECT_GT((tr.position.col(tr.position.cols() - 1) - mean_end).norm(), 1e-6);
+}
+
+TEST_F(Generation, RefinedEndIsTheEtaWeightedEnd) {
+  const Trajectory reference = generate(model_, GenerationRequest{});
+  const Sequence corrected = correctedExecution(reference);
+  RefinementConfig config;
+  config.eta = 0.9;
+  const RefinementResult r = refine(model_, corrected, kCorrectionStart, config, &reference);
+  const Vector expected = 0.9 * corrected.x.col(corrected.x.cols() - 1) +
+                          0.1 * reference.position.col(reference.position.cols() - 1);
+  EXPECT_LT((r.reference.position.col(r.reference.position.cols() - 1) - expected).norm(), 1e-9);
+}
+
 TEST_F(Generation, RefinementRejectsBadInput) {
   const Trajectory reference = generate(model_, GenerationRequest{});
   Sequence corrected = correctedExecution(reference);

@@ -2,11 +2,17 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <functional>
+#include <memory>
 #include <random>
 
 #include "kitt/core/check.hpp"
+#include "kitt/learner/demonstration.hpp"
 #include "kitt/learner/hmm.hpp"
+#include "kitt/learner/model_file.hpp"
+#include "kitt/learner/refinement.hpp"
 #include "kitt/test/paths.hpp"
 #include "synthetic.hpp"
 
@@ -218,6 +224,115 @@ TEST(Hmm, MixturesAndOtherDimensionsWork) {
   std::vector<Sequence> line = planar;
   for (auto& s : line) s.x = Matrix(s.x.row(0));
   EXPECT_EQ(checkModel(fit(HmmConfig{}, line)), "");
+}
+
+// Brute force over every state path of a short sequence: log p(O) (or log p(O, q_T = L)) and
+// gamma.
+void bruteForce(const HmmModel& m, const Matrix& x, bool end_in_last, double& log_p,
+                Matrix& gamma) {
+  const int L = m.num_states;
+  const auto T = static_cast<int>(x.cols());
+  HmmData data;
+  forwardBackward(m, data, x);  // fills log_emission
+  std::vector<int> path(static_cast<size_t>(T), 0);
+  std::vector<double> terms;
+  std::vector<std::vector<int>> paths;
+  std::function<void(int)> walk = [&](int t) {
+    if (t == T) {
+      if (end_in_last && path.back() != L - 1) return;
+      double lp = std::log(m.priors(path[0])) + data.log_emission(path[0], 0);
+      for (int k = 1; k < T; ++k) {
+        lp += std::log(m.transitions(path[static_cast<size_t>(k - 1)], path[static_cast<size_t>(k)])) +
+              data.log_emission(path[static_cast<size_t>(k)], k);
+      }
+      terms.push_back(lp);
+      paths.push_back(path);
+      return;
+    }
+    const int from = t == 0 ? 0 : path[static_cast<size_t>(t - 1)];
+    for (int j = from; j <= std::min(from + (t == 0 ? 0 : 1), L - 1); ++j) {
+      path[static_cast<size_t>(t)] = j;
+      walk(t + 1);
+    }
+  };
+  walk(0);
+  const double mx = *std::max_element(terms.begin(), terms.end());
+  double sum = 0.0;
+  for (double v : terms) sum += std::exp(v - mx);
+  log_p = mx + std::log(sum);
+  gamma = Matrix::Zero(L, T);
+  for (size_t k = 0; k < terms.size(); ++k) {
+    for (int t = 0; t < T; ++t) gamma(paths[k][static_cast<size_t>(t)], t) += std::exp(terms[k] - log_p);
+  }
+}
+
+TEST(Hmm, ScaledAndLogDomainPassesAgreeWithBruteForce) {
+  const HmmModel m = knownModel();
+  std::mt19937 rng(11);
+  for (int trial = 0; trial < 5; ++trial) {
+    const Sequence s = sample(m, 9, rng);
+    for (bool end : {false, true}) {
+      double log_p = 0.0;
+      Matrix gamma;
+      bruteForce(m, s.x, end, log_p, gamma);
+      for (bool log_domain : {false, true}) {
+        HmmData data;
+        const ForwardBackwardResult r = forwardBackward(m, data, s.x, PassOptions{log_domain, end});
+        EXPECT_NEAR(r.log_likelihood, log_p, 1e-9 * std::abs(log_p))
+            << "log domain " << log_domain << ", end " << end;
+        EXPECT_LT((data.gamma - gamma).cwiseAbs().maxCoeff(), 1e-9)
+            << "log domain " << log_domain << ", end " << end;
+      }
+      if (end) {
+        const std::vector<int> path = viterbi(m, *std::make_unique<HmmData>(), s.x, true);
+        EXPECT_EQ(path.back(), m.num_states - 1);
+      }
+    }
+  }
+}
+
+TEST(Hmm, LogDomainEqualsScaledOnDemonstrations) {
+  HmmConfig config;
+  const std::vector<Sequence> demos = test::pickPlaceDemos(5, 3);
+  const HmmModel model = fit(config, demos);
+  for (const Sequence& s : demos) {
+    HmmData scaled, exact;
+    const double a = forwardBackward(model, scaled, s.x, PassOptions{false, false}).log_likelihood;
+    const double b = forwardBackward(model, exact, s.x, PassOptions{true, false}).log_likelihood;
+    EXPECT_NEAR(a, b, 1e-9 * std::abs(b));
+    EXPECT_LT((scaled.gamma - exact.gamma).cwiseAbs().maxCoeff(), 1e-8);
+    EXPECT_LT((scaled.xi_sum - exact.xi_sum).cwiseAbs().maxCoeff(), 1e-6 * s.x.cols());
+    EXPECT_EQ(scaled.log_domain_passes, 0);
+  }
+}
+
+// A recorded corrected execution (the human pulled the release 17 cm away and held it there)
+// and the model it was executed from: the scaled filter underflows the path that explains the
+// dwell (an early state kept for seconds) and loses it for good, so its log-likelihood is far
+// below the exact one; refinement therefore runs in the log domain and must converge.
+TEST(Hmm, RefinementOfAFarCorrectionUsesTheExactLikelihood) {
+  const PrimitiveModel pm = readModelFile(kitt::test::sourcePath("tests/data/learner/refine_far_model.json"));
+  const Demonstration demo =
+      readDemonstrationCsv(kitt::test::sourcePath("tests/data/learner/refine_far_correction.csv"));
+  HmmData scaled, exact;
+  const double a = forwardBackward(pm.hmm, scaled, demo.position, PassOptions{false, false}).log_likelihood;
+  const double b = forwardBackward(pm.hmm, exact, demo.position, PassOptions{true, false}).log_likelihood;
+  ASSERT_TRUE(std::isfinite(a) && std::isfinite(b));
+  // Truncation only removes probability: the scaled value is a lower bound, here a poor one.
+  EXPECT_GT(b - a, 1000.0) << "scaled " << a << ", exact " << b;
+
+  RefinementConfig config;
+  config.eta = 0.9;
+  const RefinementResult r =
+      refine(pm.hmm, Sequence{demo.position, demo.t, 1.0}, 2.7, config);
+  ASSERT_GE(r.history.size(), 3u);
+  for (size_t k = 1; k < r.history.size(); ++k) {
+    EXPECT_GE(r.history[k], r.history[k - 1] - 1e-9 * std::abs(r.history[k - 1])) << k;
+  }
+  EXPECT_EQ(checkModel(r.model), "");
+  // The refined model explains the correction far better than the executed one did.
+  HmmData after;
+  EXPECT_GT(forwardBackward(r.model, after, demo.position, PassOptions{true, false}).log_likelihood, b + 1000.0);
 }
 
 TEST(Hmm, InvalidInputIsRejectedWithANamedReason) {

@@ -39,7 +39,28 @@ struct HmmConfig {
   /// data (unit^2). Eigenvalue clipping is the exact maximiser of the Gaussian likelihood under
   /// that constraint, so EM stays monotone.
   double covariance_floor = 1e-3;
+  /// Run every forward-backward pass in the log domain (exact for any sequence, about 5x the
+  /// cost). Off: the scaled pass, which falls back to the log domain only where its check
+  /// (sum_i alpha_t(i) beta_t(i) = 1) fails. The scaled forward cannot recover a path it
+  /// dropped below 1e-308 that later observations need; a corrected execution that dwells far
+  /// from the model is such a sequence, so refinement turns this on.
+  bool log_domain = false;
+  /// Every sequence ends in the last state L (Rabiner's end-state constraint for left-to-right
+  /// models: beta_T(i) = 0 for i != L, Viterbi ends in L). A point-to-point primitive's
+  /// demonstrations all end at rest at their target, so the last state is the target; in a
+  /// refinement both O_new and O_gen end in it, and its mean becomes their eta-weighted end.
+  bool end_in_last_state = false;
 };
+
+/// How one forward-backward pass runs (see HmmConfig::log_domain, end_in_last_state).
+struct PassOptions {
+  bool log_domain = false;
+  bool end_in_last_state = false;
+};
+
+inline PassOptions passOptions(const HmmConfig& config) {
+  return PassOptions{config.log_domain, config.end_in_last_state};
+}
 
 /// One observed sequence: x is D x T (one column per sample), t its sample times (s, strictly
 /// increasing), weight >= 0 the sequence's weight in the weighted likelihood sum_k w_k log p(O_k).
@@ -92,6 +113,10 @@ struct HmmModel {
   Vector state_durations;
   /// Weighted mean duration of the training sequences, s (last t minus first t).
   double duration = 0.0;
+  /// Weighted mean of the training sequences' last samples (D), the primitive's end point; in a
+  /// refinement eta * end(O_new) + (1 - eta) * end(O_gen). Empty: not known (older models).
+  /// Generation ends there (generation.hpp).
+  Vector end_mean;
   /// Weighted mean sample period of the training sequences, s.
   double sample_period = 0.0;
   /// Reference of the covariance floor: mean per-dimension variance of the data of the first
@@ -113,11 +138,17 @@ struct HmmData {
   /// log N(o_t; mu_c, Sigma_c) + log c_c per component, (L*M) x T.
   Matrix log_component;
   /// Scaled forward variables alpha_t (columns sum to 1), one-step predictions, backward
-  /// variables, posteriors gamma_t(i) (columns sum to 1), L x T.
+  /// variables, posteriors gamma_t(i) (columns sum to 1), L x T. After a log-domain pass
+  /// (log_domain_passes grew) alpha and beta hold log alpha and log beta instead.
   Matrix alpha;
   Matrix prediction;
   Matrix beta;
   Matrix gamma;
+  /// log C_t = log p(o_t | o_1..t-1) of the last scaled pass (T).
+  Vector log_scale;
+  /// Number of passes so far that double-precision scaling could not hold and that ran in the
+  /// log domain instead (diagnostics; the results are the same either way).
+  long log_domain_passes = 0;
   /// Sum over t of xi_t(i, i) and xi_t(i, i + 1) of the last forwardBackward() (L x 2).
   Matrix xi_sum;
   /// Cholesky factors and log-determinants of the component covariances.
@@ -152,20 +183,25 @@ HmmModel initKbins(const HmmConfig& config, const std::vector<Sequence>& sequenc
 /// Weighted mean per-dimension variance of the sequences' samples (unit^2).
 double dataScale(const std::vector<Sequence>& sequences);
 
-/// Computes log emissions, scaled forward/backward variables, gamma and the xi sums of @p x
-/// (D x T) into @p data.
-ForwardBackwardResult forwardBackward(const HmmModel& model, HmmData& data, const Matrix& x);
+/// Computes log emissions, forward/backward variables, gamma and the xi sums of @p x (D x T)
+/// into @p data; scaled (with a log-domain fallback) or in the log domain (options). With
+/// end_in_last_state the result is log p(O, q_T = L) and gamma_T = e_L.
+ForwardBackwardResult forwardBackward(const HmmModel& model, HmmData& data, const Matrix& x,
+                                      const PassOptions& options = {});
 
 /// The same pass on precomputed log emissions (L x T, in data.log_emission); used by
 /// generation to run forward/backward on a temporal sequence.
 ForwardBackwardResult forwardBackwardOnEmissions(const Vector& priors, const Matrix& transitions,
-                                                 HmmData& data, int num_samples);
+                                                 HmmData& data, int num_samples,
+                                                 const PassOptions& options = {});
 
 /// log p(x | model) (x is D x T).
 double logLikelihood(const HmmModel& model, HmmData& data, const Matrix& x);
 
 /// Most likely state sequence (log-domain Viterbi), one state index per column of x.
-std::vector<int> viterbi(const HmmModel& model, HmmData& data, const Matrix& x);
+/// With @p end_in_last_state the path ends in state L.
+std::vector<int> viterbi(const HmmModel& model, HmmData& data, const Matrix& x,
+                         bool end_in_last_state = false);
 
 /// Options of a Baum-Welch run.
 struct BaumWelchOptions {
@@ -190,7 +226,7 @@ HmmModel baumWelch(const HmmConfig& config, const HmmModel& initial,
 /// state with fewer than two Viterbi samples takes gamma-weighted (soft) statistics instead.
 /// @p floor is the covariance eigenvalue floor (unit^2).
 void computeTimeSpace(HmmModel& model, const std::vector<Sequence>& sequences, HmmData& data,
-                      double floor);
+                      double floor, const PassOptions& options = {});
 
 /// Batch fit: validate, k-bins, Baum-Welch, time-space terms. Deterministic (no randomness).
 /// @throws kitt::core::ConfigError on invalid config or sequences.
