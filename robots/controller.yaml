@@ -46,6 +46,9 @@ home: [0.0, 0.85, 0.0, -1.6, 0.0, 0.7, 0.0]
 # this long below fi - hysteresis, s.
 touch_targets: 0
 touch_release_time: 0.3
+# A link counts as corrected in an execution (and gets a refinement demonstration) only after
+# this long in total as the contact link of the interaction, s.
+min_correction_time: 0.5
 # Demonstrations: recording period and longest recording, s.
 record_period: 0.01
 max_record_time: 120.0

@@ -74,6 +74,7 @@ Controller::Controller(const core::KinematicModel& model, const ControllerParams
       static_cast<size_t>(std::ceil(params_.max_record_time / params_.record_period)) + 2;
   rec_q_.assign(capacity, core::JointVector::Zero(n_));
   first_touch_.assign(static_cast<size_t>(model.numBodies()), -1.0);
+  touch_time_.assign(static_cast<size_t>(model.numBodies()), 0.0);
   tip_body_ = model.link(model.tipLink()).body;
   p_BT_ = model.link(model.tipLink()).X_BL.translation();
   ic_body_ = tip_body_;
@@ -97,6 +98,12 @@ Controller::Controller(const core::KinematicModel& model, const ControllerParams
     }
     ee_body_[static_cast<size_t>(b)] = rigid;
   }
+}
+
+bool Controller::corrected(int body) const {
+  const auto b = static_cast<size_t>(body);
+  return b < first_touch_.size() && first_touch_[b] >= 0.0 &&
+         touch_time_[b] >= params_.min_correction_time;
 }
 
 bool Controller::isEndEffectorBody(int body) const {
@@ -437,6 +444,7 @@ void Controller::executeStep(const core::RobotStatus& status, double dt, StepOut
   if (desired_ != kStackEe && contact_.in_contact && contact_.body >= 0) {
     double& first = first_touch_[static_cast<size_t>(contact_.body)];
     if (first < 0.0) first = t;
+    touch_time_[static_cast<size_t>(contact_.body)] += dt;
   }
   record(status.q, t);
   t_exec_ += dt;
@@ -589,12 +597,13 @@ void Controller::startRun() {
   rec_count_ = 0;
   rec_next_ = 0.0;
   std::fill(first_touch_.begin(), first_touch_.end(), -1.0);
+  std::fill(touch_time_.begin(), touch_time_.end(), 0.0);
 }
 
 void Controller::finishRun(int64_t utime) {
   phase_ = Phase::kNone;
-  const bool touched =
-      std::any_of(first_touch_.begin(), first_touch_.end(), [](double t) { return t >= 0.0; });
+  bool touched = false;
+  for (size_t b = 0; b < first_touch_.size(); ++b) touched = touched || corrected(static_cast<int>(b));
   if (touched && rec_count_ >= 2) {
     pending_ = PendingKind::kRefinement;
     pending_utime_ = utime;
@@ -836,7 +845,7 @@ void Controller::takeDemonstrations(std::vector<kitt::demonstration_t>& out) {
     double first_ee = -1.0;
     for (int b = 1; b < model_.numBodies(); ++b) {
       const double first = first_touch_[static_cast<size_t>(b)];
-      if (first >= 0.0 && isEndEffectorBody(b) && (first_ee < 0.0 || first < first_ee)) {
+      if (corrected(b) && isEndEffectorBody(b) && (first_ee < 0.0 || first < first_ee)) {
         first_ee = first;
       }
     }
@@ -848,7 +857,7 @@ void Controller::takeDemonstrations(std::vector<kitt::demonstration_t>& out) {
     }
     for (int b = 1; b < model_.numBodies(); ++b) {
       const double first = first_touch_[static_cast<size_t>(b)];
-      if (first < 0.0 || isEndEffectorBody(b)) continue;
+      if (!corrected(b) || isEndEffectorBody(b)) continue;
       {
         // A correction on another link teaches (base_version 0) or refines that link's
         // null-space primitive: the trajectory of its contact point (end of the link).

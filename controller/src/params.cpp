@@ -51,6 +51,7 @@ bool forEachCheck(const ControllerParams& p, int n, F&& fail) {
             positive("home_speed", p.home_speed) &&
             nonnegative("home_min_time", p.home_min_time) &&
             nonnegative("touch_release_time", p.touch_release_time) &&
+            nonnegative("min_correction_time", p.min_correction_time) &&
             positive("record_period", p.record_period) &&
             positive("max_record_time", p.max_record_time) &&
             (p.max_record_time / p.record_period <= 1e6 ||
@@ -113,6 +114,7 @@ SetParamResult setParam(ControllerParams& p, const std::string& name, double v) 
       {"velocity_scale", &ControllerParams::velocity_scale},
       {"max_acceleration", &ControllerParams::max_acceleration},
       {"touch_release_time", &ControllerParams::touch_release_time},
+      {"min_correction_time", &ControllerParams::min_correction_time},
       {"approach_speed", &ControllerParams::approach_speed},
       {"impedance_stiffness", &ControllerParams::impedance_stiffness},
       {"impedance_damping_ratio", &ControllerParams::impedance_damping_ratio},

@@ -221,6 +221,24 @@ TEST_F(ControllerTest, RefinementDemonstrationsAfterAnExecutionWithInteraction) 
   EXPECT_TRUE(demos.empty());
 }
 
+TEST_F(ControllerTest, ABriefContactOnAnotherLinkTeachesNothing) {
+  // A push along the tool axis is momentarily attributed to link_4 (no wrist joint loaded):
+  // shorter than min_correction_time, such a blip must not teach a null-space primitive.
+  make();
+  executeLine(core::Vector3(0.04, 0.04, 0.0), 3.0);
+  run(1.0);
+  plant_->push(7, core::Vector3(0.0, 0.0, -20.0));
+  run(0.8);
+  plant_->push(4, core::Vector3(0.0, 20.0, 0.0));
+  run(0.1);
+  plant_->push(0, core::Vector3::Zero());
+  while (controller_->mode() == Mode::kExecute) stepOnce();
+  std::vector<kitt::demonstration_t> demos;
+  controller_->takeDemonstrations(demos);
+  ASSERT_EQ(demos.size(), 1u);
+  EXPECT_EQ(demos[0].primitive, "ee");
+}
+
 TEST_F(ControllerTest, NullSpacePrimitiveRunsInTheNullSpaceOfTheEndEffectorTask) {
   make();
   const core::Vector3 a = plant_->flange();

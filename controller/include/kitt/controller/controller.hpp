@@ -165,6 +165,8 @@ class Controller {
   /// True for bodies whose end point moves rigidly with the flange (wrist centre and beyond on
   /// the LWR): contacts there count as end-effector contacts.
   bool isEndEffectorBody(int body) const;
+  // The body was the contact link of this execution's interaction for min_correction_time.
+  bool corrected(int body) const;
   /// Use a hard switch of stacks instead of TTC (for the smoothness comparison only).
   void setHardSwitch(bool on) { hard_switch_ = on; }
 
@@ -278,6 +280,7 @@ class Controller {
   std::string rec_primitive_;   // batch: what is recorded
   std::vector<bool> ee_body_;
   std::vector<double> first_touch_;  // per body, s from the start (-1: not touched)
+  std::vector<double> touch_time_;   // per body, s of interaction with it as the contact link
   int64_t pending_utime_ = 0;
   PendingKind pending_ = PendingKind::kNone;
 

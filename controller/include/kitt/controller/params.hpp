@@ -57,6 +57,11 @@ struct ControllerParams {
   // ends when |f_e| stayed below fi - hysteresis for this long, s.
   bool touch_targets = false;
   double touch_release_time = 0.3;
+  // A link counts as corrected in an execution (and gets a refinement demonstration) only if
+  // the interaction had it as the contact link for at least this long in total, s. A push on
+  // the flange along the tool axis loads no wrist joint and is momentarily attributed to
+  // link_4 (force_estimation.hpp); without this, such a blip would teach an elbow primitive.
+  double min_correction_time = 0.5;
   // Recording period of demonstrations, s, and longest recording, s.
   double record_period = 0.01;
   double max_record_time = 120.0;
