@@ -90,15 +90,19 @@ Vector3 closestOnSegment(const Vector3& a, const Vector3& b, const Vector3& p) {
   return a + t * ab;
 }
 
-Vector3 pathTarget(const std::vector<Waypoint>& path, double t_rel) {
-  if (t_rel <= path.front().t) return path.front().p_W;
+// Relaxation time of the hand's integral push while the robot follows, s.
+constexpr double kPushRelaxTime = 0.3;
+
+Vector3 pathTarget(const std::vector<Waypoint>& path, double t_rel, const Vector3& start_W) {
+  auto at = [&](size_t i) { return path[i].at_start ? start_W : path[i].p_W; };
+  if (t_rel <= path.front().t) return at(0);
   for (size_t i = 1; i < path.size(); ++i) {
     if (t_rel <= path[i].t) {
       const double s = (t_rel - path[i - 1].t) / (path[i].t - path[i - 1].t);
-      return path[i - 1].p_W + s * (path[i].p_W - path[i - 1].p_W);
+      return at(i - 1) + s * (at(i) - at(i - 1));
     }
   }
-  return path.back().p_W;
+  return at(path.size() - 1);
 }
 
 Obstacle parseObstacle(const Reader& rd, const YAML::Node& n, const std::string& field) {
@@ -180,7 +184,13 @@ Interaction parseInteraction(const Reader& rd, const YAML::Node& n, const std::s
       for (size_t i = 0; i < p["path"].size(); ++i) {
         const std::string fi = f + ".path[" + std::to_string(i) + "]";
         const YAML::Node& w = rd.map(p["path"][i], fi);
-        Waypoint wp{rd.number(w["t"], fi + ".t"), rd.vec3(w["p"], fi + ".p")};
+        Waypoint wp;
+        wp.t = rd.number(w["t"], fi + ".t");
+        if (w["p"] && w["p"].IsScalar() && w["p"].Scalar() == "start") {
+          wp.at_start = true;
+        } else {
+          wp.p_W = rd.vec3(w["p"], fi + ".p");
+        }
         if (!it.path.empty() && !(wp.t > it.path.back().t)) {
           rd.fail(fi + ".t", "times must increase, got " + std::to_string(wp.t) + " after " +
                                  std::to_string(it.path.back().t));
@@ -205,6 +215,7 @@ Interaction parseInteraction(const Reader& rd, const YAML::Node& n, const std::s
 
   it.stiffness = rd.positive(n, "stiffness", field, it.stiffness);
   it.damping = rd.nonNegative(n, "damping", field, it.damping);
+  it.integral = rd.nonNegative(n, "integral", field, it.integral);
   if (n["force"]) {
     const std::string f = field + ".force";
     const YAML::Node& fo = rd.map(n["force"], f);
@@ -424,6 +435,8 @@ Vector3 humanStep(const Scenario& scenario, int k, InteractionState& st, double 
     st.phase = InteractionPhase::kActive;
     st.t_start = t;
     st.force_limit = it.force_initial;
+    st.start_point_W = p_W;
+    st.push_W.setZero();
     st.window_start = t;
     st.window_distance = -1.0;
     st.escalating = false;
@@ -432,8 +445,9 @@ Vector3 humanStep(const Scenario& scenario, int k, InteractionState& st, double 
   const double t_rel = t - st.t_start;
   bool reached = false;
   if (it.intent == Interaction::Intent::kPull) {
-    target_W = pathTarget(it.path, t_rel);
-    reached = t_rel >= it.path.back().t && (it.path.back().p_W - p_W).norm() <= it.tolerance;
+    target_W = pathTarget(it.path, t_rel, st.start_point_W);
+    reached = t_rel >= it.path.back().t &&
+              (pathTarget(it.path, it.path.back().t, st.start_point_W) - p_W).norm() <= it.tolerance;
   } else {
     // Push away: pull toward the point at the wanted clearance from the obstacle's surface,
     // straight out from the closest point of its axis.
@@ -463,7 +477,18 @@ Vector3 humanStep(const Scenario& scenario, int k, InteractionState& st, double 
   }
   if (st.escalating) st.force_limit = std::min(it.force_max, st.force_limit + it.force_rate * dt);
 
-  Vector3 f = it.stiffness * (target_W - p_W) - it.damping * v_W;
+  if (it.integral > 0.0) {
+    // The push grows only while the robot does not follow; while it follows it relaxes (time
+    // constant kPushRelaxTime), so it does not carry the arm past a target that stopped.
+    if (st.escalating) {
+      st.push_W += it.integral * dt * (target_W - p_W);
+    } else {
+      st.push_W *= std::exp(-dt / kPushRelaxTime);
+    }
+    const double pn = st.push_W.norm();
+    if (pn > it.force_max) st.push_W *= it.force_max / pn;
+  }
+  Vector3 f = it.stiffness * (target_W - p_W) - it.damping * v_W + st.push_W;
   const double fn = f.norm();
   if (fn > st.force_limit) f *= st.force_limit / fn;
   return f;

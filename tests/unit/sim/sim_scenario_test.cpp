@@ -315,5 +315,58 @@ interactions:
   EXPECT_NEAR(start, 1.6, 2e-3);
 }
 
+TEST(SimScenarioSequence, PathFromTheGraspPointAndIntegralPush) {
+  const core::KinematicModel model = testing::lwrModel();
+  const Scenario sc = parseScenario(R"(
+interactions:
+  - link: link_7
+    start: {time: 0.0}
+    pull:
+      path:
+        - {t: 0.0, p: start}
+        - {t: 1.0, p: [0.1, 0.2, 0.3]}
+    stiffness: 1000
+    damping: 0
+    integral: 2000
+    force: {initial: 30, max: 30, rate: 0}
+    end: {tolerance: 0.0001, duration: 5}
+)", model, "inline");
+  ASSERT_TRUE(sc.interactions[0].path[0].at_start);
+  EXPECT_EQ(sc.interactions[0].integral, 2000.0);
+  HumanModel human;
+  human.reset(sc);
+  Vector3 target;
+  const Vector3 grasp(0.5, 0.0, 0.0);
+  armInteractions(sc, human, 0.0);
+  // The path starts where the hand took the point: no force at the first instant.
+  Vector3 f = humanStep(sc, 0, human.states[0], 0.0, 1e-3, grasp, Vector3::Zero(), target);
+  EXPECT_LT((target - grasp).norm(), 1e-12);
+  EXPECT_LT(f.norm(), 1e-9);
+  // Half-way along the path at t = 0.5.
+  humanStep(sc, 0, human.states[0], 0.5, 1e-3, grasp, Vector3::Zero(), target);
+  EXPECT_LT((target - 0.5 * (grasp + Vector3(0.1, 0.2, 0.3))).norm(), 1e-12);
+  // A robot that stays 5 mm short of the end makes no progress: the push grows beyond the
+  // spring force K e = 5 N, up to the limit.
+  const Vector3 stuck = Vector3(0.1, 0.2, 0.3) - Vector3(0.005, 0.0, 0.0);
+  double fx = 0.0;
+  for (int k = 0; k < 2000; ++k) {
+    f = humanStep(sc, 0, human.states[0], 1.0 + k * 1e-3, 1e-3, stuck, Vector3::Zero(), target);
+    fx = f.x();
+  }
+  EXPECT_GT(fx, 10.0);
+  EXPECT_LE(f.norm(), 30.0 + 1e-9);
+  // Without the integral term the same robot feels the spring only.
+  Scenario spring = sc;
+  spring.interactions[0].integral = 0.0;
+  HumanModel h2;
+  h2.reset(spring);
+  armInteractions(spring, h2, 0.0);
+  humanStep(spring, 0, h2.states[0], 0.0, 1e-3, grasp, Vector3::Zero(), target);
+  for (int k = 0; k < 2000; ++k) {
+    f = humanStep(spring, 0, h2.states[0], 1.0 + k * 1e-3, 1e-3, stuck, Vector3::Zero(), target);
+  }
+  EXPECT_NEAR(f.x(), 5.0, 1e-9);
+}
+
 }  // namespace
 }  // namespace kitt::sim

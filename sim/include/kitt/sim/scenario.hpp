@@ -6,7 +6,7 @@
 ///
 /// The human holds a contact point P fixed on a link and acts like a clamped Cartesian
 /// spring-damper (a hand pulling the robot):
-///   f = sat(K (x_target - p_P) - D v_P, f_limit)
+///   f = sat(K (x_target - p_P) - D v_P + b, f_limit),   b' = K_i (x_target - p_P) (escalating)
 /// If the robot does not follow (the distance to the target did not shrink by min_progress over
 /// a progress window), the human escalates: f_limit grows at `rate` N/s up to `max`, as the
 /// paper's user pushes harder until the robot yields (Saveriano et al. 2015, Sec. V), so a
@@ -39,6 +39,8 @@ struct Obstacle {
 struct Waypoint {
   double t = 0.0;
   core::Vector3 p_W = core::Vector3::Zero();
+  /// `p: start`: the contact point where the hand took it (p_W unused).
+  bool at_start = false;
 };
 
 /// One interaction of the simulated human.
@@ -76,6 +78,10 @@ struct Interaction {
   double force_initial = 3.0;      ///< initial force limit, N
   double force_max = 30.0;         ///< escalation bound, N
   double force_rate = 10.0;        ///< escalation rate, N/s
+  /// K_i, N/(m s): while the robot does not follow (escalation), the hand's push grows with the
+  /// integral of the error (b' = K_i e, |b| <= max), so a robot that holds its own reference a
+  /// few mm off is pushed until it yields; while it follows, b relaxes (0.3 s). 0 = a spring.
+  double integral = 0.0;
   double progress_window = 0.2;    ///< s
   double progress_min = 0.002;     ///< m of distance reduction per window that counts as following
   double tolerance = 0.01;         ///< reached within this of the (final) target, m
@@ -125,6 +131,8 @@ struct InteractionState {
   double t_start = 0.0;         ///< s, when it became active
   double t_end = 0.0;           ///< s, when it ended
   double force_limit = 0.0;     ///< current limit, N
+  core::Vector3 start_point_W = core::Vector3::Zero();  ///< contact point at the start, m
+  core::Vector3 push_W = core::Vector3::Zero();         ///< integral push b, N
   double moving_since = -1.0;   ///< kMoving: when the point first moved, s (-1: not yet)
   double window_start = 0.0;    ///< s
   double window_distance = 0.0; ///< distance to target at window start, m
