@@ -11,10 +11,12 @@ interactions:
         - {t: 2.08, p: [-0.4416, -0.2246, 0.2781]}
         - {t: 6.66, p: [-0.5908, 0.1352, 0.2953]}
         - {t: 8.94, p: [-0.6000, 0.1400, 0.0270]}
-    stiffness: 400
-    damping: 30
+        - {t: 9.94, p: [-0.6000, 0.1400, 0.0270]}
+    stiffness: 1000
+    damping: 40
+    integral: 1000
     force: {initial: 10, max: 40, rate: 20}
-    end: {tolerance: 0.01, duration: 12.9}
+    end: {tolerance: 0.002, duration: 13.9}
   - name: approach_2
     after: demonstration_1
     link: link_7
@@ -34,10 +36,12 @@ interactions:
         - {t: 2.06, p: [-0.4416, -0.2231, 0.2773]}
         - {t: 6.35, p: [-0.6123, 0.1461, 0.2933]}
         - {t: 8.57, p: [-0.6000, 0.1400, 0.0270]}
-    stiffness: 400
-    damping: 30
+        - {t: 9.57, p: [-0.6000, 0.1400, 0.0270]}
+    stiffness: 1000
+    damping: 40
+    integral: 1000
     force: {initial: 10, max: 40, rate: 20}
-    end: {tolerance: 0.01, duration: 12.6}
+    end: {tolerance: 0.002, duration: 13.6}
   - name: approach_3
     after: demonstration_2
     link: link_7
@@ -57,10 +61,12 @@ interactions:
         - {t: 2.02, p: [-0.4562, -0.1917, 0.2707]}
         - {t: 5.97, p: [-0.5769, 0.1244, 0.2556]}
         - {t: 8.41, p: [-0.6000, 0.1400, 0.0270]}
-    stiffness: 400
-    damping: 30
+        - {t: 9.41, p: [-0.6000, 0.1400, 0.0270]}
+    stiffness: 1000
+    damping: 40
+    integral: 1000
     force: {initial: 10, max: 40, rate: 20}
-    end: {tolerance: 0.01, duration: 12.4}
+    end: {tolerance: 0.002, duration: 13.4}
   - name: approach_4
     after: demonstration_3
     link: link_7
@@ -80,10 +86,12 @@ interactions:
         - {t: 2.10, p: [-0.4207, -0.2207, 0.2744]}
         - {t: 6.01, p: [-0.6077, 0.1263, 0.2903]}
         - {t: 8.32, p: [-0.6000, 0.1400, 0.0270]}
-    stiffness: 400
-    damping: 30
+        - {t: 9.32, p: [-0.6000, 0.1400, 0.0270]}
+    stiffness: 1000
+    damping: 40
+    integral: 1000
     force: {initial: 10, max: 40, rate: 20}
-    end: {tolerance: 0.01, duration: 12.3}
+    end: {tolerance: 0.002, duration: 13.3}
   - name: approach_5
     after: demonstration_4
     link: link_7
@@ -103,7 +111,9 @@ interactions:
         - {t: 1.97, p: [-0.4731, -0.1828, 0.2287]}
         - {t: 6.14, p: [-0.5977, 0.1506, 0.2279]}
         - {t: 8.34, p: [-0.6000, 0.1400, 0.0270]}
-    stiffness: 400
-    damping: 30
+        - {t: 9.34, p: [-0.6000, 0.1400, 0.0270]}
+    stiffness: 1000
+    damping: 40
+    integral: 1000
     force: {initial: 10, max: 40, rate: 20}
-    end: {tolerance: 0.01, duration: 12.3}
+    end: {tolerance: 0.002, duration: 13.3}

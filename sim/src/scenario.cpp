@@ -90,6 +90,9 @@ Vector3 closestOnSegment(const Vector3& a, const Vector3& b, const Vector3& p) {
   return a + t * ab;
 }
 
+// How long the contact point must stay faster than moving_speed to count as moving, s.
+constexpr double kMovingDebounce = 0.05;
+
 // Relaxation time of the hand's integral push while the robot follows, s.
 constexpr double kPushRelaxTime = 0.3;
 
@@ -425,8 +428,17 @@ Vector3 humanStep(const Scenario& scenario, int k, InteractionState& st, double 
         if (!st.seen_rest) {
           st.seen_rest = v_W.norm() < it.moving_speed &&
                          (!it.moving_from || (p_W - it.moving_at).norm() <= it.moving_within);
-        } else if (st.moving_since < 0.0 && v_W.norm() >= it.moving_speed) {
-          st.moving_since = t;
+        } else if (st.moving_since < 0.0) {
+          // Moving means faster than the threshold for kMovingDebounce without a break: a
+          // one-step velocity spike (the servo taking up a new command) is not a motion.
+          if (v_W.norm() < it.moving_speed) {
+            st.fast_since = -1.0;
+          } else if (st.fast_since < 0.0) {
+            st.fast_since = t;
+          }
+          if (st.fast_since >= 0.0 && t - st.fast_since >= kMovingDebounce) {
+            st.moving_since = st.fast_since;
+          }
         }
         go = st.moving_since >= 0.0 && t - st.moving_since >= it.moving_for;
         break;

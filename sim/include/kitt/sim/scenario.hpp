@@ -134,6 +134,7 @@ struct InteractionState {
   core::Vector3 start_point_W = core::Vector3::Zero();  ///< contact point at the start, m
   core::Vector3 push_W = core::Vector3::Zero();         ///< integral push b, N
   double moving_since = -1.0;   ///< kMoving: when the point first moved, s (-1: not yet)
+  double fast_since = -1.0;     ///< kMoving: start of the current run above moving_speed, s
   double window_start = 0.0;    ///< s
   double window_distance = 0.0; ///< distance to target at window start, m
   bool escalating = false;
