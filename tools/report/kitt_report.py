@@ -427,7 +427,8 @@ def make_claims():
               (LIMIT_REACH * 1e3, LIMIT_REFINEMENTS)),
         Claim("first3", "Fig. 3: the first 3 s (before the interaction) stay unchanged",
               "< %.0f mm vs the first execution" % (LIMIT_FIRST_3S * 1e3)),
-        Claim("z", "Fig. 3: z is not changed by the teaching", "< %.0f mm" % (LIMIT_Z * 1e3)),
+        Claim("z", "Fig. 3: z is not changed by the teaching",
+              "release z within %.0f mm of p̄'s (= p's) z" % (LIMIT_Z * 1e3)),
         Claim("elbow", "Fig. 4: after the elbow refinements both tasks run and the obstacle is "
               "avoided", "elbow ≥ %.0f cm from the obstacle, EE error ≤ %.0f mm" %
               (LIMIT_ELBOW_CLEARANCE * 1e2, LIMIT_ELBOW_EE_ERROR * 1e3)),
@@ -640,29 +641,28 @@ def fig_refinement(log, out, summary, claims, target):
                 "executions %d–%d" % (refined[0][0].index, refined[-1][0].index))
         claims["first3"].add(log.name, "largest over %s: %.3f mm (execution %d, 0–%.2f s)" %
                              (over, 1e3 * ch, r.index, w), passfail(ch < LIMIT_FIRST_3S))
-    # z: the release height of the last refined execution without contact (else the last one)
-    # against the end of the first version's reference (the taught end point before any
-    # refinement); the largest time-aligned z difference of the references is shown too (it
-    # also holds the timing changes of the refinements).
-    base = [p for p in prims if p.version == v0 and p.dim >= 3 and p.num_samples]
+    # z: p and p̄ share z (paper Sec. V-B: only x and y are taught), so the release height of the
+    # last refined execution without contact (else the last one) is compared with p̄'s z. Its
+    # change against the taught release (the end of the first version's reference) and the
+    # largest time-aligned |Δz| of the references (which mixes in the refinements' timing
+    # changes) are shown too.
     last = ([t for t in refined if not t[0].had_contact] or refined)[-1]
+    dz = last[1][2] - target[2]
+    extra = []
+    base = [p for p in prims if p.version == v0 and p.dim >= 3 and p.num_samples]
     if base:
         b = base[0]
-        dz = last[1][2] - b.position[-1][2]
-        extra = ""
+        extra.append("%.1f mm from v%d's end z" % (1e3 * (last[1][2] - b.position[-1][2]), v0))
         newest = prims[-1]
         if newest.version > v0 and newest.dim >= 3:
             n = min(b.num_samples, newest.num_samples)
             dzmax = max((abs(newest.position[k][2] - b.position[k][2]) for k in range(n)),
                         default=0.0)
-            extra = "; references v%d vs v%d at the same time: max |Δz| %.1f mm" % (
-                newest.version, v0, 1e3 * dzmax)
-        claims["z"].add(log.name, "release z of execution %d − end z of v%d's reference: %.1f mm%s"
-                        % (last[0].index, v0, 1e3 * dz, extra), passfail(abs(dz) < LIMIT_Z))
-    else:
-        claims["z"].add(log.name, "release z of execution %d − execution %d: %.1f mm" %
-                        (last[0].index, first.index, 1e3 * last[4]),
-                        passfail(abs(last[4]) < LIMIT_Z))
+            extra.append("references v%d vs v%d at the same time: max |Δz| %.1f mm" %
+                         (newest.version, v0, 1e3 * dzmax))
+    claims["z"].add(log.name, "release z of execution %d − p̄'s z: %.1f mm%s" %
+                    (last[0].index, 1e3 * dz, "".join("; " + e for e in extra)),
+                    passfail(abs(dz) < LIMIT_Z))
 
 
 # ---------------------------------------------------------------------------------- Fig. 4
@@ -1087,8 +1087,14 @@ def main(argv):
     claims = make_claims()
     summary = ["# kitt session report", ""]
     body = []
+    names = set()
     for path in args.logs:
         log = LogData(path, args.ttc_period, args.contact_force)
+        base, k = log.name, 1
+        while log.name in names:  # two logs of the same name (other run directories)
+            k += 1
+            log.name = "%s-%d" % (base, k)
+        names.add(log.name)
         body.append("## %s" % log.name)
         body.append("")
         body.append("%s: %d TTC_STATUS (%d decoded), %d DEMONSTRATION, %d PRIMITIVE, "

@@ -328,7 +328,9 @@ class ReportTest(unittest.TestCase):
         self.assertIn("0–2.00 s", c["measured"])
         c = self.claim("z", "ee-refine")
         self.assertEqual(c["result"], "PASS")
-        self.assertAlmostEqual(number(c["measured"], r"reference: ([-\d.]+) mm"), 1.0, places=1)
+        self.assertAlmostEqual(number(c["measured"], r"p̄'s z: ([-\d.]+) mm"), 1.0, places=1)
+        self.assertAlmostEqual(number(c["measured"], r"([-\d.]+) mm from v1's end z"), 1.0,
+                               places=1)
         # Without a refined execution the Fig. 3 claims are not evaluated on a log.
         for key in ("reach", "first3", "z"):
             self.assertEqual([r["log"] for r in self.claims[key]], ["ee-refine"])
