@@ -30,3 +30,6 @@ set(KITT_LOGCUT_SCRIPT ${CMAKE_CURRENT_SOURCE_DIR}/report/kitt_logcut.py)
 configure_file(report/kitt-logcut.in ${CMAKE_BINARY_DIR}/bin/kitt-logcut @ONLY
   FILE_PERMISSIONS OWNER_READ OWNER_WRITE OWNER_EXECUTE GROUP_READ GROUP_EXECUTE WORLD_READ
   WORLD_EXECUTE)
+
+# kitt-log2model: the learner re-run over session logs (tools/log2model/README.md).
+add_subdirectory(log2model)

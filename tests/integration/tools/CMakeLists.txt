@@ -13,3 +13,9 @@ add_test(NAME tools_kitt_info_bad_urdf
   COMMAND ${CMAKE_BINARY_DIR}/bin/kitt-info --urdf /nonexistent.urdf)
 set_tests_properties(tools_kitt_info_bad_urdf PROPERTIES LABELS integration TIMEOUT 30
   WILL_FAIL TRUE)
+
+# kitt-log2model on the curated session logs: the store's models are the session's, --check.
+kitt_add_test(NAME tools_log2model_test LABEL integration SOURCES log2model_test.cpp
+  LIBS kitt::log_replay TIMEOUT 300)
+add_dependencies(tools_log2model_test kitt-log2model)
+
