@@ -19,3 +19,9 @@ kitt_add_test(NAME tools_log2model_test LABEL integration SOURCES log2model_test
   LIBS kitt::log_replay TIMEOUT 300)
 add_dependencies(tools_log2model_test kitt-log2model)
 
+# docs/replay.md: lcm-logplayer of a session log into a running kitt-learner publishes PRIMITIVE
+# (udpm inside a private network namespace; needs root, as in CI).
+add_test(NAME tools_logplayer_learner
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/logplayer_learner.sh ${CMAKE_BINARY_DIR}/bin
+          ${CMAKE_SOURCE_DIR}/tests/data/replay/batch.lcmlog)
+set_tests_properties(tools_logplayer_learner PROPERTIES LABELS integration TIMEOUT 120)
