@@ -68,6 +68,12 @@ std::string validateDemonstration(const Demonstration& demo, int num_states) {
   if (!std::isfinite(demo.sample_period) || !(demo.sample_period > 0.0)) {
     return "sample_period " + fmt(demo.sample_period) + " s, expected > 0";
   }
+  // Every field the store writes must be finite: its JSON has no NaN, so a non-finite one would
+  // be stored as null and the demonstration could not be read back.
+  for (const double v : demo.point_in_link) {
+    if (!std::isfinite(v)) return "point_in_link is not finite";
+  }
+  if (!std::isfinite(demo.correction_start)) return "correction_start is not finite";
   for (Eigen::Index k = 0; k < T; ++k) {
     if (!std::isfinite(demo.t(k))) return "sample " + std::to_string(k) + ": time is not finite";
     if (k > 0 && !(demo.t(k) > demo.t(k - 1))) {
@@ -84,7 +90,6 @@ std::string validateDemonstration(const Demonstration& demo, int num_states) {
     }
   }
   if (demo.kind == DemonstrationKind::kRefinement) {
-    if (!std::isfinite(demo.correction_start)) return "correction_start is not finite";
     if (demo.correction_start > demo.t(T - 1) - demo.t(0)) {
       return "correction_start " + fmt(demo.correction_start) + " s after the end (" +
              fmt(demo.t(T - 1) - demo.t(0)) + " s)";

@@ -223,6 +223,32 @@ TEST_F(Node, InvalidDemonstrationsAreRejectedWithAReasonAndKept) {
   EXPECT_NE(last.primitives[0].last_error.find("short-1"), std::string::npos);
 }
 
+// Found by fuzz/lcm_messages_fuzz: the store's JSON has no NaN, so a demonstration with a
+// non-finite point_in_link (or a batch one with a non-finite correction_start) was stored as null
+// and could not be read back (parseDemonstrationJson: "expected a number").
+TEST_F(Node, NonFiniteFieldsThatTheStoreCannotKeepAreRejected) {
+  auto node = start();
+  const Sequence s = test::pickPlaceDemos(1, 3)[0];
+  auto point = toMessage(s, "nan-point", "ee", kitt::demonstration_t::KIND_BATCH);
+  point.point_in_link[1] = std::nan("");
+  lcm_.publish(channels::kDemonstration, &point);
+  auto start_time = toMessage(s, "nan-start", "ee", kitt::demonstration_t::KIND_BATCH);
+  start_time.correction_start = std::nan("");
+  lcm_.publish(channels::kDemonstration, &start_time);
+  const auto good = toMessage(s, "good", "ee", kitt::demonstration_t::KIND_BATCH);
+  lcm_.publish(channels::kDemonstration, &good);
+  ASSERT_TRUE(pump(*node, [&] { return node->rejectedMessages() == 2 && node->idle(); }));
+  EXPECT_TRUE(seen_.sawEvent("nan-point of ee: point_in_link is not finite"));
+  EXPECT_TRUE(seen_.sawEvent("nan-start of ee: correction_start is not finite"));
+  // What was stored reads back.
+  int stored = 0;
+  for (const auto& e : fs::directory_iterator(store_ / "demos")) {
+    EXPECT_NO_THROW(parseDemonstrationJson(readFile(e.path()), e.path().string()));
+    ++stored;
+  }
+  EXPECT_EQ(stored, 1);
+}
+
 TEST_F(Node, RestartRepublishesAndSurvivesACorruptedNewestModel) {
   {
     auto node = start();
