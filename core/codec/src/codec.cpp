@@ -1,5 +1,6 @@
 #include "kitt/codec/codec.hpp"
 
+#include <climits>
 #include <cmath>
 #include <vector>
 
@@ -26,6 +27,23 @@ bool noInf(const std::vector<double>& v) {
 void copyTo(const std::vector<double>& from, core::JointVector& to) {
   to.resize(static_cast<Eigen::Index>(from.size()));
   for (size_t i = 0; i < from.size(); ++i) to(static_cast<Eigen::Index>(i)) = from[i];
+}
+
+// Wire layout after the 8-byte fingerprint: int64 utime, int32 count, then the arrays.
+constexpr size_t kFingerprintAndTime = 16;
+
+int64_t bigEndianInt32(const uint8_t* p) {
+  const uint32_t v = (uint32_t{p[0]} << 24) | (uint32_t{p[1]} << 16) | (uint32_t{p[2]} << 8) |
+                     uint32_t{p[3]};
+  return static_cast<int32_t>(v);
+}
+
+// A count of @p element_bytes elements at @p at that the bytes can hold after it; -1 otherwise.
+int64_t countAt(const uint8_t* b, size_t size, size_t at, int64_t element_bytes, int arrays) {
+  if (at + 4 > size) return -1;
+  const int64_t n = bigEndianInt32(b + at);
+  if (n < 0 || n * element_bytes * arrays > static_cast<int64_t>(size - at - 4)) return -1;
+  return n;
 }
 
 void copyTo(const core::JointVector& from, std::vector<double>& to) {
@@ -126,6 +144,40 @@ void encodeCommand(const core::JointCommand& command, kitt::lwr_command_t& msg) 
   }
   msg.num_joints = static_cast<int32_t>(msg.joint_position.size());
   msg.num_torques = static_cast<int32_t>(msg.joint_torque.size());
+}
+
+bool decodeStatusBytes(const void* data, size_t size, kitt::lwr_status_t& msg) {
+  if (data == nullptr || size > INT_MAX) return false;
+  const auto* b = static_cast<const uint8_t*>(data);
+  if (countAt(b, size, kFingerprintAndTime, 8, 7) < 0) return false;
+  for (auto* v : {&msg.joint_position_measured, &msg.joint_velocity_estimated,
+                  &msg.joint_position_commanded, &msg.joint_position_ipo,
+                  &msg.joint_torque_measured, &msg.joint_torque_commanded,
+                  &msg.joint_torque_external}) {
+    v->clear();
+  }
+  try {
+    return msg.decode(data, 0, static_cast<int>(size)) >= 0;
+  } catch (...) {
+    return false;
+  }
+}
+
+bool decodeCommandBytes(const void* data, size_t size, kitt::lwr_command_t& msg) {
+  if (data == nullptr || size > INT_MAX) return false;
+  const auto* b = static_cast<const uint8_t*>(data);
+  const int64_t n = countAt(b, size, kFingerprintAndTime, 8, 1);
+  if (n < 0) return false;
+  if (countAt(b, size, kFingerprintAndTime + 4 + static_cast<size_t>(8 * n), 8, 1) < 0) {
+    return false;
+  }
+  msg.joint_position.clear();
+  msg.joint_torque.clear();
+  try {
+    return msg.decode(data, 0, static_cast<int>(size)) >= 0;
+  } catch (...) {
+    return false;
+  }
 }
 
 }  // namespace kitt::codec

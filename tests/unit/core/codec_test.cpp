@@ -4,6 +4,7 @@
 
 #include <cmath>
 #include <limits>
+#include <stdexcept>
 #include <vector>
 
 #include "kitt/codec/codec.hpp"
@@ -168,6 +169,89 @@ TEST(Codec, DecodeAndEncodeDoNotAllocateOncePresized) {
     encodeCommand(cmd, cmd_msg);
     ASSERT_EQ(decodeCommand(cmd_msg, 7, cmd), DecodeStatus::kOk);
   }
+  EXPECT_EQ(counter.allocations(), 0);
+}
+
+template <class Msg>
+std::vector<uint8_t> wire(const Msg& m) {
+  std::vector<uint8_t> b(static_cast<size_t>(m.getEncodedSize()));
+  m.encode(b.data(), 0, static_cast<int>(b.size()));
+  return b;
+}
+
+void putInt32(std::vector<uint8_t>& b, size_t at, int32_t v) {
+  const auto u = static_cast<uint32_t>(v);
+  for (int i = 0; i < 4; ++i) b[at + static_cast<size_t>(i)] = static_cast<uint8_t>(u >> (24 - 8 * i));
+}
+
+// lcm-gen 1.3.1's decode() resizes to an announced count before checking the bytes: a negative
+// count throws out of the LCM handler (found by fuzz/lcm_messages_fuzz). The byte decoders
+// reject such counts first and never throw.
+TEST(Codec, ByteDecodersRejectCorruptCountsBeforeResizing) {
+  kitt::lwr_status_t status_msg;
+  encodeStatus(makeStatus(), status_msg);
+  const std::vector<uint8_t> status = wire(status_msg);
+  kitt::lwr_status_t s;
+  ASSERT_TRUE(decodeStatusBytes(status.data(), status.size(), s));
+  EXPECT_EQ(wire(s), status);
+  std::vector<uint8_t> bad = status;
+  putInt32(bad, 16, -1);
+  EXPECT_THROW(kitt::lwr_status_t().decode(bad.data(), 0, static_cast<int>(bad.size())),
+               std::length_error);
+  EXPECT_FALSE(decodeStatusBytes(bad.data(), bad.size(), s));
+  putInt32(bad, 16, 1 << 28);  // 2 GB per array announced in a 412-byte message
+  EXPECT_FALSE(decodeStatusBytes(bad.data(), bad.size(), s));
+  EXPECT_FALSE(decodeStatusBytes(status.data(), status.size() - 1, s));
+  EXPECT_FALSE(decodeStatusBytes(status.data(), 19, s));
+
+  core::JointCommand c;
+  c.resize(7);
+  c.has_position = true;
+  kitt::lwr_command_t command_msg;
+  encodeCommand(c, command_msg);
+  const std::vector<uint8_t> command = wire(command_msg);
+  kitt::lwr_command_t m;
+  ASSERT_TRUE(decodeCommandBytes(command.data(), command.size(), m));
+  std::vector<uint8_t> bad_torques = command;
+  putInt32(bad_torques, 20 + 8 * 7, -7);
+  EXPECT_THROW(kitt::lwr_command_t().decode(bad_torques.data(), 0,
+                                            static_cast<int>(bad_torques.size())),
+               std::length_error);
+  EXPECT_FALSE(decodeCommandBytes(bad_torques.data(), bad_torques.size(), m));
+  std::vector<uint8_t> bad_positions = command;
+  putInt32(bad_positions, 16, 0x7fffffff);
+  EXPECT_FALSE(decodeCommandBytes(bad_positions.data(), bad_positions.size(), m));
+  EXPECT_FALSE(decodeCommandBytes(nullptr, 0, m));
+}
+
+// decode() leaves an array announced empty as the previous message had it, so a long-lived
+// message that took a position command made the next torque-only command (the controller's
+// impedance mode) a size mismatch, and back.
+TEST(Codec, ByteDecodersEmptyArraysAnnouncedEmpty) {
+  core::JointCommand position, torque, out;
+  position.resize(7);
+  position.has_position = true;
+  torque.resize(7);
+  torque.has_torque = true;
+  torque.tau.setConstant(0.5);
+  kitt::lwr_command_t pm, tm;
+  encodeCommand(position, pm);
+  encodeCommand(torque, tm);
+  const std::vector<uint8_t> p = wire(pm), t = wire(tm);
+
+  kitt::lwr_command_t reused;
+  ASSERT_EQ(reused.decode(p.data(), 0, static_cast<int>(p.size())), static_cast<int>(p.size()));
+  ASSERT_EQ(reused.decode(t.data(), 0, static_cast<int>(t.size())), static_cast<int>(t.size()));
+  EXPECT_EQ(decodeCommand(reused, 7, out), DecodeStatus::kSizeMismatch);  // what decode() does
+
+  kitt::lwr_command_t msg;
+  for (const auto* bytes : {&p, &t, &p, &t}) {
+    ASSERT_TRUE(decodeCommandBytes(bytes->data(), bytes->size(), msg));
+    ASSERT_EQ(decodeCommand(msg, 7, out), DecodeStatus::kOk);
+    EXPECT_EQ(out.has_torque, bytes == &t);
+  }
+  test::AllocationCounter counter;
+  for (int i = 0; i < 10; ++i) ASSERT_TRUE(decodeCommandBytes(p.data(), p.size(), msg));
   EXPECT_EQ(counter.allocations(), 0);
 }
 

@@ -7,6 +7,7 @@
 /// RT-safe: yes, when the message vectors already have their size (encoders resize the message
 /// vectors; a resize to the same size does not allocate).
 
+#include <cstddef>
 #include <cstdint>
 
 #include "kitt/core/robot_state.hpp"
@@ -42,5 +43,18 @@ DecodeStatus decodeCommand(const kitt::lwr_command_t& msg, int num_joints,
 
 /// Fill @p msg from @p command (an array is empty when its has_* flag is false).
 void encodeCommand(const core::JointCommand& command, kitt::lwr_command_t& msg);
+
+/// Decode LWR_STATUS bytes from the network (LCM fingerprint included) into @p msg, which may be a
+/// long-lived message: its vectors keep their capacity. Returns false when the bytes are not an
+/// lwr_status_t. Never throws. Unlike msg.decode() of lcm-gen 1.3.1, which resizes each array to
+/// the announced count before it checks that the bytes hold it (a negative count throws
+/// std::length_error out of the LCM handler, and LCM aborts on the next handle(); a huge one
+/// allocates gigabytes), counts that are negative or larger than the bytes are rejected first;
+/// and an array announced empty is emptied (decode() keeps the previous message's elements).
+/// RT-safe: yes, when the vectors already have the capacity of a valid message.
+bool decodeStatusBytes(const void* data, size_t size, kitt::lwr_status_t& msg);
+
+/// The same for LWR_COMMAND bytes (num_joints positions, then num_torques torques).
+bool decodeCommandBytes(const void* data, size_t size, kitt::lwr_command_t& msg);
 
 }  // namespace kitt::codec
