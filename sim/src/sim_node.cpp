@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <exception>
 #include <thread>
 
 #include "kitt/codec/codec.hpp"
@@ -71,7 +72,9 @@ bool SimNode::finished() const {
 
 void SimNode::onCommand(const lcm::ReceiveBuffer* rbuf, const std::string& /*channel*/) {
   ++stats_.commands_received;
-  if (command_msg_.decode(rbuf->data, 0, static_cast<int>(rbuf->data_size)) < 0) {
+  // Not command_msg_.decode(): lcm-gen's decode throws on a negative count and keeps the
+  // previous message's array when a count is 0 (codec.hpp).
+  if (!codec::decodeCommandBytes(rbuf->data, rbuf->data_size, command_msg_)) {
     ++stats_.undecodable;
     ++input_.rejected;
     return;
@@ -105,7 +108,13 @@ void SimNode::onCommand(const lcm::ReceiveBuffer* rbuf, const std::string& /*cha
 void SimNode::onPush(const lcm::ReceiveBuffer* rbuf, const std::string& /*channel*/) {
   ++stats_.pushes_received;
   Push p;
-  bool ok = push_msg_.decode(rbuf->data, 0, static_cast<int>(rbuf->data_size)) >= 0;
+  bool ok = false;
+  try {
+    // lcm-gen's decode throws std::length_error on a string length < 1.
+    ok = push_msg_.decode(rbuf->data, 0, static_cast<int>(rbuf->data_size)) >= 0;
+  } catch (const std::exception&) {
+    ok = false;
+  }
   if (ok) {
     const core::Vector3 point(push_msg_.point[0], push_msg_.point[1], push_msg_.point[2]);
     const core::Vector3 force(push_msg_.force[0], push_msg_.force[1], push_msg_.force[2]);

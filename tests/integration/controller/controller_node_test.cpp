@@ -111,6 +111,27 @@ TEST_F(NodeTest, AnswersEveryStatusAndHoldsOnBadInput) {
   EXPECT_DOUBLE_EQ(peer_.ttc.back().weights[0], 1.0);
 }
 
+// Found by fuzz/lcm_messages_fuzz: lcm-gen's decode() throws std::length_error on a negative
+// array count, which escaped the status handler (and LCM aborts on the next handle()).
+TEST_F(NodeTest, StatusesWithCorruptCountsAreCountedAndTheNodeGoesOn) {
+  send(statusMsg(1000));
+  ASSERT_EQ(peer_.commands.size(), 1u);
+  const kitt::lwr_status_t good = statusMsg(2000);
+  std::vector<uint8_t> bytes(static_cast<size_t>(good.getEncodedSize()));
+  good.encode(bytes.data(), 0, static_cast<int>(bytes.size()));
+  for (const uint32_t count : {0xffffffffu, 0x80000000u, 0x00100000u}) {
+    std::vector<uint8_t> bad = bytes;
+    for (int i = 0; i < 4; ++i) bad[static_cast<size_t>(16 + i)] = static_cast<uint8_t>(count >> (24 - 8 * i));
+    lcm_.publish(channels::kLwrStatus, bad.data(), static_cast<unsigned>(bad.size()));
+    EXPECT_NO_THROW(drain());
+  }
+  EXPECT_EQ(node_.stats().undecodable, 3);
+  EXPECT_EQ(peer_.commands.size(), 1u);
+  send(statusMsg(3000));
+  ASSERT_EQ(peer_.commands.size(), 2u);
+  EXPECT_EQ(peer_.commands[1].utime, 3000);
+}
+
 TEST_F(NodeTest, NoCommandBeforeTheFirstValidStatus) {
   kitt::lwr_status_t bad = statusMsg(1000);
   bad.joint_torque_external[0] = std::numeric_limits<double>::infinity();

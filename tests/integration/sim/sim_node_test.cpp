@@ -231,6 +231,43 @@ TEST(SimNodeLockstep, SimPushGivesTheExpectedExternalTorques) {
   EXPECT_LT(s.sim.output().status.tau_ext.cwiseAbs().maxCoeff(), 0.05);
 }
 
+// Found by fuzz/lcm_messages_fuzz: lcm-gen's decode() throws on a negative array count or a
+// string length < 1, which escaped the command and push handlers (and LCM aborts on the next
+// handle()).
+TEST(SimNodeLockstep, CorruptCommandAndPushBytesAreCountedAndTheSimGoesOn) {
+  Session s(lockstep());
+  Commander cmd(s.lcm, [](double, const kitt::lwr_status_t&) { return homeVector(); });
+  s.runUntil(100000);
+  auto bytesOf = [](const auto& m) {
+    std::vector<uint8_t> b(static_cast<size_t>(m.getEncodedSize()));
+    m.encode(b.data(), 0, static_cast<int>(b.size()));
+    return b;
+  };
+  auto putInt32 = [](std::vector<uint8_t>& b, size_t at, uint32_t v) {
+    for (size_t i = 0; i < 4; ++i) b[at + i] = static_cast<uint8_t>(v >> (24 - 8 * i));
+  };
+  kitt::lwr_command_t c;
+  c.utime = 0;
+  c.num_joints = 7;
+  c.joint_position = homeVector();
+  c.num_torques = 0;
+  std::vector<uint8_t> command = bytesOf(c);
+  putInt32(command, 20 + 8 * 7, 0xffffffffu);  // num_torques = -1
+  kitt::sim_push_t p{};
+  p.link = "link_7";
+  p.duration = 0.1;
+  std::vector<uint8_t> push = bytesOf(p);
+  putInt32(push, 16, 0);  // the link's string length (0: no terminating NUL)
+  s.lcm.publish(channels::kLwrCommand, command.data(), static_cast<unsigned>(command.size()));
+  s.lcm.publish(channels::kSimPush, push.data(), static_cast<unsigned>(push.size()));
+  EXPECT_NO_THROW(s.runUntil(200000));
+  EXPECT_EQ(s.sim.utime(), 200000);
+  EXPECT_EQ(s.node.stats().undecodable, 1);
+  EXPECT_EQ(s.node.stats().pushes_received, 1);
+  EXPECT_EQ(s.sim.output().counters.pushes_rejected, 1);
+  EXPECT_EQ(s.node.stats().misses, 0);
+}
+
 TEST(SimNodeLockstep, TwoRunsWithTheSameInputsGiveIdenticalStatusStreams) {
   auto run = [](std::vector<std::vector<uint8_t>>& stream) {
     Session s(lockstep());
