@@ -360,7 +360,8 @@ bool Controller::applyLimits(double dt) {
   // 1. Uniform scaling to the velocity limits (direction kept).
   double scale = 1.0;
   for (int j = 0; j < n_; ++j) scale = std::max(scale, std::abs(qdot_(j)) / vel_limit_(j));
-  if (!std::isfinite(scale)) {
+  // std::max and the comparisons below pass NaN through: a non-finite velocity is never used.
+  if (!std::isfinite(scale) || !qdot_.allFinite()) {
     qdot_.setZero(n_);
     limited = true;
   } else if (scale > 1.0) {

@@ -391,6 +391,27 @@ TEST_F(ControllerTest, RejectsMalformedPrimitives) {
   EXPECT_EQ(controller_->counters().rejected_primitives, 4);
 }
 
+// Found by fuzz/lcm_messages_fuzz: a primitive with finite but absurd values (1e303 m) made the
+// task velocity overflow to NaN, which passed every limit (std::max and the comparisons ignore
+// NaN) and was integrated into the command: NaN positions from then on, also after the
+// execution.
+TEST_F(ControllerTest, AnOverflowingPrimitiveNeverMakesTheCommandNonFinite) {
+  make();
+  const core::Vector3 a = plant_->flange();
+  kitt::primitive_t p = linePrimitive(a, a + core::Vector3(0.05, 0.0, 0.0), 0.2);
+  p.position[1] = {-1.9e303, 3e142, 0.0};
+  p.velocity[0] = {6.9e274, 0.0, 0.01};
+  ASSERT_TRUE(controller_->setPrimitive(p));
+  ASSERT_EQ(controller_->applyCommand(testing::command(T::EXECUTE, 1)), CommandResult::kOk);
+  for (int k = 0; k < 1500; ++k) {
+    stepOnce();
+    ASSERT_TRUE(out_.command.q.allFinite()) << "step " << k;
+    ASSERT_TRUE(core::withinPositionLimits(model_, out_.command.q)) << "step " << k;
+  }
+  EXPECT_EQ(controller_->mode(), Mode::kIdle);
+  EXPECT_GT(controller_->counters().limited_steps, 0);
+}
+
 TEST_F(ControllerTest, ImpedanceModeSendsTorquesOnly) {
   make();
   const core::Vector3 a = plant_->flange();
