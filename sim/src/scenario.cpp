@@ -18,6 +18,9 @@ using core::Vector3;
 
 size_t idx(int i) { return static_cast<size_t>(i); }
 
+// Largest magnitude of any number in a scenario file.
+constexpr double kMaxMagnitude = 1e6;
+
 // Reader over one YAML file that names the field path in every error.
 struct Reader {
   std::string source;
@@ -35,6 +38,11 @@ struct Reader {
       fail(field, "expected a number, got '" + n.Scalar() + "'");
     }
     if (!std::isfinite(v)) fail(field, "expected a finite number, got '" + n.Scalar() + "'");
+    // Every scenario quantity (m, s, N, N/m, N s/m, N/s) is far smaller in SI; larger ones
+    // overflow the hand's force (K (x - p) is not finite for K = 1e300).
+    if (std::abs(v) > kMaxMagnitude) {
+      fail(field, "expected a magnitude <= 1e6, got '" + n.Scalar() + "'");
+    }
     return v;
   }
 

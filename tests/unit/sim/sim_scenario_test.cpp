@@ -69,6 +69,42 @@ TEST_F(SimScenario, ErrorsNameTheFieldAndTheValue) {
   EXPECT_TRUE(parseScenario("", model_).interactions.empty());
 }
 
+// Found by fuzz/sim_scenario_fuzz: finite but absurd numbers (stiffness 1e300, a target at
+// 1e300 m) made the hand's force K (x - p) infinite and the saturated force NaN.
+TEST_F(SimScenario, NumbersAreBoundedSoTheHandsForceStaysFinite) {
+  KITT_EXPECT_THROW_MSG(parseScenario("interactions:\n  - link: link_7\n    start: {time: 0}\n"
+                                      "    pull: {target: [0, 0, 1]}\n    stiffness: 1e300\n",
+                                      model_, "f.yaml"),
+                        "f.yaml: interactions[0].stiffness: expected a magnitude <= 1e6, got '1e300'");
+  KITT_EXPECT_THROW_MSG(parseScenario("interactions:\n  - link: link_7\n    start: {time: 0}\n"
+                                      "    pull: {target: [-2e6, 0, 1]}\n",
+                                      model_, "f.yaml"),
+                        "interactions[0].pull.target[0]: expected a magnitude <= 1e6");
+  // The largest accepted values give a finite force, saturated at force.max.
+  const Scenario sc = parseScenario(R"(
+interactions:
+  - link: link_7
+    start: {time: 0}
+    pull: {target: [1e6, -1e6, 1e6]}
+    stiffness: 1e6
+    damping: 1e6
+    integral: 1e6
+    force: {initial: 1e6, max: 1e6, rate: 1e6}
+    end: {duration: 1e6}
+)", model_, "inline");
+  HumanModel human;
+  human.reset(sc);
+  for (int k = 0; k < 100; ++k) {
+    const double t = 0.01 * k;
+    armInteractions(sc, human, t);
+    Vector3 target;
+    const Vector3 f = humanStep(sc, 0, human.states[0], t, 0.01, Vector3(-0.5, 0.1, 0.4),
+                                Vector3(1.0, -1.0, 0.5), target);
+    ASSERT_TRUE(f.allFinite()) << k;
+    EXPECT_LE(f.norm(), 1e6 * (1.0 + 1e-12));
+  }
+}
+
 TEST_F(SimScenario, SegmentAndObstacleDistances) {
   // Crossing segments 0.5 apart, parallel overlapping segments, end point to end point.
   EXPECT_NEAR(segmentSegmentDistance(Vector3(-1, 0, 0), Vector3(1, 0, 0), Vector3(0, -1, 0.5),
