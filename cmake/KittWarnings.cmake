@@ -11,7 +11,13 @@ target_compile_options(kitt_warnings INTERFACE
 
 add_library(kitt_sanitizers INTERFACE)
 add_library(kitt::sanitizers ALIAS kitt_sanitizers)
-if(KITT_SANITIZE STREQUAL "address")
+if(KITT_FUZZ)
+  # The clang tree of the fuzz targets (fuzz/, preset fuzz): coverage for libFuzzer, ASan and
+  # UBSan on every kitt target; fuzz targets add -fsanitize=fuzzer (libFuzzer's main) at link.
+  target_compile_options(kitt_sanitizers INTERFACE -fsanitize=fuzzer-no-link,address,undefined
+    -fno-sanitize-recover=undefined -fno-omit-frame-pointer)
+  target_link_options(kitt_sanitizers INTERFACE -fsanitize=address,undefined)
+elseif(KITT_SANITIZE STREQUAL "address")
   # -fno-sanitize=vptr: GCC's vptr check misfires on the subscription objects of LCM 1.3.1's
   # header-only C++ wrapper when liblcm (C) calls back into them; the calls themselves are sound
   # (a memq round trip delivers correctly with every other check on).
