@@ -18,10 +18,13 @@ if(KITT_FUZZ)
     -fno-sanitize-recover=undefined -fno-omit-frame-pointer)
   target_link_options(kitt_sanitizers INTERFACE -fsanitize=address,undefined)
 elseif(KITT_SANITIZE STREQUAL "address")
-  # -fno-sanitize=vptr: GCC's vptr check misfires on the subscription objects of LCM 1.3.1's
-  # header-only C++ wrapper when liblcm (C) calls back into them; the calls themselves are sound
-  # (a memq round trip delivers correctly with every other check on).
-  target_compile_options(kitt_sanitizers INTERFACE -fsanitize=address,undefined -fno-sanitize=vptr
+  # GCC only: -fno-sanitize=vptr. GCC 12's vptr instrumentation of a call through a pointer to
+  # member function, `(subs->handler->*subs->handlerMethod)(...)` in LCM 1.3.1's
+  # lcm-cpp-impl.hpp, checks a wrong pointer: "member access within null pointer" (-O1 and up) or
+  # "within misaligned address 0x1" (-O0) of type LCMMHSubscription, and a segfault with the check
+  # alone (docs/testing.md). The calls are sound; clang's vptr check passes them.
+  target_compile_options(kitt_sanitizers INTERFACE -fsanitize=address,undefined
+    $<$<CXX_COMPILER_ID:GNU>:-fno-sanitize=vptr>
     -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
   target_link_options(kitt_sanitizers INTERFACE -fsanitize=address,undefined)
 elseif(KITT_SANITIZE STREQUAL "thread")
