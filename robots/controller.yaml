@@ -52,8 +52,11 @@ min_correction_time: 0.5
 # Demonstrations: recording period and longest recording, s.
 record_period: 0.01
 max_record_time: 120.0
-# Cartesian impedance comparison mode (paper Fig. 6): S = 200 I N/m, D = 2 * 0.7 * sqrt(200) I.
+# Cartesian impedance comparison mode (paper Fig. 6): S = 200 I N/m, D = 2 * 0.7 * sqrt(200) I;
+# rotational stiffness Nm/rad and damping Nm s/rad, joint damping Nm s/rad (small: they act on
+# the light wrist joints, where an explicit damping d is stable at 1 kHz only for d dt / I < 1).
 impedance_stiffness: 200.0
 impedance_damping_ratio: 0.7
 impedance_rot_stiffness: 20.0
-impedance_joint_damping: 0.5
+impedance_rot_damping: 0.05
+impedance_joint_damping: 0.05

@@ -524,16 +524,17 @@ void Controller::impedanceStep(const core::RobotStatus& status, double dt, StepO
   core::Vector3 v_d;
   const bool running = referenceStep(dt, x_d, v_d);
   x_d_ = x_d;
-  if (running) t_exec_ = std::min(t_exec_ + dt, exec_ee_.duration());
+  if (running) t_exec_ += dt;
   // Cartesian impedance at the flange on the measured state (paper Fig. 6): F = S e - D e_dot,
-  // S = k I, D = 2 d sqrt(k) I, plus the same for the orientation, tau = J^T [F; M] - d_q q_dot.
+  // S = k I, D = 2 d sqrt(k) I, M = S_r e_o - D_r w, tau = J^T [F; M] - d_q q_dot. D_r and d_q
+  // act on the light wrist joints and are kept small (params.hpp: explicit damping stability).
   const Eigen::Isometry3d X_WT = core::tipPose(model_, data_msr_);
   core::tipJacobian(model_, data_msr_, J6_);
   const core::Vector6 twist = J6_ * status.qd;
   const double k = params_.impedance_stiffness;
   const double d = 2.0 * params_.impedance_damping_ratio * std::sqrt(k);
   const double kr = params_.impedance_rot_stiffness;
-  const double dr = 2.0 * params_.impedance_damping_ratio * std::sqrt(kr);
+  const double dr = params_.impedance_rot_damping;
   ori_error_ = rotationError(R_d_, X_WT.linear());
   core::Vector6 wrench;
   wrench.head<3>() = k * (x_d - X_WT.translation()) + d * (v_d - twist.head<3>());
@@ -554,6 +555,12 @@ void Controller::impedanceStep(const core::RobotStatus& status, double dt, StepO
   ttc_.step(kStackEe, dt);
   desired_ = kStackEe;
   (void)out;
+  // The run ends like a TTC execution's; the arm is then held by position where it is (the
+  // comparison mode records nothing and never waits for a release touch).
+  if (running && t_exec_ > exec_ee_.duration() + 0.5 * params_.record_period) {
+    phase_ = Phase::kNone;
+    enterIdle();
+  }
 }
 
 void Controller::enterIdle() {

@@ -59,6 +59,7 @@ bool forEachCheck(const ControllerParams& p, int n, F&& fail) {
             nonnegative("impedance_stiffness", p.impedance_stiffness) &&
             nonnegative("impedance_damping_ratio", p.impedance_damping_ratio) &&
             nonnegative("impedance_rot_stiffness", p.impedance_rot_stiffness) &&
+            nonnegative("impedance_rot_damping", p.impedance_rot_damping) &&
             nonnegative("impedance_joint_damping", p.impedance_joint_damping) &&
             (p.force.torque_threshold.size() == n ||
              fail("contact_thresholds", static_cast<double>(p.force.torque_threshold.size()),
@@ -119,6 +120,7 @@ SetParamResult setParam(ControllerParams& p, const std::string& name, double v) 
       {"impedance_stiffness", &ControllerParams::impedance_stiffness},
       {"impedance_damping_ratio", &ControllerParams::impedance_damping_ratio},
       {"impedance_rot_stiffness", &ControllerParams::impedance_rot_stiffness},
+      {"impedance_rot_damping", &ControllerParams::impedance_rot_damping},
   };
   for (const Entry& e : kDoubles) {
     if (name == e.name) {

@@ -412,15 +412,19 @@ TEST_F(ControllerTest, AnOverflowingPrimitiveNeverMakesTheCommandNonFinite) {
   EXPECT_GT(controller_->counters().limited_steps, 0);
 }
 
+kitt::teach_command_t impedanceExecute(int32_t sequence) {
+  kitt::teach_command_t c = testing::command(kitt::teach_command_t::EXECUTE, sequence);
+  c.param_names = {"impedance"};
+  c.param_values = {1.0};
+  c.num_params = 1;
+  return c;
+}
+
 TEST_F(ControllerTest, ImpedanceModeSendsTorquesOnly) {
   make();
   const core::Vector3 a = plant_->flange();
   ASSERT_TRUE(controller_->setPrimitive(linePrimitive(a, a + core::Vector3(0.05, 0, 0), 1.0)));
-  kitt::teach_command_t c = testing::command(T::EXECUTE, 2);
-  c.param_names = {"impedance"};
-  c.param_values = {1.0};
-  c.num_params = 1;
-  ASSERT_EQ(controller_->applyCommand(c), CommandResult::kOk);
+  ASSERT_EQ(controller_->applyCommand(impedanceExecute(2)), CommandResult::kOk);
   run(0.5);
   EXPECT_EQ(out_.mode, Mode::kImpedance);
   EXPECT_TRUE(out_.command.has_torque);
@@ -429,6 +433,25 @@ TEST_F(ControllerTest, ImpedanceModeSendsTorquesOnly) {
   ASSERT_EQ(controller_->applyCommand(testing::command(T::STOP, 3)), CommandResult::kOk);
   stepOnce();
   EXPECT_TRUE(out_.command.has_position);
+}
+
+// An impedance run ends when its primitive does, like a TTC execution (it used to run on at
+// the last reference for good): the controller is IDLE and holds the arm by position where it
+// is, and a new command is taken.
+TEST_F(ControllerTest, ImpedanceRunEndsWithThePrimitiveAndHoldsByPosition) {
+  make();
+  const core::Vector3 a = plant_->flange();
+  ASSERT_TRUE(controller_->setPrimitive(linePrimitive(a, a + core::Vector3(0.05, 0, 0), 1.0)));
+  ASSERT_EQ(controller_->applyCommand(impedanceExecute(2)), CommandResult::kOk);
+  run(0.9);
+  EXPECT_EQ(out_.mode, Mode::kImpedance);
+  EXPECT_GT(out_.execution_time, 0.5);
+  run(0.2);
+  EXPECT_EQ(controller_->mode(), Mode::kIdle);
+  EXPECT_TRUE(out_.command.has_position);
+  EXPECT_FALSE(out_.command.has_torque);
+  EXPECT_LT((out_.command.q - plant_->status().q).norm(), 1e-9);  // held where the arm is
+  EXPECT_EQ(controller_->applyCommand(testing::command(T::HOME, 3)), CommandResult::kOk);
 }
 
 TEST_F(ControllerTest, HomeMovesToTheHomePose) {

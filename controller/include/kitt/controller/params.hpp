@@ -65,12 +65,16 @@ struct ControllerParams {
   // Recording period of demonstrations, s, and longest recording, s.
   double record_period = 0.01;
   double max_record_time = 120.0;
-  // Cartesian impedance comparison mode: stiffness N/m, damping ratio, rotational stiffness
-  // Nm/rad, joint damping Nm s/rad. D = 2 ratio sqrt(S) (unit mass, paper Fig. 6).
+  // Cartesian impedance comparison mode: stiffness N/m, damping ratio (D = 2 ratio sqrt(S),
+  // unit mass, paper Fig. 6), rotational stiffness Nm/rad and damping Nm s/rad, joint damping
+  // Nm s/rad. The rotational and joint damping act on the wrist joints directly, whose link
+  // inertia is tiny (7e-5 kg m^2 about a7 in the LWR model without rotor inertia): an explicit
+  // damping d is stable at 1 kHz only for d dt / I < 1, hence the small defaults.
   double impedance_stiffness = 200.0;
   double impedance_damping_ratio = 0.7;
   double impedance_rot_stiffness = 20.0;
-  double impedance_joint_damping = 0.5;
+  double impedance_rot_damping = 0.05;
+  double impedance_joint_damping = 0.05;
 };
 
 /// Defaults for a robot with @p num_joints joints (thresholds from defaultTorqueThresholds,
