@@ -105,7 +105,8 @@ constexpr double kMovingDebounce = 0.05;
 constexpr double kPushRelaxTime = 0.3;
 
 Vector3 pathTarget(const std::vector<Waypoint>& path, double t_rel, const Vector3& start_W) {
-  auto at = [&](size_t i) { return path[i].at_start ? start_W : path[i].p_W; };
+  // A `p: start` point keeps its offset from the start in p_W.
+  auto at = [&](size_t i) { return path[i].at_start ? Vector3(start_W + path[i].p_W) : path[i].p_W; };
   if (t_rel <= path.front().t) return at(0);
   for (size_t i = 1; i < path.size(); ++i) {
     if (t_rel <= path[i].t) {
@@ -174,6 +175,12 @@ Interaction parseInteraction(const Reader& rd, const YAML::Node& n, const std::s
     it.start = Interaction::Start::kMoving;
     it.moving_for = rd.nonNegative(st, "moving_for", fs, 0.0);
     it.moving_speed = rd.positive(st, "speed", fs, it.moving_speed);
+    const double skip = rd.nonNegative(st, "skip", fs, 0.0);
+    if (skip != std::floor(skip) || skip > 1000.0) {
+      rd.fail(fs + ".skip", "expected a whole number of motions 0..1000, got " +
+                                std::to_string(skip));
+    }
+    it.moving_skip = static_cast<int>(skip);
     if (st["from"]) {
       const std::string f = fs + ".from";
       const YAML::Node& fr = rd.map(st["from"], f);
@@ -199,7 +206,9 @@ Interaction parseInteraction(const Reader& rd, const YAML::Node& n, const std::s
         wp.t = rd.number(w["t"], fi + ".t");
         if (w["p"] && w["p"].IsScalar() && w["p"].Scalar() == "start") {
           wp.at_start = true;
+          if (w["offset"]) wp.p_W = rd.vec3(w["offset"], fi + ".offset");
         } else {
+          if (w["offset"]) rd.fail(fi + ".offset", "an offset needs 'p: start'");
           wp.p_W = rd.vec3(w["p"], fi + ".p");
         }
         if (!it.path.empty() && !(wp.t > it.path.back().t)) {
@@ -342,6 +351,10 @@ void validateScenario(Scenario& s, const core::KinematicModel& model) {
       throw ConfigError(f + ".push_away.obstacle: index " + std::to_string(it.away_obstacle) +
                         " out of range");
     }
+    if (it.moving_skip < 0 || it.moving_skip > 1000) {
+      throw ConfigError(f + ".start.skip: expected 0..1000, got " +
+                        std::to_string(it.moving_skip));
+    }
     if (!(it.force_max >= it.force_initial) || !(it.force_initial > 0.0)) {
       throw ConfigError(f + ".force: expected 0 < initial <= max, got initial " +
                         std::to_string(it.force_initial) + ", max " +
@@ -449,6 +462,14 @@ Vector3 humanStep(const Scenario& scenario, int k, InteractionState& st, double 
           }
         }
         go = st.moving_since >= 0.0 && t - st.moving_since >= it.moving_for;
+        if (go && st.motions_skipped < it.moving_skip) {
+          // A motion the human only watches: wait for the next rest and motion.
+          ++st.motions_skipped;
+          st.seen_rest = false;
+          st.moving_since = -1.0;
+          st.fast_since = -1.0;
+          go = false;
+        }
         break;
     }
     if (!go) return Vector3::Zero();

@@ -169,7 +169,12 @@ void Simulator::processCommand(const SimInput& in) {
     const bool pos_ok = cmd.has_position && cmd.q.size() == n_ && allFinite(cmd.q);
     const bool tau_ok = cmd.has_torque && cmd.tau.size() == n_ && allFinite(cmd.tau);
     const bool extra_bad = (cmd.has_position && !pos_ok) || (cmd.has_torque && !tau_ok);
-    const bool ok = !extra_bad && (params_.mode == ControlMode::kPosition ? pos_ok : tau_ok);
+    // Torque mode takes torque commands and also position-only ones: the latter are tracked by
+    // the stiff servo, as an LWR in joint impedance control at full stiffness (a controller
+    // that alternates position control and a torque-level comparison controller needs both).
+    const bool ok = !extra_bad && (params_.mode == ControlMode::kPosition
+                                       ? pos_ok
+                                       : tau_ok || (pos_ok && !cmd.has_torque));
     const int64_t guard_us = std::llround(params_.start_guard * 1e6);
     const int64_t stale_us = std::llround(params_.stale_timeout * 1e6);
     if (!ok) {
@@ -184,7 +189,14 @@ void Simulator::processCommand(const SimInput& in) {
     } else {
       bool clamped = false;
       bool step_limited = false;
-      if (params_.mode == ControlMode::kPosition) {
+      const bool servo = params_.mode == ControlMode::kPosition || !cmd.has_torque;
+      if (servo && !servo_cmd_ && params_.mode == ControlMode::kTorque) {
+        // From torque commands to the servo: the servo starts where the arm is.
+        q_target_ = q;
+        tau_cmd_.setZero(n_);
+      }
+      servo_cmd_ = servo;
+      if (servo) {
         // Clamp to the position limits, then limit the change per cycle to v_max dt from the
         // position the servo tracked last (the driver's velocity limit).
         for (int j = 0; j < n_; ++j) {
@@ -224,11 +236,11 @@ void Simulator::processCommand(const SimInput& in) {
 
   const int64_t stale_us = std::llround(params_.stale_timeout * 1e6);
   if (commanded_ && t_us - last_accept_us_ > stale_us) {
-    // Commands stopped: hold. Position mode keeps the last applied position; torque mode
-    // freezes the arm where it is now.
+    // Commands stopped: hold. Position commands leave the last applied position held; torque
+    // commands freeze the arm where it is now.
     commanded_ = false;
     ++c.hold_events;
-    if (params_.mode == ControlMode::kTorque) q_target_ = q;
+    if (params_.mode == ControlMode::kTorque && !servo_cmd_) q_target_ = q;
     q_cmd_pub_ = q_target_;
   }
   out_.holding = !commanded_;
@@ -238,7 +250,7 @@ void Simulator::processCommand(const SimInput& in) {
 void Simulator::actuate() {
   const JointVector& q = arm_->angles();
   act_.reset(n_);
-  const bool servo = out_.holding || params_.mode == ControlMode::kPosition;
+  const bool servo = out_.holding || params_.mode == ControlMode::kPosition || servo_cmd_;
   if (servo) {
     // Stiff position servo: ODE's motor row is a velocity constraint, so a target rate of
     // (q_target - q)/dt bounded by the velocity limit, with the torque bounded by the effort
@@ -341,7 +353,7 @@ void Simulator::measure() {
   // Measured torque: what the joint transmits = constraint (motor, stop) torque + the torque
   // added about the hinge (gravity compensation and command in torque mode).
   s.tau = tau_fb_ + act_.added_torque;
-  const bool torque_active = params_.mode == ControlMode::kTorque && !out_.holding;
+  const bool torque_active = params_.mode == ControlMode::kTorque && !out_.holding && !servo_cmd_;
   if (torque_active) {
     s.tau_cmd = tau_cmd_;
   } else {

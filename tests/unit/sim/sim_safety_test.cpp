@@ -186,13 +186,40 @@ TEST_F(SimSafety, BadCommandsAreRejectedCountedAndTheArmHolds) {
   EXPECT_TRUE(sim.output().healthy);
 }
 
-TEST_F(SimSafety, TorqueModeRejectsPositionOnlyCommands) {
+// Torque mode is the LWR's joint impedance: torque commands get zero stiffness, position-only
+// commands the stiff servo (full stiffness), so one controller can alternate a position-level
+// and a torque-level controller on the same arm.
+TEST_F(SimSafety, TorqueModeServoesPositionOnlyCommands) {
   SimParams p;
   p.mode = ControlMode::kTorque;
   Simulator sim(model_, lwrHome(), p);
   while (sim.utime() < 250000) sim.step(torqueInput(sim, JointVector::Zero(7)));
-  EXPECT_EQ(sim.step(positionInput(sim, lwrHome())).command, CommandOutcome::kRejected);
-  EXPECT_EQ(sim.step(torqueInput(sim, JointVector::Zero(7))).command, CommandOutcome::kAccepted);
+  // A constant torque on joint 4 moves the arm (zero stiffness).
+  JointVector tau = JointVector::Zero(7);
+  tau(3) = 2.0;
+  for (int k = 0; k < 100; ++k) {
+    ASSERT_EQ(sim.step(torqueInput(sim, tau)).command, CommandOutcome::kAccepted);
+  }
+  const JointVector q_moved = sim.output().status.q;
+  EXPECT_GT(std::abs(q_moved(3) - lwrHome()(3)), 1e-3);
+  EXPECT_DOUBLE_EQ(sim.output().status.tau_cmd(3), 2.0);
+  // Position commands: the servo takes over where the arm is and tracks a small step.
+  JointVector target = q_moved;
+  target(0) += 0.001;
+  for (int k = 0; k < 50; ++k) {
+    ASSERT_EQ(sim.step(positionInput(sim, target)).command, CommandOutcome::kAccepted);
+  }
+  EXPECT_LT((sim.output().status.q - target).cwiseAbs().maxCoeff(), 1e-6);
+  EXPECT_EQ(sim.output().status.tau_cmd.norm(), 0.0);
+  // Back to torques: zero stiffness again (the arm yields to the torque).
+  for (int k = 0; k < 100; ++k) {
+    ASSERT_EQ(sim.step(torqueInput(sim, tau)).command, CommandOutcome::kAccepted);
+  }
+  EXPECT_GT(std::abs(sim.output().status.q(3) - target(3)), 1e-3);
+  // A command with a wrong-size torque vector is still rejected.
+  SimInput bad = torqueInput(sim, tau);
+  bad.command.tau.resize(6);
+  EXPECT_EQ(sim.step(bad).command, CommandOutcome::kRejected);
 }
 
 TEST_F(SimSafety, RejectsBadParameters) {

@@ -351,6 +351,45 @@ interactions:
   EXPECT_NEAR(start, 1.6, 2e-3);
 }
 
+// `skip: N` lets N motions from rest pass (the human watches N executions), then acts on the
+// next one; a skip that is not a whole number is a setup error naming the field.
+TEST(SimScenarioSequence, MovingSkipWatchesMotionsFirst) {
+  const core::KinematicModel model = testing::lwrModel();
+  const Scenario sc = parseScenario(R"(
+interactions:
+  - link: link_7
+    start: {moving_for: 0.1, speed: 0.01, skip: 2}
+    pull: {target: [0, 0, 1]}
+    end: {duration: 0.2}
+)", model, "inline");
+  ASSERT_EQ(sc.interactions[0].moving_skip, 2);
+  HumanModel human;
+  human.reset(sc);
+  Vector3 target;
+  double start = -1.0;
+  for (int step = 0; step < 4000; ++step) {
+    const double t = step * 1e-3;
+    // Three motions of 0.5 s, each from rest: 0.5-1.0 s, 1.5-2.0 s, 2.5-3.0 s.
+    const double in_period = std::fmod(t, 1.0);
+    const Vector3 v = (t >= 0.5 && in_period >= 0.5) ? Vector3(0.05, 0, 0) : Vector3::Zero();
+    armInteractions(sc, human, t);
+    const InteractionPhase before = human.states[0].phase;
+    humanStep(sc, 0, human.states[0], t, 1e-3, Vector3::Zero(), v, target);
+    if (before == InteractionPhase::kPending && human.states[0].phase == InteractionPhase::kActive) {
+      start = t;
+    }
+  }
+  EXPECT_EQ(human.states[0].motions_skipped, 2);
+  EXPECT_NEAR(start, 2.6, 2e-3);
+  KITT_EXPECT_THROW_MSG(parseScenario(R"(
+interactions:
+  - link: link_7
+    start: {moving_for: 0.1, skip: 1.5}
+    pull: {target: [0, 0, 1]}
+)", model, "inline"),
+                        "interactions[0].start.skip");
+}
+
 TEST(SimScenarioSequence, PathFromTheGraspPointAndIntegralPush) {
   const core::KinematicModel model = testing::lwrModel();
   const Scenario sc = parseScenario(R"(
@@ -402,6 +441,40 @@ interactions:
     f = humanStep(spring, 0, h2.states[0], 1.0 + k * 1e-3, 1e-3, stuck, Vector3::Zero(), target);
   }
   EXPECT_NEAR(f.x(), 5.0, 1e-9);
+}
+
+// `p: start` with an offset: a pull relative to where the hand took the point.
+TEST(SimScenarioSequence, PathOffsetFromTheStart) {
+  const core::KinematicModel model = testing::lwrModel();
+  const Scenario sc = parseScenario(R"(
+interactions:
+  - link: link_7
+    start: {time: 0.0}
+    pull:
+      path:
+        - {t: 0.0, p: start}
+        - {t: 1.0, p: start, offset: [0, 0.05, 0]}
+    end: {duration: 5}
+)", model, "inline");
+  HumanModel human;
+  human.reset(sc);
+  Vector3 target;
+  const Vector3 grasp(0.5, 0.1, 0.2);
+  armInteractions(sc, human, 0.0);
+  humanStep(sc, 0, human.states[0], 0.0, 1e-3, grasp, Vector3::Zero(), target);
+  EXPECT_LT((target - grasp).norm(), 1e-12);
+  // The hand's reference moved on; the point it took stays the origin of the offsets.
+  humanStep(sc, 0, human.states[0], 2.0, 1e-3, Vector3(0.4, 0.0, 0.0), Vector3::Zero(), target);
+  EXPECT_LT((target - (grasp + Vector3(0, 0.05, 0))).norm(), 1e-12);
+  KITT_EXPECT_THROW_MSG(parseScenario(R"(
+interactions:
+  - link: link_7
+    start: {time: 0.0}
+    pull:
+      path:
+        - {t: 0.0, p: [0, 0, 1], offset: [0, 0.05, 0]}
+)", model, "inline"),
+                        "path[0].offset");
 }
 
 }  // namespace

@@ -38,8 +38,8 @@ struct Obstacle {
 /// position (world, m).
 struct Waypoint {
   double t = 0.0;
-  core::Vector3 p_W = core::Vector3::Zero();
-  /// `p: start`: the contact point where the hand took it (p_W unused).
+  core::Vector3 p_W = core::Vector3::Zero();  ///< world, m; with at_start: offset from the start
+  /// `p: start`: the contact point where the hand took it, plus p_W (`offset`, default 0).
   bool at_start = false;
 };
 
@@ -67,6 +67,7 @@ struct Interaction {
   bool moving_from = false;      ///< kMoving: the rest must be within moving_within of moving_at
   core::Vector3 moving_at = core::Vector3::Zero();  ///< kMoving: where the motion starts, world, m
   double moving_within = 0.0;    ///< kMoving: m
+  int moving_skip = 0;           ///< kMoving: motions to let pass first (the human watches)
 
   Intent intent = Intent::kPull;
   std::vector<Waypoint> path;    ///< kPull: target (one point) or timed path
@@ -135,6 +136,7 @@ struct InteractionState {
   core::Vector3 push_W = core::Vector3::Zero();         ///< integral push b, N
   double moving_since = -1.0;   ///< kMoving: when the point first moved, s (-1: not yet)
   double fast_since = -1.0;     ///< kMoving: start of the current run above moving_speed, s
+  int motions_skipped = 0;      ///< kMoving: motions let pass so far
   double window_start = 0.0;    ///< s
   double window_distance = 0.0; ///< distance to target at window start, m
   bool escalating = false;

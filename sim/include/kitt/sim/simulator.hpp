@@ -199,6 +199,7 @@ class Simulator {
   int64_t last_accept_us_ = 0;   // sim time of the last accepted command
   core::JointVector q_target_;   // position the servo tracks (position mode or hold)
   core::JointVector tau_cmd_;    // applied additional torque (torque mode)
+  bool servo_cmd_ = false;       // torque mode: the last accepted command had positions only
   core::JointVector q_cmd_pub_;  // published joint_position_commanded
   core::JointVector q_start_;
 
