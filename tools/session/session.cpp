@@ -3,6 +3,7 @@
 #include <lcm/lcm-cpp.hpp>
 #include <yaml-cpp/yaml.h>
 
+#include <algorithm>
 #include <chrono>
 #include <csignal>
 #include <cstdlib>
@@ -24,6 +25,24 @@
 namespace kitt::tools {
 
 namespace fs = std::filesystem;
+
+namespace {
+
+// The logger's socket gets a 4 MiB receive buffer: with the sim in lockstep faster than real
+// time the bus carries ~10,000 messages/s, and with the kernel's default buffer (208 KiB) the
+// logger lost single TEACH_COMMANDs in bursts (a SET_PARAMS missing from a thresholds log). The
+// kernel caps the request at net.core.rmem_max.
+constexpr const char* kLoggerRecvBuf = "recv_buf_size=4194304";
+
+std::string loggerUrl(const std::string& url) {
+  if (url.rfind("udpm://", 0) != 0 || url.find("recv_buf_size=") != std::string::npos) return url;
+  return url + (url.find('?') == std::string::npos ? "?" : "&") + kLoggerRecvBuf;
+}
+
+// primitive_version name that stands for any null-space primitive (session.hpp).
+constexpr const char* kAnyNullSpace = "null_space";
+
+}  // namespace
 using core::ConfigError;
 
 int8_t commandFromName(const std::string& name) {
@@ -230,6 +249,15 @@ class BusWatcher {
 
  private:
   static int version(const std::map<std::string, int>& m, const std::string& name) {
+    if (name == kAnyNullSpace) {
+      // The newest version of any null-space primitive: which link the controller attributes
+      // a push near the elbow to depends on the pose (link_3 or link_4).
+      int v = 0;
+      for (const auto& [n, ver] : m) {
+        if (n != "ee") v = std::max(v, ver);
+      }
+      return v;
+    }
     const auto it = m.find(name);
     return it == m.end() ? 0 : it->second;
   }
@@ -248,8 +276,11 @@ class BusWatcher {
     if (m.decode(rbuf->data, 0, static_cast<int>(rbuf->data_size)) < 0) return;
     saw_ttc_ = true;
     controller_sequence_ = m.last_command_sequence;
-    if (m.mode == kitt::ttc_status_t::MODE_EXECUTE) saw_execute_ = true;
-    if (saw_execute_ && m.mode != kitt::ttc_status_t::MODE_EXECUTE) execution_finished_ = true;
+    // An execution runs in EXECUTE (TTC) or IMPEDANCE (the comparison controller) mode.
+    const bool running = m.mode == kitt::ttc_status_t::MODE_EXECUTE ||
+                         m.mode == kitt::ttc_status_t::MODE_IMPEDANCE;
+    if (running) saw_execute_ = true;
+    if (saw_execute_ && !running) execution_finished_ = true;
     mode_ = m.mode;
   }
 
@@ -351,7 +382,7 @@ ScenarioResult runScenario(const ScenarioSpec& scenario, const SessionOptions& o
   try {
     if (options.logger) {
       group.start(spec("lcm-logger", "/usr/bin/lcm-logger",
-                       {"-f", "-q", "--lcm-url=" + options.lcm_url, result.log_path}));
+                       {"-f", "-q", "--lcm-url=" + loggerUrl(options.lcm_url), result.log_path}));
     }
     // The bus reaches every process through LCM_DEFAULT_URL (each also takes a flag, but the
     // environment is the one convention they all share).

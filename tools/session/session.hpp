@@ -24,7 +24,8 @@
 /// Conditions: sim_time (s of simulated time since the phase started), command_taken
 /// (controller and/or learner echoed the last sequence sent: "controller", "learner", "both"),
 /// controller_mode (IDLE, TEACH, WAIT_GRASP, WAIT_RELEASE, EXECUTE, HOME, IMPEDANCE),
-/// execution_finished, primitive_version ({name, at_least} or {name, increase}),
+/// execution_finished, primitive_version ({name, at_least} or {name, increase}; name
+/// "null_space": the newest of all primitives other than "ee"),
 /// demonstrations ({primitive, count}: DEMONSTRATION messages since the phase started),
 /// human_idle (SIM_WORLD's human became inactive after being active in this phase),
 /// human_inactive (SIM_WORLD's human is inactive now).
