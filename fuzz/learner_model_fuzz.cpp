@@ -28,9 +28,6 @@ void parseAndCheck(const std::string& text) {
     m = kitt::learner::parseModelJson(text, "fuzz");
   } catch (const kitt::core::ConfigError&) {
     return;
-  } catch (const nlohmann::json::out_of_range& e) {
-    kitt::fuzz::knownFinding("L1", e.what());  // number overflow, e.g. 1e999 (fuzz/README.md)
-    return;
   } catch (const std::exception& e) {
     kitt::fuzz::unexpected("parseModelJson", e.what());
   }

@@ -201,7 +201,8 @@ PrimitiveModel parseModelJson(const std::string& contents, const std::string& fi
   json doc;
   try {
     doc = json::parse(contents);
-  } catch (const json::parse_error& e) {
+  } catch (const json::exception& e) {
+    // parse_error, and out_of_range for a number that overflows a double (1e999).
     throw ConfigError(file + ": not valid JSON (" + e.what() + ")");
   }
   const json& body = unwrap(doc, kModelFormat, kModelFormatVersion, file);
@@ -332,7 +333,8 @@ Demonstration parseDemonstrationJson(const std::string& contents, const std::str
   json doc;
   try {
     doc = json::parse(contents);
-  } catch (const json::parse_error& e) {
+  } catch (const json::exception& e) {
+    // parse_error, and out_of_range for a number that overflows a double (1e999).
     throw ConfigError(file + ": not valid JSON (" + e.what() + ")");
   }
   const json& b = unwrap(doc, kDemoFormat, kDemoFormatVersion, file);

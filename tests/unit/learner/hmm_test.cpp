@@ -358,5 +358,15 @@ TEST(Hmm, InvalidInputIsRejectedWithANamedReason) {
   KITT_EXPECT_THROW_MSG(fit(config, seqs), "num_states = 0");
 }
 
+// Found by fuzz/learner_model_fuzz: a number that overflows a double escaped the readers as
+// nlohmann::json::out_of_range instead of ConfigError "<file>: not valid JSON (...)".
+TEST(Hmm, ModelAndDemonstrationFilesWithAnOverflowingNumberAreConfigErrors) {
+  const std::string text = "{\"format\": \"kitt-model\", \"version\": 1e999}";
+  EXPECT_THROW(parseModelJson(text, "m.json"), core::ConfigError);
+  EXPECT_THROW(parseDemonstrationJson(text, "d.json", nullptr), core::ConfigError);
+  KITT_EXPECT_THROW_MSG(parseModelJson(text, "m.json"), "m.json: not valid JSON");
+  KITT_EXPECT_THROW_MSG(parseDemonstrationJson(text, "d.json", nullptr), "d.json: not valid JSON");
+}
+
 }  // namespace
 }  // namespace kitt::learner
