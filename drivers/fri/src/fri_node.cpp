@@ -20,24 +20,6 @@ namespace {
 constexpr int kMaxCommandBytes = 8 + 8 + 4 + core::kMaxJoints * 8 + 4 + core::kMaxJoints * 8;
 constexpr size_t kPublishBufferBytes = 4096;
 
-int32_t bigEndianInt32(const uint8_t* p) {
-  return static_cast<int32_t>((static_cast<uint32_t>(p[0]) << 24) |
-                              (static_cast<uint32_t>(p[1]) << 16) |
-                              (static_cast<uint32_t>(p[2]) << 8) | static_cast<uint32_t>(p[3]));
-}
-
-// lcm-gen's decode resizes its vectors to the announced counts before it checks the buffer
-// length, so a corrupt count could ask for gigabytes: check both counts first.
-bool commandCountsPlausible(const uint8_t* data, int size) {
-  if (size < 24 || size > kMaxCommandBytes) return false;
-  const int32_t n = bigEndianInt32(data + 16);
-  if (n < 0 || n > core::kMaxJoints) return false;
-  const int torques_at = 20 + 8 * n;
-  if (torques_at + 4 > size) return false;
-  const int32_t m = bigEndianInt32(data + torques_at);
-  return m >= 0 && m <= core::kMaxJoints;
-}
-
 }  // namespace
 
 int64_t hostTimeMicros() {
@@ -75,15 +57,13 @@ FriNode::~FriNode() {
 void FriNode::onCommand(const lcm::ReceiveBuffer* rbuf, const std::string& /*channel*/) {
   const auto* data = static_cast<const uint8_t*>(rbuf->data);
   const int size = static_cast<int>(rbuf->data_size);
-  bool decoded = false;
-  if (commandCountsPlausible(data, size)) {
-    // LCM aborts on the next handle() if a handler throws: never let anything escape.
-    try {
-      decoded = command_msg_.decode(rbuf->data, 0, size) >= 0;
-    } catch (...) {
-      decoded = false;
-    }
-  }
+  // Not command_msg_.decode(): lcm-gen's decode resizes to the announced counts before it checks
+  // the bytes (a negative count throws out of the handler, and LCM aborts on the next handle()),
+  // and it keeps the previous message's array when a count is 0 (one torque-only command made
+  // every later position command a size mismatch). decodeCommandBytes never throws; the size cap
+  // keeps the vectors within kMaxJoints.
+  const bool decoded = size <= kMaxCommandBytes &&
+                       codec::decodeCommandBytes(data, static_cast<size_t>(size), command_msg_);
   if (!decoded) {
     ++state_.counters.commands_received;
     ++state_.counters.commands_rejected;

@@ -343,5 +343,40 @@ TEST_F(DriverEmulatorTest, KrcRestartResynchronises) {
   EXPECT_LE(krc_->stats().max_step_ratio, params_.velocity_scale + 1e-6);
 }
 
+// Found by fuzz/lcm_messages_fuzz (KITT_FUZZ_LCM_REUSE=1): the node decoded into a long-lived
+// message, and lcm-gen's decode keeps an array announced empty as the previous message had it; so
+// after one torque-only LWR_COMMAND every position command carried 7 stale torques and was
+// rejected as a size mismatch until kitt-fri restarted.
+TEST_F(DriverEmulatorTest, PositionCommandsAfterATorqueOnlyCommandAreAccepted) {
+  start();
+  core::JointVector target = homeVector();
+  target(0) = 0.05;
+  controller_->setTarget(target);
+  controller_->mode = TestController::Mode::kTrack;
+  ASSERT_TRUE(runUntil([&] { return commanding(); }, 3000));
+  // Past the start guard, following position commands.
+  const double guard_end = node_->state().session_start_time + params_.start_guard;
+  ASSERT_TRUE(runUntil([&] { return node_->state().robot_time > guard_end + 0.05; }, 3000));
+  ASSERT_GT(node_->state().counters.commands_accepted, 40);
+  core::JointCommand torques;
+  torques.resize(7);
+  torques.has_position = false;
+  torques.has_torque = true;
+  torques.tau.setZero();
+  torques.utime = controller_->last_status.utime;
+  kitt::lwr_command_t out;
+  codec::encodeCommand(torques, out);
+  ASSERT_EQ(out.num_joints, 0);
+  ASSERT_EQ(out.num_torques, 7);
+  lcm_.publish(channels::kLwrCommand, &out);
+  cycle();
+  const int64_t accepted = node_->state().counters.commands_accepted;
+  const int64_t rejected = node_->state().counters.commands_rejected;
+  for (int i = 0; i < 200; ++i) cycle();
+  EXPECT_GE(node_->state().counters.commands_accepted - accepted, 190);
+  EXPECT_EQ(node_->state().counters.commands_rejected, rejected);
+  ASSERT_TRUE(runUntil([&] { return maxDeviation(target) < 1e-5; }, 2000));
+}
+
 }  // namespace
 }  // namespace kitt::fri
