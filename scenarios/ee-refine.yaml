@@ -12,7 +12,8 @@ phases:
     until: {primitive_version: {name: ee, at_least: 1}}
     timeout: 30
   - name: corrected execution 1
-    send: [{command: EXECUTE, primitive: ee}]
+    send:
+      - {command: EXECUTE, primitive: ee}
     until: {execution_finished: true, primitive_version: {name: ee, increase: 1}}
     timeout: 120
   - name: the human lets go 1
@@ -23,7 +24,8 @@ phases:
     until: {command_taken: controller, controller_mode: IDLE, human_inactive: true}
     timeout: 60
   - name: corrected execution 2
-    send: [{command: EXECUTE, primitive: ee}]
+    send:
+      - {command: EXECUTE, primitive: ee}
     until: {execution_finished: true, primitive_version: {name: ee, increase: 1}}
     timeout: 120
   - name: the human lets go 2
@@ -34,7 +36,8 @@ phases:
     until: {command_taken: controller, controller_mode: IDLE, human_inactive: true}
     timeout: 60
   - name: corrected execution 3
-    send: [{command: EXECUTE, primitive: ee}]
+    send:
+      - {command: EXECUTE, primitive: ee}
     until: {execution_finished: true, primitive_version: {name: ee, increase: 1}}
     timeout: 120
   - name: the human lets go 3

@@ -8,7 +8,7 @@ build="${1:?usage: demo.sh BUILD_DIR}"
 shift
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 run="${KITT_RUN_DIR:-$root/logs/$(date +%Y%m%d-%H%M%S)}"
-scenarios=(batch ee-refine)
+scenarios=(batch ee-refine elbow-refine thresholds impedance)
 files=()
 for s in "${scenarios[@]}"; do files+=("$root/scenarios/$s.yaml"); done
 start=$(date +%s)

@@ -779,10 +779,11 @@ def fig_elbow(log, out, summary, claims, elbow_default):
                         "yes" if r.had_contact else "no", mm(r.ns.max) if r.ns.n else "—",
                         mm(ee), mm(mind)))
     summary.append("")
-    # Claim: the last execution with a null-space primitive (preferably without contact).
+    # Claim: the last execution with a null-space primitive and without contact (the autonomous
+    # one); a log whose null-space executions all had a human (the threshold study) has none.
     cand = [t for t in table if t[0].has_ns and t[2] is not None]
     free = [t for t in cand if not t[0].had_contact]
-    pick = (free or cand)[-1] if cand else None
+    pick = free[-1] if free else None
     if pick:
         r, link, mind = pick
         ee = max(r.free.max, r.contact.max)

@@ -3,6 +3,10 @@
 // 'ee'; the generated trajectory goes from the grasp position to the release position.
 // ee-refine: three corrected executions toward p_bar and a refinement after each; the
 // autonomous execution then meets the acceptance of the paper's Fig. 3 experiment.
+// elbow-refine (Fig. 4): the original motion passes the pole within 1 cm; three pushes teach a
+// null-space primitive; the autonomous execution keeps link_3 and link_4 5 cm away.
+// thresholds (Fig. 7): the stacks each (fi, fs) allows. impedance (Fig. 6): without contact the
+// impedance controller's EE error is at least 5x TTC's; position control holds its path at 20 N.
 
 #include <gtest/gtest.h>
 #include <lcm/lcm-cpp.hpp>
@@ -18,6 +22,7 @@
 
 #include "kitt/demonstration_t.hpp"
 #include "kitt/primitive_t.hpp"
+#include "kitt/sim_world_t.hpp"
 #include "kitt/ttc_status_t.hpp"
 #include "kitt/test/paths.hpp"
 
@@ -30,7 +35,8 @@ double distance(const std::vector<double>& a, const double (&b)[3]) {
                    (a[2] - b[2]) * (a[2] - b[2]));
 }
 
-// One session runs both scenarios (the learned primitive flows from batch to ee-refine).
+// One session runs every scenario of ./kitt demo, in its order (the learned primitives flow from
+// one to the next).
 class Session : public ::testing::Test {
  protected:
   static void SetUpTestSuite() {
@@ -43,7 +49,10 @@ class Session : public ::testing::Test {
                             "/kitt-session --netns --lcm-url 'udpm://239.255.76.67:7667?ttl=0' "
                             "--run-dir " + run_.string() + " " +
                             kitt::test::sourcePath("scenarios/batch.yaml") + " " +
-                            kitt::test::sourcePath("scenarios/ee-refine.yaml") + " > " +
+                            kitt::test::sourcePath("scenarios/ee-refine.yaml") + " " +
+                            kitt::test::sourcePath("scenarios/elbow-refine.yaml") + " " +
+                            kitt::test::sourcePath("scenarios/thresholds.yaml") + " " +
+                            kitt::test::sourcePath("scenarios/impedance.yaml") + " > " +
                             run_.string() + ".out 2>&1";
     rc_ = std::system(cmd.c_str());
   }
@@ -59,6 +68,9 @@ class Session : public ::testing::Test {
   }
   static fs::path run_;
   static int rc_;
+
+ public:
+  static const fs::path& runDir() { return run_; }
 };
 fs::path Session::run_;
 int Session::rc_ = -1;
@@ -213,6 +225,174 @@ TEST_F(Session, EeRefineReachesTheNewReleasePosition) {
               "taught release), first 3 s change %.3f mm\n",
               1000.0 * release_error, 1000.0 * z_change, 1000.0 * z_change_taught,
               1000.0 * first_change);
+}
+
+}  // namespace
+
+namespace {
+
+// One execution of a log (TTC_STATUS in EXECUTE or IMPEDANCE mode while the primitive runs),
+// with what the elbow, threshold and impedance checks need.
+struct LoggedRun {
+  int8_t mode = 0;
+  int version = 0;
+  bool has_ns = false;
+  double max_force = 0.0;
+  double max_ee_error = 0.0;
+  double free_ss = 0.0;  // sum of squared EE errors without contact (‖f_e‖ < 2 N), m^2
+  int free_n = 0;
+  int desired[3] = {0, 0, 0};
+  int64_t first_utime = 0;
+  int64_t last_utime = 0;
+  double min_distance_link34 = 1e9;  // SIM_WORLD, link_3 and link_4 to any obstacle, m
+  double freeRms() const { return free_n ? std::sqrt(free_ss / free_n) : std::nan(""); }
+};
+
+// null_space_version: the newest version of a primitive other than "ee" in the log.
+std::vector<LoggedRun> readRuns(const fs::path& path, int& bad, int& null_space_version) {
+  std::vector<LoggedRun> runs;
+  lcm::LogFile log(path.string(), "r");
+  if (!log.good()) return runs;
+  bool in_run = false;
+  std::vector<kitt::sim_world_t> world;
+  for (const lcm::LogEvent* ev = log.readNextEvent(); ev != nullptr; ev = log.readNextEvent()) {
+    if (ev->channel == "TTC_STATUS") {
+      kitt::ttc_status_t m;
+      if (m.decode(ev->data, 0, ev->datalen) != ev->datalen) {
+        ++bad;
+        continue;
+      }
+      const bool running = (m.mode == kitt::ttc_status_t::MODE_EXECUTE ||
+                            m.mode == kitt::ttc_status_t::MODE_IMPEDANCE) &&
+                           m.execution_time > 0.0;
+      if (running && !in_run) {
+        runs.emplace_back();
+        runs.back().mode = m.mode;
+        runs.back().version = m.primitive_version;
+        runs.back().first_utime = m.utime;
+      }
+      in_run = running;
+      if (!running) continue;
+      LoggedRun& r = runs.back();
+      r.last_utime = m.utime;
+      r.has_ns = r.has_ns || !m.ns_link.empty();
+      r.max_force = std::max(r.max_force, m.force_norm);
+      r.max_ee_error = std::max(r.max_ee_error, m.ee_position_error);
+      if (m.force_norm < 2.0 && m.contact_link.empty()) {
+        r.free_ss += m.ee_position_error * m.ee_position_error;
+        ++r.free_n;
+      }
+      if (m.desired_stack >= 0 && m.desired_stack < 3) ++r.desired[m.desired_stack];
+    } else if (ev->channel == "SIM_WORLD") {
+      kitt::sim_world_t w;
+      if (w.decode(ev->data, 0, ev->datalen) != ev->datalen) {
+        ++bad;
+        continue;
+      }
+      world.push_back(w);
+    } else if (ev->channel == "PRIMITIVE") {
+      kitt::primitive_t p;
+      if (p.decode(ev->data, 0, ev->datalen) != ev->datalen) {
+        ++bad;
+        continue;
+      }
+      if (p.name != "ee") null_space_version = std::max(null_space_version, p.version);
+    }
+  }
+  // SIM_WORLD's utime is the simulated time, the clock of TTC_STATUS.utime.
+  for (const kitt::sim_world_t& w : world) {
+    for (LoggedRun& r : runs) {
+      if (w.utime < r.first_utime || w.utime > r.last_utime) continue;
+      for (int l = 0; l < w.num_links; ++l) {
+        const std::string& name = w.link_names[static_cast<size_t>(l)];
+        if (name != "link_3" && name != "link_4") continue;
+        for (int o = 0; o < w.num_obstacles; ++o) {
+          const size_t k = static_cast<size_t>(l * w.num_obstacles + o);
+          if (k < w.link_obstacle_distance.size()) {
+            r.min_distance_link34 = std::min(r.min_distance_link34, w.link_obstacle_distance[k]);
+          }
+        }
+      }
+    }
+  }
+  return runs;
+}
+
+// The runs of one of the session's logs; every message in it decodes.
+std::vector<LoggedRun> readLog(const std::string& name, int& null_space_version) {
+  int bad = 0;
+  std::vector<LoggedRun> runs = readRuns(Session::runDir() / name, bad, null_space_version);
+  EXPECT_EQ(bad, 0) << name;
+  return runs;
+}
+
+TEST_F(Session, ElbowRefineTeachesTheElbowToAvoidThePole) {
+  int null_space = 0;
+  const std::vector<LoggedRun> runs = readLog("elbow-refine.lcmlog", null_space);
+  // The original motion, three corrected executions, the autonomous one.
+  ASSERT_EQ(runs.size(), 5u);
+  EXPECT_FALSE(runs[0].has_ns);
+  EXPECT_LE(runs[0].min_distance_link34, 0.01) << "the original elbow motion must pass the pole";
+  EXPECT_LT(runs[0].max_force, 1.0);
+  for (size_t k = 1; k <= 3; ++k) EXPECT_GT(runs[k].max_force, 5.0) << "execution " << k;
+  // A null-space primitive taught after the first push and refined after the next two.
+  EXPECT_EQ(null_space, 3);
+  for (size_t k = 2; k < runs.size(); ++k) EXPECT_TRUE(runs[k].has_ns) << "execution " << k;
+  const LoggedRun& last = runs.back();
+  EXPECT_TRUE(last.has_ns);
+  EXPECT_LT(last.max_force, 1.0);
+  EXPECT_GE(last.min_distance_link34, 0.05);
+  EXPECT_LE(last.max_ee_error, 0.003);
+  std::printf("elbow-refine: original %.1f mm from the pole, autonomous %.1f mm, EE error %.2f mm\n",
+              1e3 * runs[0].min_distance_link34, 1e3 * last.min_distance_link34,
+              1e3 * last.max_ee_error);
+}
+
+TEST_F(Session, ThresholdsSelectTheStacksOfThePaper) {
+  int null_space = 0;
+  const std::vector<LoggedRun> runs = readLog("thresholds.lcmlog", null_space);
+  ASSERT_EQ(runs.size(), 3u);
+  // (fi, fs) = (5, 5): [T_ic, T_ee] is the only interaction stack.
+  EXPECT_EQ(runs[0].desired[1], 0);
+  EXPECT_GT(runs[0].desired[2], 500);
+  // (5, 30): T_ic stays in the null space of T_ee (the push reaches 20 N).
+  EXPECT_GT(runs[1].max_force, 15.0);
+  EXPECT_GT(runs[1].desired[1], 500);
+  EXPECT_EQ(runs[1].desired[2], 0);
+  // The push follows the elbow's free direction (the tasks do not conflict): with T_ic first the
+  // flange stays within 3 mm of its reference (measured 2.70 mm).
+  EXPECT_LT(runs[0].max_ee_error, 0.003);
+  EXPECT_LT(runs[1].max_ee_error, 0.001);
+  // (5, 15): both interaction stacks.
+  EXPECT_GT(runs[2].desired[1], 100);
+  EXPECT_GT(runs[2].desired[2], 100);
+  std::printf("thresholds: max EE error (5,5) %.2f mm, (5,30) %.2f mm, (5,15) %.2f mm\n",
+              1e3 * runs[0].max_ee_error, 1e3 * runs[1].max_ee_error,
+              1e3 * runs[2].max_ee_error);
+}
+
+TEST_F(Session, ImpedanceTracksWorseThanTtcWithoutContact) {
+  int null_space = 0;
+  const std::vector<LoggedRun> runs = readLog("impedance.lcmlog", null_space);
+  // position (contact), impedance (contact), TTC, impedance, TTC (contact).
+  ASSERT_EQ(runs.size(), 5u);
+  const int8_t kImp = kitt::ttc_status_t::MODE_IMPEDANCE;
+  const int8_t kExe = kitt::ttc_status_t::MODE_EXECUTE;
+  EXPECT_EQ(runs[0].mode, kExe);
+  EXPECT_EQ(runs[1].mode, kImp);
+  EXPECT_EQ(runs[2].mode, kExe);
+  EXPECT_EQ(runs[3].mode, kImp);
+  EXPECT_EQ(runs[4].mode, kExe);
+  for (size_t k : {0u, 1u, 4u}) EXPECT_GT(runs[k].max_force, 5.0) << "execution " << k;
+  EXPECT_LT(runs[2].max_force, 2.0);
+  // Position control (fi = 100 N) keeps its path under the 20 N pull.
+  EXPECT_LT(runs[0].max_ee_error, 0.001);
+  ASSERT_GT(runs[2].free_n, 5000);
+  ASSERT_GT(runs[3].free_n, 5000);
+  const double ratio = runs[3].freeRms() / runs[2].freeRms();
+  EXPECT_GE(ratio, 5.0);
+  std::printf("impedance: RMS EE error without contact: impedance %.2f mm, TTC %.3f mm (%.1fx)\n",
+              1e3 * runs[3].freeRms(), 1e3 * runs[2].freeRms(), ratio);
 }
 
 }  // namespace

@@ -5,3 +5,8 @@ kitt_add_test(NAME tools_session_test LABEL unit SOURCES session_test.cpp LIBS k
 add_test(NAME tools_report_test COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/report_test.py)
 set_tests_properties(tools_report_test PROPERTIES LABELS unit TIMEOUT 180
   ENVIRONMENT "KITT_PYTHON_TYPES=${CMAKE_BINARY_DIR}/lcmtypes/python;KITT_REPORT_DIR=${CMAKE_SOURCE_DIR}/tools/report;MPLBACKEND=Agg")
+
+# The generated scenario files match their generator (tools/scenarios/make_scenarios.py).
+add_test(NAME scenarios_generated_test
+  COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/scenarios_generated_test.sh ${CMAKE_SOURCE_DIR})
+set_tests_properties(scenarios_generated_test PROPERTIES LABELS unit TIMEOUT 60)
