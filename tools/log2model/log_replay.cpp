@@ -2,6 +2,7 @@
 
 #include <lcm/lcm-cpp.hpp>
 
+#include <algorithm>
 #include <bit>
 #include <chrono>
 #include <cmath>
@@ -33,9 +34,12 @@ std::string number(double v) {
   return buf;
 }
 
-// Field-by-field comparison; each returns "" when equal.
+// Field-by-field comparison; each returns "" when equal. Doubles: bit for bit, or within
+// kReplayRelativeTolerance (log_replay.hpp: glibc picks exp/log by CPU).
 std::string same(const std::string& field, double a, double b) {
   if (std::bit_cast<uint64_t>(a) == std::bit_cast<uint64_t>(b)) return "";
+  const double scale = std::max({1.0, std::abs(a), std::abs(b)});
+  if (std::abs(a - b) <= kReplayRelativeTolerance * scale) return "";
   return field + ": " + number(a) + " vs " + number(b) + " (" + number(std::abs(a - b)) + ")";
 }
 

@@ -44,8 +44,16 @@ LearnerReplayResult replayIntoLearner(const std::string& log_path,
                                       const learner::LearnerNodeConfig& config,
                                       double timeout_s = 300.0);
 
-/// "" if @p a and @p b are equal in every field but utime (doubles compared bit for bit),
-/// else the first field that differs, e.g. "position[812][2]: -0.00905 vs -0.00904 (1.2e-08)".
+/// Doubles of a replayed model may differ from the logged ones in the last bits when the log was
+/// recorded on another CPU: glibc selects its exp/log implementations at run time (with or
+/// without FMA) and EM amplifies a last-bit difference to ~1e-14 (measured: 7e-15 on a
+/// transition probability between an FMA and the recording machine). On one machine the learner
+/// is bit-exact. The comparison allows this relative difference (scale max(1, |a|, |b|)).
+inline constexpr double kReplayRelativeTolerance = 1e-9;
+
+/// "" if @p a and @p b are equal in every field but utime (doubles bit for bit or within
+/// kReplayRelativeTolerance), else the first field that differs, e.g.
+/// "position[812][2]: -0.00905 vs -0.00904 (1.2e-08)".
 std::string comparePrimitives(const kitt::primitive_t& a, const kitt::primitive_t& b);
 
 }  // namespace kitt::tools

@@ -34,7 +34,7 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   app.add_flag("--check", check,
                "compare the versions made with the PRIMITIVE messages of the logs (every field "
-               "but utime, bit for bit); exit 2 on a difference");
+               "but utime, doubles to 1e-9 relative); exit 2 on a difference");
   app.add_option("--timeout", timeout, "longest wait for the learner after a log's last event, s")
       ->capture_default_str();
   CLI11_PARSE(app, argc, argv);

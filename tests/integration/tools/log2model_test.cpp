@@ -114,6 +114,22 @@ TEST_F(Log2Model, CheckReportsADifferentHistory) {
   EXPECT_TRUE(fs::exists(store_ / "models" / "ee" / "v000001.json"));
 }
 
+// A replay on another CPU may differ in the last bits (glibc's exp/log with or without FMA):
+// differences up to kReplayRelativeTolerance pass, a real change of the numbers does not.
+TEST_F(Log2Model, ComparisonAllowsOnlyLastBitDifferences) {
+  const std::vector<kitt::primitive_t> logged = loggedPrimitives(dataLog("batch.lcmlog"));
+  ASSERT_FALSE(logged.empty());
+  ASSERT_GT(logged[0].num_samples, 10);
+  kitt::primitive_t p = logged[0];
+  EXPECT_EQ(comparePrimitives(p, logged[0]), "");
+  p.position[5][1] *= 1.0 + 1e-13;
+  p.transitions[0] *= 1.0 - 1e-12;
+  EXPECT_EQ(comparePrimitives(p, logged[0]), "");
+  p.position[5][1] = logged[0].position[5][1] + 1e-7;
+  const std::string d = comparePrimitives(p, logged[0]);
+  EXPECT_NE(d.find("position[5][1]"), std::string::npos) << d;
+}
+
 TEST_F(Log2Model, BadArgumentsFail) {
   const Outcome missing = run("/nonexistent.lcmlog --store " + store_.string());
   EXPECT_NE(missing.code, 0);

@@ -3,9 +3,11 @@
 // DEMONSTRATION and TEACH_COMMAND events fed, in log order, to a fresh LearnerNode -- the
 // handlers kitt-learner runs live -- over memq://. One node per log on one store, as the
 // session runs one kitt-learner per scenario on one store. Every PRIMITIVE the node publishes
-// must equal the logged one in every field but utime, bit for bit: the learner is
-// deterministic (no randomness, fixed iteration order, one worker), so any difference is a
-// change of the learner's numerics (then the curated logs are regenerated, README there).
+// must equal the logged one in every field but utime, bit for bit on the recording machine and
+// to 1e-9 relative on another CPU (kReplayRelativeTolerance: glibc's exp/log differ in the last
+// bit with and without FMA): the learner is deterministic (no randomness, fixed iteration
+// order, one worker), so any larger difference is a change of the learner's numerics (then the
+// curated logs are regenerated, README there).
 // utime is the learner's clock at publication and is not compared.
 
 #include <gtest/gtest.h>
