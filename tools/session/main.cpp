@@ -34,7 +34,7 @@ std::string timestamp() {
 
 int main(int argc, char** argv) {
   CLI::App app{"kitt-session: run teaching scenarios end to end (kitt-sim in lockstep, "
-               "kitt-controller, kitt-learner, lcm-logger), one LCM log per scenario"};
+               "kitt-controller, kitt-learner, kitt-logger), one LCM log per scenario"};
   std::vector<std::string> scenarios;
   const char* env_url = std::getenv("LCM_DEFAULT_URL");
   std::string url = (env_url != nullptr && *env_url != '\0') ? env_url

@@ -28,17 +28,6 @@ namespace fs = std::filesystem;
 
 namespace {
 
-// The logger's socket gets a 4 MiB receive buffer: with the sim in lockstep faster than real
-// time the bus carries ~10,000 messages/s, and with the kernel's default buffer (208 KiB) the
-// logger lost single TEACH_COMMANDs in bursts (a SET_PARAMS missing from a thresholds log). The
-// kernel caps the request at net.core.rmem_max.
-constexpr const char* kLoggerRecvBuf = "recv_buf_size=4194304";
-
-std::string loggerUrl(const std::string& url) {
-  if (url.rfind("udpm://", 0) != 0 || url.find("recv_buf_size=") != std::string::npos) return url;
-  return url + (url.find('?') == std::string::npos ? "?" : "&") + kLoggerRecvBuf;
-}
-
 // primitive_version name that stands for any null-space primitive (session.hpp).
 constexpr const char* kAnyNullSpace = "null_space";
 
@@ -381,8 +370,10 @@ ScenarioResult runScenario(const ScenarioSpec& scenario, const SessionOptions& o
   };
   try {
     if (options.logger) {
-      group.start(spec("lcm-logger", "/usr/bin/lcm-logger",
-                       {"-f", "-q", "--lcm-url=" + loggerUrl(options.lcm_url), result.log_path}));
+      // kitt-logger, not lcm-logger: lcm-logger's 30-message subscription queue dropped ~5 % of
+      // LWR_STATUS (and single TEACH_COMMANDs) at lockstep speed on a loaded machine.
+      group.start(spec("kitt-logger", options.bin_dir + "/kitt-logger",
+                       {"-q", "--lcm-url=" + options.lcm_url, result.log_path}));
     }
     // The bus reaches every process through LCM_DEFAULT_URL (each also takes a flag, but the
     // environment is the one convention they all share).
@@ -395,13 +386,13 @@ ScenarioResult runScenario(const ScenarioSpec& scenario, const SessionOptions& o
     group.start(spec("kitt-sim", options.bin_dir + "/kitt-sim", sim));
   } catch (const std::exception& e) {
     result.error = e.what();
-    group.stopAll(2.0, {"lcm-logger"});
+    group.stopAll(2.0, {"kitt-logger"});
     return result;
   }
 
   auto fail = [&](const std::string& why) {
     result.error = why;
-    group.stopAll(3.0, {"lcm-logger"});
+    group.stopAll(3.0, {"kitt-logger"});
     result.wall_s = secondsSince(t0);
     return result;
   };
@@ -486,7 +477,7 @@ ScenarioResult runScenario(const ScenarioSpec& scenario, const SessionOptions& o
     }
   }
   result.sim_s = static_cast<double>(bus.utime()) * 1e-6;
-  const std::vector<ChildExit> exits = group.stopAll(5.0, {"lcm-logger"});
+  const std::vector<ChildExit> exits = group.stopAll(5.0, {"kitt-logger"});
   for (const ChildExit& e : exits) {
     // SIGTERM is how the session stops them; anything else is a failure.
     if (e.signal != 0 && e.signal != SIGTERM) {

@@ -92,7 +92,7 @@ struct SessionOptions {
   std::string run_dir;     ///< logs/<run>/: one LCM log and process logs per scenario
   std::string store_dir;   ///< the learner's store, shared by the scenarios of one run
   std::string lcm_url;     ///< the bus (udpm)
-  bool logger = true;      ///< record an LCM log with lcm-logger
+  bool logger = true;      ///< record an LCM log with kitt-logger
 };
 
 /// Result of one scenario.

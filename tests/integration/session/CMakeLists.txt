@@ -2,4 +2,4 @@
 # kitt-learner and lcm-logger over UDP multicast inside a private network namespace (root).
 kitt_add_test(NAME session_test LABEL integration SOURCES session_test.cpp
   LIBS kitt::lcmtypes PkgConfig::LCM TIMEOUT 600)
-add_dependencies(session_test kitt-session kitt-sim kitt-controller kitt-learner)
+add_dependencies(session_test kitt-session kitt-sim kitt-controller kitt-learner kitt-logger)

@@ -248,6 +248,27 @@ struct LoggedRun {
   double freeRms() const { return free_n ? std::sqrt(free_ss / free_n) : std::nan(""); }
 };
 
+// LWR_STATUS messages missing from a log: the sim publishes one every 1 ms of simulated time
+// (utime, bytes 8-15 after the fingerprint), so a jump of more than 1000 µs is a lost message.
+int64_t lostStatuses(const fs::path& path, int64_t& statuses) {
+  lcm::LogFile log(path.string(), "r");
+  int64_t lost = 0;
+  int64_t prev = -1;
+  statuses = 0;
+  if (!log.good()) return -1;
+  for (const lcm::LogEvent* ev = log.readNextEvent(); ev != nullptr; ev = log.readNextEvent()) {
+    if (ev->channel != "LWR_STATUS" || ev->datalen < 16) continue;
+    const auto* b = static_cast<const uint8_t*>(ev->data);
+    uint64_t u = 0;
+    for (int i = 8; i < 16; ++i) u = (u << 8) | b[i];
+    const auto utime = static_cast<int64_t>(u);
+    if (prev >= 0 && utime > prev + 1000) lost += (utime - prev) / 1000 - 1;
+    prev = std::max(prev, utime);
+    ++statuses;
+  }
+  return lost;
+}
+
 // null_space_version: the newest version of a primitive other than "ee" in the log.
 std::vector<LoggedRun> readRuns(const fs::path& path, int& bad, int& null_space_version) {
   std::vector<LoggedRun> runs;
@@ -324,6 +345,17 @@ std::vector<LoggedRun> readLog(const std::string& name, int& null_space_version)
   std::vector<LoggedRun> runs = readRuns(Session::runDir() / name, bad, null_space_version);
   EXPECT_EQ(bad, 0) << name;
   return runs;
+}
+
+// The logs hold every message: not one LWR_STATUS of the 1 kHz stream is missing from any
+// scenario's log (lcm-logger lost ~5 % of them on a loaded machine).
+TEST_F(Session, EveryLogIsComplete) {
+  for (const char* name : {"batch.lcmlog", "ee-refine.lcmlog", "elbow-refine.lcmlog",
+                           "thresholds.lcmlog", "impedance.lcmlog"}) {
+    int64_t statuses = 0;
+    EXPECT_EQ(lostStatuses(Session::runDir() / name, statuses), 0) << name;
+    EXPECT_GT(statuses, 40000) << name;
+  }
 }
 
 TEST_F(Session, ElbowRefineTeachesTheElbowToAvoidThePole) {
