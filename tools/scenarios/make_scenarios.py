@@ -325,18 +325,20 @@ def joint_origins(q):
     return out
 
 
-# elbow-refine (paper Fig. 4-5): a pole stands next to the path of the elbow (the origin of
-# link_4, on the A4 axis) of the refined 'ee' primitive: the elbow sweeps towards +y while the
-# flange moves over p_bar (3-7 s) and comes within 4 mm of the pole at 7.3 s (link_4's capsule);
-# at the end of the motion link_3's capsule passes 3 mm through it (measured on the autonomous
-# execution of ee-refine, kitt-sim's SIM_WORLD geometry: links are capsules of radius 0.06 m).
-# From ELBOW_START s into each of three executions the human pushes the elbow straight away from
-# the pole (towards -y: the direction the elbow can move while the flange keeps its path) until it
-# is ELBOW_CLEARANCE from the pole's surface, 6 N growing up to 14 N (below fs = 15 N: the push
-# stays in the null space of T_ee). The learner teaches link_3's null-space primitive from the
-# first corrected execution (the push at the A4 axis loads joints a1-a3 only, so the controller
-# reports link_3, whose end is the elbow) and refines it after the next two; then the robot runs
-# both primitives without the human.
+# elbow-refine (paper Fig. 4-5): a pole stands next to the path of the elbow of the refined 'ee'
+# primitive: the elbow sweeps towards +y while the flange moves over p_bar (3-7 s); link_4's
+# capsule (elbow to the A5 axis point) passes 9 mm from the pole at 7.3 s and link_3's (the upper
+# arm) 1-2 mm at the end of the motion (kitt-sim's SIM_WORLD: links are capsules of radius
+# 0.06 m). The human pushes the forearm straight away from the pole from ELBOW_START s into each
+# of three executions until its point is ELBOW_CLEARANCE from the pole's surface, 8 N growing up
+# to 14 N (above fi, below fs = 15 N: the push stays in the null space of T_ee). The paper's user
+# starts at about 5.4 s; here the upper arm is already 3.6 cm from the pole at 5 s, so a push at
+# 5.4 s could not keep 5 cm everywhere (measured: the autonomous run came within 3.6 cm before
+# the push point); at 4.0 s the forearm is 7 cm away. The learner teaches the null-space
+# primitive of link_4 (the contact link the controller reports, its end the push point) from the
+# first corrected execution and refines it after the next two; then the robot runs both
+# primitives without the human. The session first runs the original motion once with nobody
+# touching the arm (skip: 1), so the log shows the elbow passing the pole.
 POLE = {"p0": [-0.24, 0.095, 0.20], "p1": [-0.24, 0.095, 0.90], "radius": 0.04}
 ELBOW_START = 4.0
 # Where the hand holds the arm: the end of link_4 (the A5 axis point on the forearm, link_4
