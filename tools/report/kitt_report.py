@@ -699,7 +699,10 @@ def fig_elbow(log, out, summary, claims, elbow_default):
                        "SIM_WORLD)." % NOT_IN_LOG)
         summary.append("")
         return
-    show = ns_runs or runs
+    # Every execution: those before the null-space primitive existed show how close the
+    # original motion came (distances of the same link as the later ones).
+    show = runs
+    ns_default = ns_runs[0].ns_link if ns_runs and ns_runs[0].ns_link else elbow_default
     if not show:
         summary.append("Fig. 4: %s (obstacles, but no execution)." % NOT_IN_LOG)
         summary.append("")
@@ -707,16 +710,18 @@ def fig_elbow(log, out, summary, claims, elbow_default):
     fig, axes = plt.subplots(2, 2, figsize=(11, 8))
     rows, drows, table = [], [], []
     for r in show:
-        link = r.ns_link or elbow_default
+        link = r.ns_link or ns_default
         s = r.run_samples()
-        label = "%d: v%d %s" % (r.index, r.version, link)
+        label = "%d: v%d %s%s" % (r.index, r.version, link, "" if r.has_ns else " (none running)")
+        colour = "C%d" % ((r.index - 1) % 10)  # one colour per execution in every panel
         if r.has_ns:
             axes[0][0].plot([m.ns_point_measured[0] for m in s],
-                            [m.ns_point_measured[1] for m in s], lw=0.9, label=label)
+                            [m.ns_point_measured[1] for m in s], lw=0.9, label=label, color=colour)
             axes[0][1].plot([m.execution_time for m in s],
-                            [m.ns_point_measured[2] for m in s], lw=0.9, label=label)
+                            [m.ns_point_measured[2] for m in s], lw=0.9, label=label,
+                            color=colour)
             axes[1][0].plot([m.execution_time for m in s], [1e3 * m.ns_error for m in s],
-                            lw=0.9, label=label)
+                            lw=0.9, label=label, color=colour)
         for m in s:
             rows.append([r.index, r.version, m.ns_link, m.execution_time] +
                         list(m.ns_point_desired) + list(m.ns_point_measured) +
@@ -732,7 +737,8 @@ def fig_elbow(log, out, summary, claims, elbow_default):
         if ds:
             closest = [min(d) for _, d in ds]
             mind = min(closest)
-            axes[1][1].plot([(u - t_start) * 1e-6 for u, _ in ds], closest, lw=0.9, label=label)
+            axes[1][1].plot([(u - t_start) * 1e-6 for u, _ in ds], closest, lw=0.9, label=label,
+                            color=colour)
             for u, d in ds:
                 drows.append([r.index, link, (u - t_start) * 1e-6, u] + d)
         table.append((r, link, mind))
