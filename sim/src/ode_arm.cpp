@@ -26,7 +26,7 @@ void initOde() {
     dSetMessageHandler(&silentMessage);
   });
   // Every thread that calls ODE needs its per-thread data (odeinit.h); repeated calls are cheap.
-  dAllocateODEDataForThread(dAllocateMaskAll);
+  dAllocateODEDataForThread(static_cast<unsigned>(dAllocateMaskAll));
 }
 
 double wrapAngle(double a) { return std::remainder(a, 2.0 * M_PI); }

@@ -4,6 +4,7 @@
 
 #include <cmath>
 #include <filesystem>
+#include <limits>
 
 #include "kitt/core/check.hpp"
 
@@ -38,11 +39,11 @@ RobotConfig loadRobotConfig(const std::string& path) {
                             "angles (rad)");
   }
   for (size_t i = 0; i < home.size(); ++i) {
-    double v = NAN;
+    double v = std::numeric_limits<double>::quiet_NaN();
     try {
       v = home[i].as<double>();
     } catch (const YAML::Exception&) {
-      v = NAN;
+      v = std::numeric_limits<double>::quiet_NaN();
     }
     if (!std::isfinite(v)) {
       throw core::ConfigError("robot config '" + path + "': home[" + std::to_string(i) +
