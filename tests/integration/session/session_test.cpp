@@ -35,6 +35,14 @@ double distance(const std::vector<double>& a, const double (&b)[3]) {
                    (a[2] - b[2]) * (a[2] - b[2]));
 }
 
+// Decodes a logged event into @p m; an event that does not decode exactly is counted in @p bad.
+template <class Message>
+bool decodeEvent(const lcm::LogEvent* ev, Message& m, int& bad) {
+  if (m.decode(ev->data, 0, ev->datalen) == ev->datalen) return true;
+  ++bad;
+  return false;
+}
+
 // One session runs every scenario of ./kitt demo, in its order (the learned primitives flow from
 // one to the next).
 class Session : public ::testing::Test {
@@ -86,20 +94,14 @@ TEST_F(Session, BatchFitsFiveDemonstrations) {
   for (const lcm::LogEvent* ev = log.readNextEvent(); ev != nullptr; ev = log.readNextEvent()) {
     if (ev->channel == "DEMONSTRATION") {
       kitt::demonstration_t d;
-      if (d.decode(ev->data, 0, ev->datalen) != ev->datalen) {
-        ++bad;
-        continue;
-      }
+      if (!decodeEvent(ev, d, bad)) continue;
       EXPECT_EQ(d.primitive, "ee");
       EXPECT_EQ(d.kind, kitt::demonstration_t::KIND_BATCH);
       EXPECT_GT(d.num_samples, 500);  // about 10 s at 10 ms
       ++demonstrations;
     } else if (ev->channel == "PRIMITIVE") {
       kitt::primitive_t p;
-      if (p.decode(ev->data, 0, ev->datalen) != ev->datalen) {
-        ++bad;
-        continue;
-      }
+      if (!decodeEvent(ev, p, bad)) continue;
       if (p.name == "ee") {
         primitive = p;
         have_primitive = true;
@@ -154,10 +156,7 @@ TEST_F(Session, EeRefineReachesTheNewReleasePosition) {
   for (const lcm::LogEvent* ev = log.readNextEvent(); ev != nullptr; ev = log.readNextEvent()) {
     if (ev->channel == "TTC_STATUS") {
       kitt::ttc_status_t m;
-      if (m.decode(ev->data, 0, ev->datalen) != ev->datalen) {
-        ++bad;
-        continue;
-      }
+      if (!decodeEvent(ev, m, bad)) continue;
       const bool running = m.mode == kitt::ttc_status_t::MODE_EXECUTE && m.execution_time > 0.0;
       if (running && !in_run) {
         executions.emplace_back();
@@ -171,10 +170,7 @@ TEST_F(Session, EeRefineReachesTheNewReleasePosition) {
       e.max_force = std::max(e.max_force, m.force_norm);
     } else if (ev->channel == "PRIMITIVE") {
       kitt::primitive_t p;
-      if (p.decode(ev->data, 0, ev->datalen) != ev->datalen) {
-        ++bad;
-        continue;
-      }
+      if (!decodeEvent(ev, p, bad)) continue;
       if (p.name != "ee") {
         ++other_primitives;
         continue;
@@ -279,10 +275,7 @@ std::vector<LoggedRun> readRuns(const fs::path& path, int& bad, int& null_space_
   for (const lcm::LogEvent* ev = log.readNextEvent(); ev != nullptr; ev = log.readNextEvent()) {
     if (ev->channel == "TTC_STATUS") {
       kitt::ttc_status_t m;
-      if (m.decode(ev->data, 0, ev->datalen) != ev->datalen) {
-        ++bad;
-        continue;
-      }
+      if (!decodeEvent(ev, m, bad)) continue;
       const bool running = (m.mode == kitt::ttc_status_t::MODE_EXECUTE ||
                             m.mode == kitt::ttc_status_t::MODE_IMPEDANCE) &&
                            m.execution_time > 0.0;
@@ -306,17 +299,11 @@ std::vector<LoggedRun> readRuns(const fs::path& path, int& bad, int& null_space_
       if (m.desired_stack >= 0 && m.desired_stack < 3) ++r.desired[m.desired_stack];
     } else if (ev->channel == "SIM_WORLD") {
       kitt::sim_world_t w;
-      if (w.decode(ev->data, 0, ev->datalen) != ev->datalen) {
-        ++bad;
-        continue;
-      }
+      if (!decodeEvent(ev, w, bad)) continue;
       world.push_back(w);
     } else if (ev->channel == "PRIMITIVE") {
       kitt::primitive_t p;
-      if (p.decode(ev->data, 0, ev->datalen) != ev->datalen) {
-        ++bad;
-        continue;
-      }
+      if (!decodeEvent(ev, p, bad)) continue;
       if (p.name != "ee") null_space_version = std::max(null_space_version, p.version);
     }
   }
@@ -423,6 +410,9 @@ TEST_F(Session, ImpedanceTracksWorseThanTtcWithoutContact) {
   ASSERT_GT(runs[3].free_n, 5000);
   const double ratio = runs[3].freeRms() / runs[2].freeRms();
   EXPECT_GE(ratio, 5.0);
+  // And the impedance controller is stable in the sim (measured max 14 mm without contact; with
+  // the first rotational damping, 6.3 Nm s/rad on the light wrist, the arm flailed by 1 m).
+  EXPECT_LT(runs[3].max_ee_error, 0.05);
   std::printf("impedance: RMS EE error without contact: impedance %.2f mm, TTC %.3f mm (%.1fx)\n",
               1e3 * runs[3].freeRms(), 1e3 * runs[2].freeRms(), ratio);
 }

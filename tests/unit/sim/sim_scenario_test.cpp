@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <utility>
 
 #include "kitt/sim/scenario.hpp"
 #include "kitt/sim/simulator.hpp"
@@ -321,6 +322,27 @@ interactions:
 namespace kitt::sim {
 namespace {
 
+// Steps the first interaction of @p sc for @p steps ms with the contact point's position and
+// velocity from @p motion(t) and returns when it became active (-1: never). @p human keeps the
+// final state.
+template <class Motion>
+double firstStart(const Scenario& sc, HumanModel& human, int steps, Motion motion) {
+  human.reset(sc);
+  Vector3 target;
+  double start = -1.0;
+  for (int step = 0; step < steps; ++step) {
+    const double t = step * 1e-3;
+    const auto [p, v] = motion(t);
+    armInteractions(sc, human, t);
+    const InteractionPhase before = human.states[0].phase;
+    humanStep(sc, 0, human.states[0], t, 1e-3, p, v, target);
+    if (before == InteractionPhase::kPending && human.states[0].phase == InteractionPhase::kActive) {
+      start = t;
+    }
+  }
+  return start;
+}
+
 // With `from`, only a motion that starts from rest near the given point triggers.
 TEST(SimScenarioSequence, MovingFromIgnoresMotionsThatStartElsewhere) {
   const core::KinematicModel model = testing::lwrModel();
@@ -332,22 +354,13 @@ interactions:
     end: {duration: 0.2}
 )", model, "inline");
   HumanModel human;
-  human.reset(sc);
-  Vector3 target;
-  double start = -1.0;
-  for (int step = 0; step < 3000; ++step) {
-    const double t = step * 1e-3;
-    // At rest 0.5 m away, moving 0.5-1.0 s (ignored), at rest at the point 1.0-1.5 s (the robot
-    // arrived), moving again from 1.5 s.
+  // At rest 0.5 m away, moving 0.5-1.0 s (ignored), at rest at the point 1.0-1.5 s (the robot
+  // arrived), moving again from 1.5 s.
+  const double start = firstStart(sc, human, 3000, [](double t) {
     const Vector3 p = t < 1.0 ? Vector3(0.5, 0, 0) : Vector3(0.005, 0, 0);
     const Vector3 v = ((t >= 0.5 && t < 1.0) || t >= 1.5) ? Vector3(0.05, 0, 0) : Vector3::Zero();
-    armInteractions(sc, human, t);
-    const InteractionPhase before = human.states[0].phase;
-    humanStep(sc, 0, human.states[0], t, 1e-3, p, v, target);
-    if (before == InteractionPhase::kPending && human.states[0].phase == InteractionPhase::kActive) {
-      start = t;
-    }
-  }
+    return std::pair{p, v};
+  });
   EXPECT_NEAR(start, 1.6, 2e-3);
 }
 
@@ -364,21 +377,11 @@ interactions:
 )", model, "inline");
   ASSERT_EQ(sc.interactions[0].moving_skip, 2);
   HumanModel human;
-  human.reset(sc);
-  Vector3 target;
-  double start = -1.0;
-  for (int step = 0; step < 4000; ++step) {
-    const double t = step * 1e-3;
-    // Three motions of 0.5 s, each from rest: 0.5-1.0 s, 1.5-2.0 s, 2.5-3.0 s.
-    const double in_period = std::fmod(t, 1.0);
-    const Vector3 v = (t >= 0.5 && in_period >= 0.5) ? Vector3(0.05, 0, 0) : Vector3::Zero();
-    armInteractions(sc, human, t);
-    const InteractionPhase before = human.states[0].phase;
-    humanStep(sc, 0, human.states[0], t, 1e-3, Vector3::Zero(), v, target);
-    if (before == InteractionPhase::kPending && human.states[0].phase == InteractionPhase::kActive) {
-      start = t;
-    }
-  }
+  // Three motions of 0.5 s, each from rest: 0.5-1.0 s, 1.5-2.0 s, 2.5-3.0 s.
+  const double start = firstStart(sc, human, 4000, [](double t) {
+    const bool moving = t >= 0.5 && std::fmod(t, 1.0) >= 0.5;
+    return std::pair{Vector3(Vector3::Zero()), moving ? Vector3(0.05, 0, 0) : Vector3::Zero()};
+  });
   EXPECT_EQ(human.states[0].motions_skipped, 2);
   EXPECT_NEAR(start, 2.6, 2e-3);
   KITT_EXPECT_THROW_MSG(parseScenario(R"(
@@ -388,6 +391,13 @@ interactions:
     pull: {target: [0, 0, 1]}
 )", model, "inline"),
                         "interactions[0].start.skip");
+  KITT_EXPECT_THROW_MSG(parseScenario(R"(
+interactions:
+  - link: link_7
+    start: {moving_for: 0.1, skip: 2000}
+    pull: {target: [0, 0, 1]}
+)", model, "inline"),
+                        "interactions[0].start.skip: expected 0..1000");
 }
 
 TEST(SimScenarioSequence, PathFromTheGraspPointAndIntegralPush) {
