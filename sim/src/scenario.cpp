@@ -175,12 +175,12 @@ Interaction parseInteraction(const Reader& rd, const YAML::Node& n, const std::s
     it.start = Interaction::Start::kMoving;
     it.moving_for = rd.nonNegative(st, "moving_for", fs, 0.0);
     it.moving_speed = rd.positive(st, "speed", fs, it.moving_speed);
+    // A whole number here; its range is checked with the rest in validateScenario.
     const double skip = rd.nonNegative(st, "skip", fs, 0.0);
-    if (skip != std::floor(skip) || skip > 1000.0) {
-      rd.fail(fs + ".skip", "expected a whole number of motions 0..1000, got " +
-                                std::to_string(skip));
+    if (skip != std::floor(skip)) {
+      rd.fail(fs + ".skip", "expected a whole number of motions, got " + std::to_string(skip));
     }
-    it.moving_skip = static_cast<int>(skip);
+    it.moving_skip = static_cast<int>(skip);  // |skip| <= 1e6 (Reader::number)
     if (st["from"]) {
       const std::string f = fs + ".from";
       const YAML::Node& fr = rd.map(st["from"], f);
