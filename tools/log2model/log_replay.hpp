@@ -45,10 +45,11 @@ LearnerReplayResult replayIntoLearner(const std::string& log_path,
                                       double timeout_s = 300.0);
 
 /// Doubles of a replayed model may differ from the logged ones in the last bits when the log was
-/// recorded on another CPU: glibc selects its exp/log implementations at run time (with or
-/// without FMA) and EM amplifies a last-bit difference to ~1e-14 (measured: 7e-15 on a
-/// transition probability between an FMA and the recording machine). On one machine the learner
-/// is bit-exact. The comparison allows this relative difference (scale max(1, |a|, |b|)).
+/// recorded on another CPU: glibc selects its exp/log implementations at run time by CPU feature
+/// (checked: 2e6 exp/log results hash differently with GLIBC_TUNABLES=glibc.cpu.hwcaps=-AVX2,-FMA
+/// on an AMD EPYC), and EM amplifies a last-bit difference: the curated logs replayed on that
+/// machine differ by up to 7e-15 (a transition probability). On one machine the learner is
+/// bit-exact. The comparison allows this relative difference (scale max(1, |a|, |b|)).
 inline constexpr double kReplayRelativeTolerance = 1e-9;
 
 /// "" if @p a and @p b are equal in every field but utime (doubles bit for bit or within

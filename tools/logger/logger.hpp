@@ -1,7 +1,8 @@
 #pragma once
 /// kitt-logger: records every message of an LCM bus into a standard LCM event log, like
 /// lcm-logger, but without losing messages under load. lcm-logger's subscription keeps LCM's
-/// default queue of 30 messages ("first one wins": new messages are dropped when it is full), so
+/// default queue of 30 messages (it never calls lcm_subscription_set_queue_capacity: not among
+/// the symbols of /usr/bin/lcm-logger; "first one wins": new messages are dropped), so
 /// a writer descheduled for 3 ms on a bus of 10,000 messages/s (kitt-sim in lockstep faster than
 /// real time) loses them: 5 % of LWR_STATUS and single TEACH_COMMANDs were missing from session
 /// logs on a loaded 2-core machine. Here the queue holds `queue_capacity` messages, the socket
