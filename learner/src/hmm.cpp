@@ -79,15 +79,13 @@ void computeEmissions(const HmmModel& model, HmmData& data, const Matrix& x) {
   const int L = model.num_states, M = model.num_mixtures, D = model.dim;
   const auto T = x.cols();
   const int C = L * M;
+  const int K = D * (D + 1) / 2;
   data.cholesky.resize(static_cast<size_t>(C));
   data.log_det.resize(C);
   data.log_component.resize(C, T);
   data.log_emission.resize(L, T);
+  data.emission_terms.resize(static_cast<Eigen::Index>(C) * (K + D + 1));
   const double log2pi = std::log(2.0 * std::numbers::pi);
-  // Whitening of every component stacked in one matrix W (C*D x D), so that one product W x
-  // gives z_c = L_c^-1 (x - mu_c) for all components: log N = k_c - |z_c|^2 / 2.
-  Matrix whiten(C * D, D);
-  Vector shift(C * D), constant(C);
   for (int c = 0; c < C; ++c) {
     const Gaussian& g = model.components[static_cast<size_t>(c)];
     Eigen::LLT<Matrix> llt(g.covariance);
@@ -95,19 +93,36 @@ void computeEmissions(const HmmModel& model, HmmData& data, const Matrix& x) {
     Matrix& chol = data.cholesky[static_cast<size_t>(c)];
     chol = llt.matrixL();
     data.log_det(c) = 2.0 * chol.diagonal().array().log().sum();
-    const Matrix inv = chol.triangularView<Eigen::Lower>().solve(Matrix::Identity(D, D));
-    whiten.middleRows(c * D, D) = inv;
-    shift.segment(c * D, D) = inv * g.mean;
+    const Matrix whiten = chol.triangularView<Eigen::Lower>().solve(Matrix::Identity(D, D));
+    const Vector shift = whiten * g.mean;
     const double weight = model.mixture_weights(c / M, c % M);
     const double log_w = weight > 0.0 ? std::log(weight) : kNegInf;
-    constant(c) = -0.5 * (static_cast<double>(D) * log2pi + data.log_det(c)) + log_w;
+    double* p = data.emission_terms.data() + static_cast<Eigen::Index>(c) * (K + D + 1);
+    int k = 0;
+    for (int a = 0; a < D; ++a) {
+      for (int b = 0; b <= a; ++b) p[k++] = whiten(a, b);
+    }
+    for (int a = 0; a < D; ++a) p[K + a] = shift(a);
+    p[K + D] = -0.5 * (static_cast<double>(D) * log2pi + data.log_det(c)) + log_w;
   }
-  data.scratch.noalias() = whiten * x;
-  data.scratch.colwise() -= shift;
+  // log N_c(x_t) + log c_c = k_c - |z_c(t)|^2 / 2 with the whitened z_c(t) = W_c x_t - W_c mu_c,
+  // W_c = L_c^-1, one coordinate at a time over the whole sequence: with x stored per coordinate
+  // (T x D), z_a = sum_b<=a W_ab x_b - (W mu)_a is a few SIMD passes over contiguous arrays
+  // (measured faster than a per-sample loop unrolled for D = 3).
+  data.coordinates = x.transpose();
+  data.whitened.resize(T, 2);
+  auto z = data.whitened.col(0).array();
+  auto squared = data.whitened.col(1).array();
   for (int c = 0; c < C; ++c) {
-    data.log_component.row(c) =
-        (constant(c) - 0.5 * data.scratch.middleRows(c * D, D).colwise().squaredNorm().array())
-            .matrix();
+    const double* p = data.emission_terms.data() + static_cast<Eigen::Index>(c) * (K + D + 1);
+    squared.setZero();
+    int k = 0;
+    for (int a = 0; a < D; ++a) {
+      z = data.coordinates.col(0).array() * p[k++] - p[K + a];
+      for (int b = 1; b <= a; ++b) z += data.coordinates.col(b).array() * p[k++];
+      squared += z.square();
+    }
+    data.log_component.row(c) = (p[K + D] - 0.5 * squared).matrix().transpose();
   }
   if (M == 1) {
     data.log_emission = data.log_component;
@@ -285,55 +300,102 @@ bool scaledForwardBackward(const Vector& priors, const Matrix& transitions, HmmD
                            ForwardBackwardResult& result) {
   const auto L = transitions.rows();
   const int T = num_samples;
-  data.xi_sum = Matrix::Zero(L, 2);
   result.num_samples = T;
-  // Emissions enter as b_i / max_j b_j (one exp per state and sample); if that underflows for
-  // every reachable state (a sample far from all of them), the step is redone in the log domain.
-  double log_likelihood = 0.0;
+  // The band of the left-to-right transition matrix: stay_i = a_ii, next_i = a_i,i+1 (next_L = 0).
+  data.band.resize(L, 2);
+  for (Eigen::Index i = 0; i < L; ++i) {
+    data.band(i, 0) = transitions(i, i);
+    data.band(i, 1) = i + 1 < L ? transitions(i, i + 1) : 0.0;
+  }
+  const double* stay = data.band.col(0).data();
+  const double* next = data.band.col(1).data();
+  // Emissions enter as e_t(i) = b_i(o_t) / max_j b_j(o_t), one exp per reachable state whose
+  // ratio is above exp(-700) (the others are truncated to 0: the backward recovers their exact
+  // factor below); if that leaves no reachable state at some t (a sample far from all of them),
+  // the step is redone in the log domain.
+  auto log_emission = data.log_emission.leftCols(T);
+  data.emission_max = log_emission.colwise().maxCoeff().transpose();
+  data.band_scratch.resize(L, 2);
+  double* e = data.band_scratch.col(0).data();
+  double scale_product = 1.0;
+  long scale_exponent = 0;
   for (int t = 0; t < T; ++t) {
-    double emission_max = kNegInf;
+    double* alpha = data.alpha.col(t).data();
+    double* r = data.prediction.col(t).data();
+    const double* alpha_prev = t > 0 ? data.alpha.col(t - 1).data() : nullptr;
+    const double emission_max = data.emission_max(t);
+    // (Two partial sums of s: one chain of dependent additions would set the pace.)
+    double s_even = 0.0, s_odd = 0.0;
     for (Eigen::Index i = 0; i < L; ++i) {
       double pred;
       if (t == 0) {
         pred = priors(i);
       } else {
-        pred = data.alpha(i, t - 1) * transitions(i, i);
-        if (i > 0) pred += data.alpha(i - 1, t - 1) * transitions(i - 1, i);
+        pred = alpha_prev[i] * stay[i];
+        if (i > 0) pred += alpha_prev[i - 1] * next[i - 1];
       }
-      data.prediction(i, t) = pred;
-      emission_max = std::max(emission_max, data.log_emission(i, t));
+      // r holds the prediction until it is known whether the scaling held.
+      r[i] = pred;
+      const double diff = log_emission(i, t) - emission_max;
+      e[i] = pred > 0.0 && diff > -700.0 ? std::exp(diff) : 0.0;
+      alpha[i] = pred * e[i];
+      ((i & 1) == 0 ? s_even : s_odd) += alpha[i];
     }
-    double s = 0.0;
-    for (Eigen::Index i = 0; i < L; ++i) {
-      const double pred = data.prediction(i, t);
-      const double diff = data.log_emission(i, t) - emission_max;
-      // exp of less than -700 is below the smallest normal double: skip the slow path of exp.
-      const double a = pred > 0.0 && diff > -700.0 ? pred * std::exp(diff) : 0.0;
-      data.alpha(i, t) = a;
-      s += a;
-    }
-    double log_scale = emission_max;
+    double s = s_even + s_odd;
+    // log C_t = emission_max_t + log s_t (emission_max_t becomes the log-domain maximum when the
+    // scaling did not hold at t).
+    bool rescaled = false;
     if (!(s > 1e-280)) {
       double m = kNegInf;
       for (Eigen::Index i = 0; i < L; ++i) {
-        const double pred = data.prediction(i, t);
-        const double la = pred > 0.0 ? std::log(pred) + data.log_emission(i, t) : kNegInf;
-        data.alpha(i, t) = la;
+        const double la = r[i] > 0.0 ? std::log(r[i]) + log_emission(i, t) : kNegInf;
+        alpha[i] = la;
         m = std::max(m, la);
       }
       if (!std::isfinite(m)) return false;
       s = 0.0;
       for (Eigen::Index i = 0; i < L; ++i) {
-        const double a = std::exp(data.alpha(i, t) - m);
-        data.alpha(i, t) = a;
-        s += a;
+        alpha[i] = std::exp(alpha[i] - m);
+        s += alpha[i];
       }
-      log_scale = m;
+      data.emission_max(t) = m;
+      rescaled = true;
     }
-    data.alpha.col(t) /= s;
-    data.log_scale(t) = log_scale + std::log(s);
-    log_likelihood += data.log_scale(t);
+    const double inv_s = 1.0 / s;
+    // sum_t log s_t as the logarithm of prod_t s_t, kept as mantissa times a power of two (a
+    // product of 16 mantissas in [0.5, 1) cannot underflow): one log per sequence.
+    int exponent = 0;
+    scale_product *= std::frexp(s, &exponent);
+    scale_exponent += exponent;
+    if ((t & 15) == 15) {
+      scale_product = std::frexp(scale_product, &exponent);
+      scale_exponent += exponent;
+    }
+    // r_t(j) = b_j(o_t) / C_t = alpha_t(j) / pred_t(j), the factor that beta_t-1 and xi_t-1
+    // share: e_t(j) / s_t where the forward kept the state, one exp where it truncated it, 0
+    // where it is unreachable (pred = 0; such a state's beta only feeds unreachable states).
+    double log_s = 0.0;
+    bool have_log_s = false;
+    for (Eigen::Index i = 0; i < L; ++i) {
+      alpha[i] *= inv_s;
+      if (!(r[i] > 0.0)) {
+        r[i] = 0.0;
+      } else if (alpha[i] > 0.0) {
+        r[i] = rescaled ? alpha[i] / r[i] : e[i] * inv_s;
+      } else {
+        // exp(log b - log C_t), log C_t = emission_max_t + log s_t; below -746 the exp is 0 in
+        // double precision (the smallest subnormal is exp(-744.4)), so it is not called.
+        if (!have_log_s) {
+          log_s = std::log(s);
+          have_log_s = true;
+        }
+        const double exponent_r = log_emission(i, t) - data.emission_max(t) - log_s;
+        r[i] = exponent_r < -746.0 ? 0.0 : std::exp(std::min(exponent_r, 709.0));
+      }
+    }
   }
+  double log_likelihood = data.emission_max.head(T).sum() + std::log(scale_product) +
+                          static_cast<double>(scale_exponent) * std::numbers::ln2;
   double end_scale = 1.0;
   if (end_in_last_state) {
     // p(O, q_T = L) = prod_t C_t * alpha_T(L); beta_T = e_L / alpha_T(L) keeps
@@ -345,62 +407,58 @@ bool scaledForwardBackward(const Vector& priors, const Matrix& transitions, HmmD
   }
   result.log_likelihood = log_likelihood;
   if (!std::isfinite(log_likelihood)) return false;
-  // prediction is overwritten by r_t(j) = b_j(t) / C_t: alpha_t(j) / pred_t(j) where the
-  // forward kept the state, one exp where it truncated it, 0 where it is unreachable (pred = 0;
-  // such a state's beta only feeds states that are unreachable too). Then by
-  // u_t(j) = r_t(j) beta_t(j), the term shared by beta_t-1 and xi_t-1.
-  for (int t = 0; t < T; ++t) {
-    for (Eigen::Index j = 0; j < L; ++j) {
-      const double pred = data.prediction(j, t);
-      double r = 0.0;
-      if (pred > 0.0) {
-        r = data.alpha(j, t) > 0.0
-                ? data.alpha(j, t) / pred
-                : std::exp(std::min(data.log_emission(j, t) - data.log_scale(t), 709.0));
-      }
-      data.prediction(j, t) = r;
-    }
-  }
   if (end_in_last_state) {
     data.beta.col(T - 1).setZero();
     data.beta(L - 1, T - 1) = end_scale;
   } else {
     data.beta.col(T - 1).setOnes();
   }
-  for (int t = T - 2; t >= 0; --t) {
-    for (Eigen::Index i = 0; i < L; ++i) {
-      double b = transitions(i, i) * data.prediction(i, t + 1) * data.beta(i, t + 1);
-      if (i + 1 < L) b += transitions(i, i + 1) * data.prediction(i + 1, t + 1) * data.beta(i + 1, t + 1);
-      data.beta(i, t) = b;
-    }
-  }
+  // Backward, posteriors and transition counts in one sweep. With u_t(j) = r_t(j) beta_t(j):
+  // beta_t-1(i) = a_ii u_t(i) + a_i,i+1 u_t(i+1), xi_t-1(i, j) = alpha_t-1(i) a_ij u_t(j) / z_t-1
+  // and gamma_t-1(i) = sum_j xi_t-1(i, j), where z_t-1 = sum_i alpha_t-1(i) beta_t-1(i) is 1 in
+  // exact arithmetic (checked: the pass fails when it is not).
   constexpr double kNormTolerance = 1e-6;
-  for (int t = 0; t < T; ++t) {
+  {
     double norm = 0.0;
     for (Eigen::Index i = 0; i < L; ++i) {
-      data.gamma(i, t) = data.alpha(i, t) * data.beta(i, t);
-      norm += data.gamma(i, t);
+      data.gamma(i, T - 1) = data.alpha(i, T - 1) * data.beta(i, T - 1);
+      norm += data.gamma(i, T - 1);
     }
     if (!(std::abs(norm - 1.0) <= kNormTolerance)) return false;
-    data.gamma.col(t) /= norm;
-    if (t + 1 < T) {
-      // xi_t(i, j) = alpha_t(i) a_ij r_t+1(j) beta_t+1(j); it sums to 1 over (i, j) like gamma_t.
-      double z = 0.0;
-      for (Eigen::Index i = 0; i < L; ++i) {
-        double row = transitions(i, i) * data.prediction(i, t + 1) * data.beta(i, t + 1);
-        if (i + 1 < L) row += transitions(i, i + 1) * data.prediction(i + 1, t + 1) * data.beta(i + 1, t + 1);
-        z += data.alpha(i, t) * row;
-      }
-      if (!(std::abs(z - 1.0) <= kNormTolerance)) return false;
-      const double inv_z = 1.0 / z;
-      for (Eigen::Index i = 0; i < L; ++i) {
-        const double a = data.alpha(i, t) * inv_z;
-        data.xi_sum(i, 0) += a * transitions(i, i) * data.prediction(i, t + 1) * data.beta(i, t + 1);
-        if (i + 1 < L) {
-          data.xi_sum(i, 1) +=
-              a * transitions(i, i + 1) * data.prediction(i + 1, t + 1) * data.beta(i + 1, t + 1);
-        }
-      }
+    data.gamma.col(T - 1) /= norm;
+  }
+  data.xi_sum = Matrix::Zero(L, 2);
+  double* xi_stay = data.xi_sum.col(0).data();
+  double* xi_next = data.xi_sum.col(1).data();
+  double* w_stay = data.band_scratch.col(0).data();
+  double* w_next = data.band_scratch.col(1).data();
+  for (int t = T - 1; t > 0; --t) {
+    const double* r = data.prediction.col(t).data();
+    const double* beta = data.beta.col(t).data();
+    const double* alpha_prev = data.alpha.col(t - 1).data();
+    double* beta_prev = data.beta.col(t - 1).data();
+    double* gamma_prev = data.gamma.col(t - 1).data();
+    // (Two partial sums of z: one chain of dependent additions would set the pace.)
+    double z_stay = 0.0, z_next = 0.0;
+    double u_next = 0.0;  // u_t(i + 1), walking i downwards
+    for (Eigen::Index i = L - 1; i >= 0; --i) {
+      const double u = r[i] * beta[i];
+      const double b_stay = stay[i] * u;
+      const double b_next = next[i] * u_next;
+      beta_prev[i] = b_stay + b_next;
+      w_stay[i] = alpha_prev[i] * b_stay;
+      w_next[i] = alpha_prev[i] * b_next;
+      z_stay += w_stay[i];
+      z_next += w_next[i];
+      u_next = u;
+    }
+    const double z = z_stay + z_next;
+    if (!(std::abs(z - 1.0) <= kNormTolerance)) return false;
+    const double inv_z = 1.0 / z;
+    for (Eigen::Index i = 0; i < L; ++i) {
+      xi_stay[i] += w_stay[i] * inv_z;
+      xi_next[i] += w_next[i] * inv_z;
+      gamma_prev[i] = (w_stay[i] + w_next[i]) * inv_z;
     }
   }
   return data.xi_sum.allFinite();
@@ -488,7 +546,6 @@ ForwardBackwardResult forwardBackwardOnEmissions(const Vector& priors, const Mat
   data.prediction.resize(L, num_samples);
   data.beta.resize(L, num_samples);
   data.gamma.resize(L, num_samples);
-  data.log_scale.resize(num_samples);
   ForwardBackwardResult result;
   if (options.log_domain || !scaledForwardBackward(priors, transitions, data, num_samples,
                                                    options.end_in_last_state, result)) {
@@ -586,37 +643,33 @@ HmmModel baumWelch(const HmmConfig& config, const HmmModel& initial,
   const Vector offset = weightedMean(sequences);
 
   HmmModel model = initial;
-  // Per sequence: data relative to the offset, and the products y_a y_b (a <= b) per sample,
-  // which do not change across iterations.
-  struct Cached {
-    Matrix centred;
-    Matrix products;
-  };
+  // Per sequence the features whose responsibility-weighted sums are the sufficient statistics,
+  // which do not change across iterations: a row of ones (counts), the data relative to the
+  // offset y (first moments) and the products y_a y_b, a <= b (packed second moments).
   const int K = D * (D + 1) / 2;
-  std::vector<Cached> cached(sequences.size());
+  const int F = 1 + D + K;
+  std::vector<Matrix> features(sequences.size());
   for (size_t k = 0; k < sequences.size(); ++k) {
     if (sequences[k].weight <= 0.0) continue;
-    cached[k].centred = sequences[k].x.colwise() - offset;
-    const Matrix& y = cached[k].centred;
-    cached[k].products.resize(K, y.cols());
-    int row = 0;
+    Matrix& f = features[k];
+    f.resize(F, sequences[k].x.cols());
+    f.row(0).setOnes();
+    f.middleRows(1, D) = sequences[k].x.colwise() - offset;
+    int row = 1 + D;
     for (int a = 0; a < D; ++a) {
       for (int b = a; b < D; ++b) {
-        cached[k].products.row(row++) = y.row(a).cwiseProduct(y.row(b));
+        f.row(row++) = f.row(1 + a).cwiseProduct(f.row(1 + b));
       }
     }
   }
   std::vector<Moments> moments(static_cast<size_t>(C));
-  Vector count_acc(C);
-  Matrix s1_acc(D, C), s2_acc(K, C);
+  Matrix statistics_acc(F, C);
   Matrix xi_acc(L, 2), gamma_acc(L, 1);
   double previous = kNegInf;
   HmmModel previous_model = model;
   for (int iteration = 0;; ++iteration) {
     // E-step over every sequence of positive weight.
-    count_acc.setZero();
-    s1_acc.setZero();
-    s2_acc.setZero();
+    statistics_acc.setZero();
     xi_acc.setZero();
     gamma_acc.setZero();
     Vector prior_acc = Vector::Zero(L);
@@ -641,7 +694,6 @@ HmmModel baumWelch(const HmmConfig& config, const HmmModel& initial,
       xi_acc += s.weight * data.xi_sum;
       gamma_acc += s.weight * data.gamma.leftCols(T - 1).rowwise().sum();
       prior_acc += s.weight * data.gamma.col(0);
-      const Cached& cache = cached[k];
       const Matrix* responsibilities = &data.gamma;
       if (M > 1) {
         data.scratch.resize(C, T);
@@ -655,11 +707,9 @@ HmmModel baumWelch(const HmmConfig& config, const HmmModel& initial,
         }
         responsibilities = &data.scratch;
       }
-      // Sufficient statistics of all components at once: counts, first moments and the packed
-      // second moments (upper triangle), each a product with the responsibilities.
-      count_acc += s.weight * responsibilities->rowwise().sum();
-      s1_acc.noalias() += s.weight * cache.centred * responsibilities->transpose();
-      s2_acc.noalias() += s.weight * cache.products * responsibilities->transpose();
+      // Sufficient statistics of all components at once: one product of the features with the
+      // responsibilities.
+      statistics_acc.noalias() += s.weight * features[k] * responsibilities->transpose();
     }
     // Exact EM cannot lower the likelihood; rounding can, by a few ulps of the total. A step
     // that lowers it by more is not taken: EM stops at the previous model.
@@ -677,13 +727,13 @@ HmmModel baumWelch(const HmmConfig& config, const HmmModel& initial,
     previous_model = model;
     for (int c = 0; c < C; ++c) {
       Moments& mo = moments[static_cast<size_t>(c)];
-      mo.n = count_acc(c);
-      mo.s1 = s1_acc.col(c);
+      mo.n = statistics_acc(0, c);
+      mo.s1 = statistics_acc.col(c).segment(1, D);
       mo.s2.resize(D, D);
       int row = 0;
       for (int a = 0; a < D; ++a) {
         for (int b = a; b < D; ++b) {
-          mo.s2(a, b) = mo.s2(b, a) = s2_acc(row++, c);
+          mo.s2(a, b) = mo.s2(b, a) = statistics_acc(1 + D + row++, c);
         }
       }
     }

@@ -291,6 +291,46 @@ TEST(Hmm, ScaledAndLogDomainPassesAgreeWithBruteForce) {
   }
 }
 
+// Three 1-D states 38 standard deviations apart, the data dwelling at each mean in turn: at every
+// sample the next state is reachable with b_next / b_best = exp(-722), below the scaled pass's
+// exp(-700) truncation (its backward factor comes from its own exp), the state after it at
+// exp(-2888) (its factor is exactly 0). The scaled pass must still hold and agree with the log
+// domain and with the sum over all paths.
+TEST(Hmm, ScaledPassWithTruncatedStatesAgreesWithTheLogDomain) {
+  HmmModel m;
+  m.num_states = 3;
+  m.num_mixtures = 1;
+  m.dim = 1;
+  m.priors = Vector::Zero(3);
+  m.priors(0) = 1.0;
+  m.transitions = Matrix::Zero(3, 3);
+  m.transitions << 0.8, 0.2, 0.0,  //
+      0.0, 0.7, 0.3,               //
+      0.0, 0.0, 1.0;
+  m.mixture_weights = Matrix::Ones(3, 1);
+  const Matrix unit = Matrix::Identity(1, 1);
+  m.components = {Gaussian{Vector::Constant(1, 0.0), unit}, Gaussian{Vector::Constant(1, 38.0), unit},
+                  Gaussian{Vector::Constant(1, 76.0), unit}};
+  Matrix x(1, 12);
+  for (int t = 0; t < 12; ++t) x(0, t) = 38.0 * (t / 4) + 0.1 * (t % 2);
+  for (bool end : {false, true}) {
+    double log_p = 0.0;
+    Matrix gamma;
+    bruteForce(m, x, end, log_p, gamma);
+    HmmData scaled, exact;
+    const double a = forwardBackward(m, scaled, x, PassOptions{false, end}).log_likelihood;
+    const double b = forwardBackward(m, exact, x, PassOptions{true, end}).log_likelihood;
+    EXPECT_EQ(scaled.log_domain_passes, 0) << "end " << end;
+    EXPECT_NEAR(a, log_p, 1e-12 * std::abs(log_p)) << "end " << end;
+    EXPECT_NEAR(b, log_p, 1e-12 * std::abs(log_p)) << "end " << end;
+    EXPECT_LT((scaled.gamma - gamma).cwiseAbs().maxCoeff(), 1e-12) << "end " << end;
+    EXPECT_LT((scaled.xi_sum - exact.xi_sum).cwiseAbs().maxCoeff(), 1e-12) << "end " << end;
+    // The truncated next state is reachable from t = 1 on: its factor r is positive, not 0.
+    EXPECT_GT(scaled.prediction(1, 1), 0.0);
+    EXPECT_EQ(scaled.prediction(2, 2), 0.0);
+  }
+}
+
 TEST(Hmm, LogDomainEqualsScaledOnDemonstrations) {
   HmmConfig config;
   const std::vector<Sequence> demos = test::pickPlaceDemos(5, 3);
@@ -301,7 +341,7 @@ TEST(Hmm, LogDomainEqualsScaledOnDemonstrations) {
     const double b = forwardBackward(model, exact, s.x, PassOptions{true, false}).log_likelihood;
     EXPECT_NEAR(a, b, 1e-9 * std::abs(b));
     EXPECT_LT((scaled.gamma - exact.gamma).cwiseAbs().maxCoeff(), 1e-8);
-    EXPECT_LT((scaled.xi_sum - exact.xi_sum).cwiseAbs().maxCoeff(), 1e-6 * s.x.cols());
+    EXPECT_LT((scaled.xi_sum - exact.xi_sum).cwiseAbs().maxCoeff(), 1e-6 * static_cast<double>(s.x.cols()));
     EXPECT_EQ(scaled.log_domain_passes, 0);
   }
 }

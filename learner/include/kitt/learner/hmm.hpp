@@ -137,15 +137,19 @@ struct HmmData {
   Matrix log_emission;
   /// log N(o_t; mu_c, Sigma_c) + log c_c per component, (L*M) x T.
   Matrix log_component;
-  /// Scaled forward variables alpha_t (columns sum to 1), one-step predictions, backward
-  /// variables, posteriors gamma_t(i) (columns sum to 1), L x T. After a log-domain pass
+  /// Scaled forward variables alpha_t (columns sum to 1), r_t(j) = b_j(o_t) / C_t (the factor
+  /// the backward recursion applies; 0 for a state unreachable at t), backward variables,
+  /// posteriors gamma_t(i) (columns sum to 1), L x T. After a log-domain pass
   /// (log_domain_passes grew) alpha and beta hold log alpha and log beta instead.
   Matrix alpha;
   Matrix prediction;
   Matrix beta;
   Matrix gamma;
-  /// log C_t = log p(o_t | o_1..t-1) of the last scaled pass (T).
-  Vector log_scale;
+  /// Scratch of the scaled pass: max_i log b_i(o_t) (T), the transition band (a_ii, a_i,i+1)
+  /// and per-sample values of the states (L x 2).
+  Vector emission_max;
+  Matrix band;
+  Matrix band_scratch;
   /// Number of passes so far that double-precision scaling could not hold and that ran in the
   /// log domain instead (diagnostics; the results are the same either way).
   long log_domain_passes = 0;
@@ -154,6 +158,13 @@ struct HmmData {
   /// Cholesky factors and log-determinants of the component covariances.
   std::vector<Matrix> cholesky;
   Vector log_det;
+  /// Scratch of the emissions: per component the lower triangle of L_c^-1 by rows, L_c^-1 mu_c
+  /// and the log normaliser plus log mixture weight (flat, L*M * (D(D+1)/2 + D + 1)); the
+  /// observations per coordinate (T x D); a whitened coordinate and the squared Mahalanobis
+  /// distance (T x 2).
+  Vector emission_terms;
+  Matrix coordinates;
+  Matrix whitened;
   /// Viterbi scores and back-pointers.
   Matrix delta;
   Eigen::MatrixXi psi;
