@@ -12,8 +12,9 @@ target_compile_options(kitt_warnings INTERFACE
 add_library(kitt_sanitizers INTERFACE)
 add_library(kitt::sanitizers ALIAS kitt_sanitizers)
 if(KITT_FUZZ)
-  # The clang tree of the fuzz targets (fuzz/, preset fuzz): coverage for libFuzzer, ASan and
-  # UBSan on every kitt target; fuzz targets add -fsanitize=fuzzer (libFuzzer's main) at link.
+  # The clang tree of the tests under ASan + UBSan and of the fuzz targets (fuzz/, preset asan):
+  # coverage for libFuzzer, ASan and UBSan on every kitt target; fuzz targets add
+  # -fsanitize=fuzzer (libFuzzer's main) at link, the tests link the sanitizer runtimes only.
   target_compile_options(kitt_sanitizers INTERFACE -fsanitize=fuzzer-no-link,address,undefined
     -fno-sanitize-recover=undefined -fno-omit-frame-pointer)
   target_link_options(kitt_sanitizers INTERFACE -fsanitize=address,undefined)

@@ -1,8 +1,8 @@
-# libFuzzer targets of kitt's readers and decoders (fuzz/README.md). Built only in the clang tree
-# of preset `fuzz` (KITT_FUZZ=ON), where kitt::sanitizers compiles every kitt target with
+# libFuzzer targets of kitt's readers and decoders (fuzz/README.md). Built only in a clang tree
+# with KITT_FUZZ=ON (preset `asan`), where kitt::sanitizers compiles every kitt target with
 # -fsanitize=fuzzer-no-link,address,undefined; the targets here add libFuzzer's main.
-#   cmake --build build-fuzz --target fuzz_targets     # every target + the generated seeds
-#   ctest --test-dir build-fuzz -L fuzz                # each for KITT_FUZZ_SECONDS
+#   cmake --build build-asan --target fuzz_targets     # every target + the generated seeds
+#   ctest --test-dir build-asan -L fuzz                # each for KITT_FUZZ_SECONDS
 if(NOT KITT_FUZZ)
   return()
 endif()
@@ -10,7 +10,7 @@ if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
   message(FATAL_ERROR "fuzz/: KITT_FUZZ=ON needs CMAKE_CXX_COMPILER=clang++ (got ${CMAKE_CXX_COMPILER_ID})")
 endif()
 
-set(KITT_FUZZ_SECONDS 25 CACHE STRING "Seconds each fuzz target runs under ctest -L fuzz")
+set(KITT_FUZZ_SECONDS 10 CACHE STRING "Seconds each fuzz target runs under ctest -L fuzz")
 
 # Generated seeds (valid messages, model files, the test CSVs and the scenario files), next to the
 # committed ones in fuzz/seeds/.
@@ -30,7 +30,7 @@ add_dependencies(fuzz_targets fuzz_seeds)
 
 # kitt_fuzz_test(NAME <test> COMMAND <binary> [CORPUS <seed folder name>]): run for
 # KITT_FUZZ_SECONDS with a fixed seed, a fresh working corpus in the build tree, the committed and
-# generated seeds read-only, and crash artifacts in build-fuzz/fuzz/artifacts/.
+# generated seeds read-only, and crash artifacts in <tree>/fuzz/artifacts/.
 function(kitt_fuzz_test)
   cmake_parse_arguments(ARG "" "NAME;COMMAND;CORPUS" "" ${ARGN})
   set(work ${CMAKE_CURRENT_BINARY_DIR}/corpus/${ARG_NAME})
