@@ -31,6 +31,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <string>
+#include <string_view>
 #include <vector>
 
 extern "C" {
@@ -314,6 +315,20 @@ int main(int argc, char** argv) {
   ighmm_mes_init(nullptr, nullptr, 0, nullptr);
   ighmm_mes_ability(0);
   checkAgreement();
+  // The repetitions of the two run interleaved in random order unless the caller says otherwise:
+  // on a shared machine load phases last seconds, and in back-to-back blocks of repetitions the
+  // two would be timed under different load (the ratio is the figure of interest).
+  std::vector<char*> args(argv, argv + argc);
+  std::string interleave = "--benchmark_enable_random_interleaving=true";
+  bool given = false;
+  for (int i = 1; i < argc; ++i) {
+    if (std::string_view(argv[i]).starts_with("--benchmark_enable_random_interleaving")) given = true;
+  }
+  if (!given) args.insert(args.begin() + 1, interleave.data());
+  int count = static_cast<int>(args.size());
+  args.push_back(nullptr);
+  argc = count;
+  argv = args.data();
   benchmark::Initialize(&argc, argv);
   if (benchmark::ReportUnrecognizedArguments(argc, argv)) return 1;
   benchmark::RunSpecifiedBenchmarks();
