@@ -384,8 +384,8 @@ nlohmann::json Driver::run() {
   const std::string url = o_.lcm_url;
   const std::string src = o_.source_dir;
   const std::vector<double> load_start = loadAverage();
-  start("lcm-logger", {"lcm-logger", "-f", "-q", "--lcm-url=" + url,
-                       (fs::path(o_.run_dir) / "soak.lcmlog").string()});
+  start("kitt-logger", {o_.bin_dir + "/kitt-logger", "-q", "--lcm-url", url,
+                        (fs::path(o_.run_dir) / "soak.lcmlog").string()});
   auto rt = [&](std::vector<std::string> argv) {
     if (o_.rt_priority > 0) {
       argv.insert(argv.begin(), {"chrt", "-f", std::to_string(o_.rt_priority)});
@@ -411,6 +411,11 @@ nlohmann::json Driver::run() {
   Child& probe = start("probe", {o_.self_exe, "--probe", "--duration",
                                  std::to_string(o_.duration_s), "--out", probe_out, "--lcm-url",
                                  url});
+  // The platform's timer latency over the same window, at the same priority as sim and
+  // controller (probe.hpp).
+  const std::string timer_out = (fs::path(o_.run_dir) / "timer_probe.json").string();
+  Child& timer = start("timer-probe", rt({o_.self_exe, "--timer-probe", "--duration",
+                                          std::to_string(o_.duration_s), "--out", timer_out}));
   t_window_ = Clock::now();
   double next_sample = 0.0, next_refine = 0.5;
   bool first_sample = true;
@@ -420,7 +425,7 @@ nlohmann::json Driver::run() {
     if (now > o_.duration_s + 20.0) throw std::runtime_error("the probe did not finish");
     if (now >= next_sample && now <= o_.duration_s + 0.2) {
       for (auto& c : children_) {
-        if (c->name() == "probe") continue;
+        if (c->name() == "probe" || c->name() == "timer-probe") continue;
         rss_[c->name()].push_back(c->rssKb());
         const double cpu = cpuSeconds(c->pid());
         if (first_sample) cpu_start_[c->name()] = cpu;
@@ -436,6 +441,12 @@ nlohmann::json Driver::run() {
     if (o_.execute && now < o_.duration_s) stepCycle();
     lcm_.handleTimeout(5);
   }
+  while (timer.running()) {
+    if (secondsSince(t_window_) > o_.duration_s + 20.0) {
+      throw std::runtime_error("the timer probe did not finish");
+    }
+    lcm_.handleTimeout(5);
+  }
   const double window_wall = secondsSince(t_window_);
   const std::vector<double> load_end = loadAverage();
   if (!probe.endedCleanly()) {
@@ -447,7 +458,7 @@ nlohmann::json Driver::run() {
   const auto settle = Clock::now();
   while (secondsSince(settle) < 0.3) lcm_.handleTimeout(10);
   nlohmann::json exits;
-  for (const char* name : {"kitt-learner", "kitt-controller", "kitt-sim", "lcm-logger"}) {
+  for (const char* name : {"kitt-learner", "kitt-controller", "kitt-sim", "kitt-logger"}) {
     for (auto& c : children_) {
       if (c->name() == name) exits[name] = c->stop(5.0);
     }
@@ -455,10 +466,16 @@ nlohmann::json Driver::run() {
   bool clean = true;
   for (auto& c : children_) clean = clean && c->endedCleanly();
 
-  nlohmann::json probe_result;
+  if (!timer.endedCleanly()) {
+    throw std::runtime_error("the timer probe failed (" + timer.describeExit() + "); its log: " +
+                             timer.logPath());
+  }
+  nlohmann::json probe_result, timer_result;
   {
     std::ifstream in(probe_out);
     probe_result = nlohmann::json::parse(in);
+    std::ifstream in_timer(timer_out);
+    timer_result = nlohmann::json::parse(in_timer);
   }
   nlohmann::json r;
   r["name"] = o_.name;
@@ -483,6 +500,7 @@ nlohmann::json Driver::run() {
                           : "all processes CFS (default scheduler)";
   r["context"] = ctx;
   r["probe"] = probe_result;
+  r["platform"] = timer_result;
   nlohmann::json w;
   w["executions"] = executions_;
   w["pushes"] = pushes_;
@@ -568,6 +586,18 @@ std::string summary(const nlohmann::json& r) {
       r["workload"]["primitive_version_at_end"].get<int>(),
       r["workload"]["learner_errors"].get<int>());
   std::string s = buf;
+  if (r.contains("platform")) {
+    const auto& w = r["platform"]["wakeup_latency_us"];
+    std::snprintf(buf, sizeof buf,
+                  "  platform (a bare 1 kHz timer loop, same priority): wake-up latency (us) "
+                  "median %.0f, p99 %.0f, p99.9 %.0f, max %.0f; over 250 us: %lld, over 1 ms: "
+                  "%lld\n",
+                  w.value("median", -1.0), w.value("p99", -1.0), w.value("p999", -1.0),
+                  w.value("max", -1.0),
+                  static_cast<long long>(r["platform"].value("over_250us", int64_t{-1})),
+                  static_cast<long long>(r["platform"].value("over_1000us", int64_t{-1})));
+    s += buf;
+  }
   s += "  memory (kB, start -> after warm-up -> end):";
   for (const auto& [name, m] : r["memory"].items()) {
     s += " " + name + " " + std::to_string(m["start_kb"].get<long>()) + " -> " +

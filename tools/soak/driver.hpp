@@ -1,7 +1,7 @@
 #pragma once
 /// @file
 /// The real-time loop soak: kitt-sim paced at 1 kHz by the wall clock (--rate 1, not lockstep),
-/// kitt-controller, kitt-learner and lcm-logger as separate processes over UDP multicast, plus
+/// kitt-controller, kitt-learner and kitt-logger as separate processes over UDP multicast, plus
 /// the passive probe (probe.hpp), while this driver keeps every process busy:
 ///
 /// - teaches the "ee" primitive once (five seeded BATCH demonstrations of a 4 s pick-and-place

@@ -34,7 +34,7 @@ std::string timestamp() {
 
 int main(int argc, char** argv) {
   CLI::App app{"kitt-soak: real-time loop soak. kitt-sim paced at 1 kHz by the wall clock, "
-               "kitt-controller, kitt-learner (refining 'ee' every few seconds) and lcm-logger as "
+               "kitt-controller, kitt-learner (refining 'ee' every few seconds) and kitt-logger as "
                "separate processes over UDP multicast in a private network namespace; a passive "
                "probe measures status->command latency, late and missing commands, controller "
                "overruns; RSS of every process sampled each second. Writes one JSON result."};
@@ -68,6 +68,9 @@ int main(int argc, char** argv) {
   app.add_option("--lcm-url", o.lcm_url, "udpm:// bus")->capture_default_str();
   app.add_option("--name", o.name, "suite name in the result")->capture_default_str();
   app.add_flag("--probe", probe, "run as the passive probe (started by the soak itself)");
+  bool timer_probe = false;
+  app.add_flag("--timer-probe", timer_probe,
+               "run as the platform's timer-latency probe (started by the soak itself)");
   CLI11_PARSE(app, argc, argv);
   if (long_run) o.duration_s = 60.0;
 
@@ -75,6 +78,11 @@ int main(int argc, char** argv) {
     if (probe) {
       kitt::soak::ProbeOptions p{o.lcm_url, o.duration_s, o.out_path};
       kitt::soak::runProbe(p);
+      return 0;
+    }
+    if (timer_probe) {
+      kitt::soak::ProbeOptions p{o.lcm_url, o.duration_s, o.out_path};
+      kitt::soak::runTimerProbe(p);
       return 0;
     }
     if (o.lcm_url.rfind("udpm://", 0) != 0) {

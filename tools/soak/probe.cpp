@@ -2,7 +2,10 @@
 
 #include <lcm/lcm-cpp.hpp>
 
+#include <time.h>
+
 #include <algorithm>
+#include <cerrno>
 #include <chrono>
 #include <cstdint>
 #include <fstream>
@@ -207,6 +210,66 @@ nlohmann::json runProbe(const ProbeOptions& options) {
     std::ofstream out(options.out_path);
     out << j.dump(1) << "\n";
     if (!out) throw std::runtime_error("probe: cannot write " + options.out_path);
+  }
+  return j;
+}
+
+}  // namespace kitt::soak
+
+namespace kitt::soak {
+
+nlohmann::json runTimerProbe(const ProbeOptions& options) {
+  constexpr long kPeriodNs = 1'000'000;
+  const auto samples = static_cast<size_t>(options.duration_s * 1000.0);
+  std::vector<double> latency;
+  latency.reserve(samples);
+  timespec next{};
+  ::clock_gettime(CLOCK_MONOTONIC, &next);
+  int64_t resyncs = 0;
+  auto advance = [](timespec& t, long ns) {
+    t.tv_nsec += ns;
+    while (t.tv_nsec >= 1'000'000'000) {
+      t.tv_nsec -= 1'000'000'000;
+      ++t.tv_sec;
+    }
+  };
+  advance(next, kPeriodNs);
+  while (latency.size() < samples) {
+    while (::clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &next, nullptr) == EINTR) {
+    }
+    timespec now{};
+    ::clock_gettime(CLOCK_MONOTONIC, &now);
+    const double late_ns = static_cast<double>(now.tv_sec - next.tv_sec) * 1e9 +
+                           static_cast<double>(now.tv_nsec - next.tv_nsec);
+    latency.push_back(late_ns / 1e3);
+    advance(next, kPeriodNs);
+    // A wake-up more than a period late: the next deadlines are taken from now (as a 1 kHz loop
+    // that drops cycles would), not caught up in a burst.
+    if (late_ns > static_cast<double>(kPeriodNs)) {
+      next = now;
+      advance(next, kPeriodNs);
+      ++resyncs;
+    }
+  }
+  int64_t over_100 = 0, over_250 = 0, over_500 = 0, over_1000 = 0;
+  for (double l : latency) {
+    over_100 += l > 100.0;
+    over_250 += l > 250.0;
+    over_500 += l > 500.0;
+    over_1000 += l > 1000.0;
+  }
+  nlohmann::json j;
+  j["what"] = "wake-up latency of a 1 ms clock_nanosleep(TIMER_ABSTIME) loop, CLOCK_MONOTONIC";
+  j["wakeup_latency_us"] = distribution(latency);
+  j["over_100us"] = over_100;
+  j["over_250us"] = over_250;
+  j["over_500us"] = over_500;
+  j["over_1000us"] = over_1000;
+  j["resyncs"] = resyncs;
+  if (!options.out_path.empty()) {
+    std::ofstream out(options.out_path);
+    out << j.dump(1) << "\n";
+    if (!out) throw std::runtime_error("timer probe: cannot write " + options.out_path);
   }
   return j;
 }

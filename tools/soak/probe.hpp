@@ -31,6 +31,14 @@ struct ProbeOptions {
 /// the bus cannot be opened or no status arrives within 10 s.
 nlohmann::json runProbe(const ProbeOptions& options);
 
+/// The platform's own scheduling latency over the same window: a 1 kHz absolute-deadline sleep
+/// loop (run under the soak's real-time priority, like kitt-sim and kitt-controller), recording
+/// how late each wake-up is (cyclictest's measurement). The soak's latency contains two such
+/// wake-ups (controller on the status, sim on the command), so this bounds what any process
+/// design can reach on the machine. Returns (and writes to out_path) the distribution in us and
+/// the counts above 100, 250, 500 and 1000 us.
+nlohmann::json runTimerProbe(const ProbeOptions& options);
+
 /// Median, p99, p99.9, max and count of a sample (sorted in place). Empty input: count 0 only.
 nlohmann::json distribution(std::vector<double>& values);
 
