@@ -115,6 +115,18 @@ void computeEmissions(const HmmModel& model, HmmData& data, const Matrix& x) {
   auto squared = data.whitened.col(1).array();
   for (int c = 0; c < C; ++c) {
     const double* p = data.emission_terms.data() + static_cast<Eigen::Index>(c) * (K + D + 1);
+    if (D == 3) {
+      // The positions of the end effector or of a link: one fused SIMD pass per component, into
+      // a contiguous column first (evaluated straight into the strided row of log_component, the
+      // expression would not be vectorised).
+      const auto x0 = data.coordinates.col(0).array(), x1 = data.coordinates.col(1).array(),
+                 x2 = data.coordinates.col(2).array();
+      squared = p[9] - 0.5 * ((x0 * p[0] - p[6]).square() +
+                              (x0 * p[1] + x1 * p[2] - p[7]).square() +
+                              (x0 * p[3] + x1 * p[4] + x2 * p[5] - p[8]).square());
+      data.log_component.row(c) = squared.matrix().transpose();
+      continue;
+    }
     squared.setZero();
     int k = 0;
     for (int a = 0; a < D; ++a) {
@@ -364,10 +376,11 @@ bool scaledForwardBackward(const Vector& priors, const Matrix& transitions, HmmD
     const double inv_s = 1.0 / s;
     // sum_t log s_t as the logarithm of prod_t s_t, kept as mantissa times a power of two (a
     // product of 16 mantissas in [0.5, 1) cannot underflow): one log per sequence.
-    int exponent = 0;
-    scale_product *= std::frexp(s, &exponent);
-    scale_exponent += exponent;
+    int s_exponent = 0;
+    scale_product *= std::frexp(s, &s_exponent);
+    scale_exponent += s_exponent;
     if ((t & 15) == 15) {
+      int exponent = 0;
       scale_product = std::frexp(scale_product, &exponent);
       scale_exponent += exponent;
     }
@@ -384,12 +397,18 @@ bool scaledForwardBackward(const Vector& priors, const Matrix& transitions, HmmD
         r[i] = rescaled ? alpha[i] / r[i] : e[i] * inv_s;
       } else {
         // exp(log b - log C_t), log C_t = emission_max_t + log s_t; below -746 the exp is 0 in
-        // double precision (the smallest subnormal is exp(-744.4)), so it is not called.
+        // double precision (the smallest subnormal is exp(-744.4)), so it is not called. With
+        // s_t = m 2^E, m in [0.5, 1), log s_t >= (E - 1) ln 2 bounds the exponent without a log.
+        const double diff = log_emission(i, t) - data.emission_max(t);
+        if (diff - static_cast<double>(s_exponent - 1) * std::numbers::ln2 < -746.0) {
+          r[i] = 0.0;
+          continue;
+        }
         if (!have_log_s) {
           log_s = std::log(s);
           have_log_s = true;
         }
-        const double exponent_r = log_emission(i, t) - data.emission_max(t) - log_s;
+        const double exponent_r = diff - log_s;
         r[i] = exponent_r < -746.0 ? 0.0 : std::exp(std::min(exponent_r, 709.0));
       }
     }
@@ -446,10 +465,12 @@ bool scaledForwardBackward(const Vector& priors, const Matrix& transitions, HmmD
       const double b_stay = stay[i] * u;
       const double b_next = next[i] * u_next;
       beta_prev[i] = b_stay + b_next;
-      w_stay[i] = alpha_prev[i] * b_stay;
-      w_next[i] = alpha_prev[i] * b_next;
-      z_stay += w_stay[i];
-      z_next += w_next[i];
+      const double ws = alpha_prev[i] * b_stay;
+      const double wn = alpha_prev[i] * b_next;
+      w_stay[i] = ws;
+      w_next[i] = wn;
+      z_stay += ws;
+      z_next += wn;
       u_next = u;
     }
     const double z = z_stay + z_next;
@@ -663,7 +684,7 @@ HmmModel baumWelch(const HmmConfig& config, const HmmModel& initial,
     }
   }
   std::vector<Moments> moments(static_cast<size_t>(C));
-  Matrix statistics_acc(F, C);
+  Matrix statistics_acc(C, F);
   Matrix xi_acc(L, 2), gamma_acc(L, 1);
   double previous = kNegInf;
   HmmModel previous_model = model;
@@ -709,7 +730,7 @@ HmmModel baumWelch(const HmmConfig& config, const HmmModel& initial,
       }
       // Sufficient statistics of all components at once: one product of the features with the
       // responsibilities.
-      statistics_acc.noalias() += s.weight * features[k] * responsibilities->transpose();
+      statistics_acc.noalias() += s.weight * (*responsibilities) * features[k].transpose();
     }
     // Exact EM cannot lower the likelihood; rounding can, by a few ulps of the total. A step
     // that lowers it by more is not taken: EM stops at the previous model.
@@ -727,13 +748,13 @@ HmmModel baumWelch(const HmmConfig& config, const HmmModel& initial,
     previous_model = model;
     for (int c = 0; c < C; ++c) {
       Moments& mo = moments[static_cast<size_t>(c)];
-      mo.n = statistics_acc(0, c);
-      mo.s1 = statistics_acc.col(c).segment(1, D);
+      mo.n = statistics_acc(c, 0);
+      mo.s1 = statistics_acc.row(c).segment(1, D).transpose();
       mo.s2.resize(D, D);
       int row = 0;
       for (int a = 0; a < D; ++a) {
         for (int b = a; b < D; ++b) {
-          mo.s2(a, b) = mo.s2(b, a) = statistics_acc(1 + D + row++, c);
+          mo.s2(a, b) = mo.s2(b, a) = statistics_acc(c, 1 + D + row++);
         }
       }
     }
