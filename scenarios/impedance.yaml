@@ -8,6 +8,9 @@ description: position control, impedance control and TTC with and without contac
 sim: [--config, scenarios/robot_task.yaml, --mode, torque, --torque-damping, 0.3, --scenario, scenarios/sim_impedance.yaml]
 controller: [--config, scenarios/controller_task.yaml]
 phases:
+  - name: primitives
+    until: {primitive_version: {name: ee, at_least: 1}}
+    timeout: 30
   - name: position control with contact
     send:
       - {command: SET_PARAMS, params: {fi: 100, fs: 200}}

@@ -289,6 +289,11 @@ def impedance():
     ses += session_header("impedance", "position control, impedance control and TTC with and "
                           "without contact", "--mode, torque, --torque-damping, 0.3, --scenario, "
                           "scenarios/sim_impedance.yaml")
+    # The controller must hold 'ee' (republished by the learner from the store at its start)
+    # before the first EXECUTE.
+    ses += ["  - name: primitives",
+            "    until: {primitive_version: {name: ee, at_least: 1}}",
+            "    timeout: 30"]
     for k, (name, (fi, fs), imp, _) in enumerate(IMPEDANCE_RUNS):
         execute = "{command: EXECUTE, primitive: ee%s}" % (
             ", params: {impedance: 1}" if imp else "")

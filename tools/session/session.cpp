@@ -216,7 +216,7 @@ class BusWatcher {
     if (u.human_idle && !human_idle_) return false;
     if (u.human_inactive && (!saw_world_ || human_now_)) return false;
     if (u.version_name) {
-      const int have = version(versions_, *u.version_name);
+      const int have = deliveredVersion(*u.version_name);
       if (u.version_at_least > 0 && have < u.version_at_least) return false;
       if (u.version_increase > 0 &&
           have < version(versions_at_phase_start_, *u.version_name) + u.version_increase) {
@@ -237,6 +237,23 @@ class BusWatcher {
   int primitiveVersion(const std::string& name) const { return version(versions_, name); }
 
  private:
+  // The newest version of a primitive that the controller holds: a PRIMITIVE message seen on
+  // the bus, then kSettleStatuses statuses. The controller installs a primitive in its handler,
+  // in the order of its socket; a status sent after this process saw the PRIMITIVE reaches the
+  // controller after it, and in lockstep the status after that one is only sent once the
+  // controller has answered it. (The learner's status lists a version before the PRIMITIVE is
+  // on the bus, and a slow controller, e.g. under a sanitizer, may not have decoded it yet:
+  // an EXECUTE sent then is rejected or runs the previous version.)
+  static constexpr int64_t kSettleStatuses = 3;
+  int deliveredVersion(const std::string& name) const {
+    int v = 0;
+    for (const auto& [n, d] : delivered_) {
+      const bool match = name == kAnyNullSpace ? n != "ee" : n == name;
+      if (match && statuses_ - d.at_status >= kSettleStatuses) v = std::max(v, d.version);
+    }
+    return v;
+  }
+
   static int version(const std::map<std::string, int>& m, const std::string& name) {
     if (name == kAnyNullSpace) {
       // The newest version of any null-space primitive: which link the controller attributes
@@ -258,6 +275,7 @@ class BusWatcher {
     uint64_t v = 0;
     for (int i = 8; i < 16; ++i) v = (v << 8) | b[i];
     utime_ = static_cast<int64_t>(v);
+    ++statuses_;
   }
 
   void onTtc(const lcm::ReceiveBuffer* rbuf, const std::string& /*channel*/) {
@@ -287,6 +305,8 @@ class BusWatcher {
     kitt::primitive_t m;
     if (m.decode(rbuf->data, 0, static_cast<int>(rbuf->data_size)) < 0) return;
     versions_[m.name] = std::max(version(versions_, m.name), static_cast<int>(m.version));
+    Delivery& d = delivered_[m.name];
+    if (static_cast<int>(m.version) > d.version) d = {static_cast<int>(m.version), statuses_};
   }
 
   void onDemonstration(const lcm::ReceiveBuffer* rbuf, const std::string& /*channel*/) {
@@ -319,6 +339,12 @@ class BusWatcher {
   bool saw_world_ = false;
   bool human_now_ = false;
   std::map<std::string, int> versions_;
+  struct Delivery {
+    int version = 0;
+    int64_t at_status = 0;  // statuses_ when that version's PRIMITIVE was seen
+  };
+  std::map<std::string, Delivery> delivered_;
+  int64_t statuses_ = 0;
   std::map<std::string, int> versions_at_phase_start_;
   std::map<std::string, int> demos_in_phase_;
 };
