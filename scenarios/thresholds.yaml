@@ -8,6 +8,9 @@ phases:
   - name: primitives
     until: {primitive_version: {name: ee, at_least: 1}}
     timeout: 30
+  - name: null-space primitive
+    until: {primitive_version: {name: null_space, at_least: 1}}
+    timeout: 30
   - name: fi = 5 N, fs = 5 N
     send:
       - {command: SET_PARAMS, params: {fi: 5, fs: 5}}

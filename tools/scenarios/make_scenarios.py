@@ -480,8 +480,13 @@ def elbow():
     ses += session_header("thresholds", "the elbow push with (fi, fs) = %s N" %
                           ", ".join("(%d, %d)" % t for t in THRESHOLDS),
                           "--scenario, scenarios/sim_thresholds.yaml")
+    # Both stored primitives (republished by the learner at its start) must be in the
+    # controller before the first EXECUTE: the null-space one can arrive after 'ee'.
     ses += ["  - name: primitives",
            "    until: {primitive_version: {name: ee, at_least: 1}}",
+           "    timeout: 30",
+           "  - name: null-space primitive",
+           "    until: {primitive_version: {name: null_space, at_least: 1}}",
            "    timeout: 30"]
     for k, (fi, fs) in enumerate(THRESHOLDS, start=1):
         ses += execution_phases("fi = %d N, fs = %d N" % (fi, fs), "{execution_finished: true}", k,
