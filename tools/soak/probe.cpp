@@ -34,6 +34,14 @@ bool readUtime(const lcm::ReceiveBuffer* rbuf, int64_t& utime) {
   return true;
 }
 
+// Writes a probe's result to path (none when empty). @throws std::runtime_error naming who.
+void writeResult(const nlohmann::json& j, const std::string& path, const char* who) {
+  if (path.empty()) return;
+  std::ofstream out(path);
+  out << j.dump(1) << "\n";
+  if (!out) throw std::runtime_error(std::string(who) + ": cannot write " + path);
+}
+
 class Probe {
  public:
   explicit Probe(lcm::LCM& lcm) {
@@ -206,17 +214,9 @@ nlohmann::json runProbe(const ProbeOptions& options) {
   while (secondsSince(grace) < 0.1) lcm.handleTimeout(10);
   probe.listening = false;
   nlohmann::json j = probe.result(window);
-  if (!options.out_path.empty()) {
-    std::ofstream out(options.out_path);
-    out << j.dump(1) << "\n";
-    if (!out) throw std::runtime_error("probe: cannot write " + options.out_path);
-  }
+  writeResult(j, options.out_path, "probe");
   return j;
 }
-
-}  // namespace kitt::soak
-
-namespace kitt::soak {
 
 nlohmann::json runTimerProbe(const ProbeOptions& options) {
   constexpr long kPeriodNs = 1'000'000;
@@ -266,11 +266,7 @@ nlohmann::json runTimerProbe(const ProbeOptions& options) {
   j["over_500us"] = over_500;
   j["over_1000us"] = over_1000;
   j["resyncs"] = resyncs;
-  if (!options.out_path.empty()) {
-    std::ofstream out(options.out_path);
-    out << j.dump(1) << "\n";
-    if (!out) throw std::runtime_error("timer probe: cannot write " + options.out_path);
-  }
+  writeResult(j, options.out_path, "timer probe");
   return j;
 }
 
