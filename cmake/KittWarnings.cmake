@@ -31,6 +31,8 @@ elseif(KITT_SANITIZE STREQUAL "address")
 elseif(KITT_SANITIZE STREQUAL "thread")
   target_compile_options(kitt_sanitizers INTERFACE -fsanitize=thread -fno-omit-frame-pointer)
   target_link_options(kitt_sanitizers INTERFACE -fsanitize=thread)
+  # The suppressions of races inside uninstrumented glib (reasons in the file).
+  target_sources(kitt_sanitizers INTERFACE ${CMAKE_CURRENT_LIST_DIR}/tsan_suppressions.cpp)
 elseif(NOT KITT_SANITIZE STREQUAL "")
   message(FATAL_ERROR "KITT_SANITIZE: expected '', 'address' or 'thread', got '${KITT_SANITIZE}'")
 endif()
