@@ -18,3 +18,10 @@ target_link_libraries(kitt-learn PRIVATE kitt::learner CLI11::CLI11 kitt::option
 
 add_executable(kitt-learner src/learner_main.cpp)
 target_link_libraries(kitt-learner PRIVATE kitt::learner CLI11::CLI11 PkgConfig::LCM kitt::options)
+
+# The E-step's loops over whole sequences (emissions, sufficient statistics) are vectorised only
+# under GCC's -O3 cost model; RelWithDebInfo compiles with -O2 (bench/README.md, Baum-Welch).
+if(KITT_SANITIZE STREQUAL "" AND NOT KITT_FUZZ AND CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
+  set_source_files_properties(src/hmm.cpp PROPERTIES
+    COMPILE_OPTIONS "$<$<CONFIG:RelWithDebInfo,Release>:-O3>")
+endif()

@@ -1,6 +1,8 @@
 #include "kitt/learner/hmm.hpp"
 
 #include <algorithm>
+#include <bit>
+#include <cstdint>
 #include <cmath>
 #include <limits>
 #include <numbers>
@@ -26,6 +28,16 @@ double logSumExp(const double* v, int n) {
   double s = 0.0;
   for (int i = 0; i < n; ++i) s += std::exp(v[i] - m);
   return m + std::log(s);
+}
+
+// E with s = m 2^E, m in [0.5, 1), for a positive normal s (std::frexp without the call).
+int binaryExponent(double s) {
+  return static_cast<int>((std::bit_cast<std::uint64_t>(s) >> 52) & 0x7ff) - 1022;
+}
+
+// 2^k for k in [-1022, 1023], exactly.
+double powerOfTwo(int k) {
+  return std::bit_cast<double>(static_cast<std::uint64_t>(k + 1023) << 52);
 }
 
 std::string seqName(size_t k) { return "sequence " + std::to_string(k); }
@@ -82,7 +94,7 @@ void computeEmissions(const HmmModel& model, HmmData& data, const Matrix& x) {
   const int K = D * (D + 1) / 2;
   data.cholesky.resize(static_cast<size_t>(C));
   data.log_det.resize(C);
-  data.log_component.resize(C, T);
+  if (M > 1) data.log_component.resize(C, T);
   data.log_emission.resize(L, T);
   data.emission_terms.resize(static_cast<Eigen::Index>(C) * (K + D + 1));
   const double log2pi = std::log(2.0 * std::numbers::pi);
@@ -106,27 +118,36 @@ void computeEmissions(const HmmModel& model, HmmData& data, const Matrix& x) {
     p[K + D] = -0.5 * (static_cast<double>(D) * log2pi + data.log_det(c)) + log_w;
   }
   // log N_c(x_t) + log c_c = k_c - |z_c(t)|^2 / 2 with the whitened z_c(t) = W_c x_t - W_c mu_c,
-  // W_c = L_c^-1, one coordinate at a time over the whole sequence: with x stored per coordinate
+  // W_c = L_c^-1, one component at a time over the whole sequence: with x stored per coordinate
   // (T x D), z_a = sum_b<=a W_ab x_b - (W mu)_a is a few SIMD passes over contiguous arrays
-  // (measured faster than a per-sample loop unrolled for D = 3).
+  // (measured faster than a per-sample loop unrolled for D = 3). The results go to contiguous
+  // columns (T x C) first and are transposed once into the L x T layout the recursions read
+  // (writing each component straight into its strided row cost twice as much).
   data.coordinates = x.transpose();
-  data.whitened.resize(T, 2);
-  auto z = data.whitened.col(0).array();
-  auto squared = data.whitened.col(1).array();
+  data.by_component.resize(T, C);
+  data.whitened.resize(T);
   for (int c = 0; c < C; ++c) {
     const double* p = data.emission_terms.data() + static_cast<Eigen::Index>(c) * (K + D + 1);
+    double* __restrict out = data.by_component.col(c).data();
     if (D == 3) {
-      // The positions of the end effector or of a link: one fused SIMD pass per component, into
-      // a contiguous column first (evaluated straight into the strided row of log_component, the
-      // expression would not be vectorised).
-      const auto x0 = data.coordinates.col(0).array(), x1 = data.coordinates.col(1).array(),
-                 x2 = data.coordinates.col(2).array();
-      squared = p[9] - 0.5 * ((x0 * p[0] - p[6]).square() +
-                              (x0 * p[1] + x1 * p[2] - p[7]).square() +
-                              (x0 * p[3] + x1 * p[4] + x2 * p[5] - p[8]).square());
-      data.log_component.row(c) = squared.matrix().transpose();
+      // The positions of the end effector or of a link: one fused pass per component, on raw
+      // arrays (as an Eigen expression the loop reloaded every coefficient from the expression
+      // object at every packet).
+      const double* __restrict x0 = data.coordinates.col(0).data();
+      const double* __restrict x1 = data.coordinates.col(1).data();
+      const double* __restrict x2 = data.coordinates.col(2).data();
+      const double w00 = p[0], w10 = p[1], w11 = p[2], w20 = p[3], w21 = p[4], w22 = p[5];
+      const double m0 = p[6], m1 = p[7], m2 = p[8], k0 = p[9];
+      for (Eigen::Index t = 0; t < T; ++t) {
+        const double z0 = x0[t] * w00 - m0;
+        const double z1 = x0[t] * w10 + x1[t] * w11 - m1;
+        const double z2 = x0[t] * w20 + x1[t] * w21 + x2[t] * w22 - m2;
+        out[t] = k0 - 0.5 * (z0 * z0 + z1 * z1 + z2 * z2);
+      }
       continue;
     }
+    auto squared = data.by_component.col(c).array();
+    auto z = data.whitened.array();
     squared.setZero();
     int k = 0;
     for (int a = 0; a < D; ++a) {
@@ -134,12 +155,17 @@ void computeEmissions(const HmmModel& model, HmmData& data, const Matrix& x) {
       for (int b = 1; b <= a; ++b) z += data.coordinates.col(b).array() * p[k++];
       squared += z.square();
     }
-    data.log_component.row(c) = (p[K + D] - 0.5 * squared).matrix().transpose();
+    squared = p[K + D] - 0.5 * squared;
   }
-  if (M == 1) {
-    data.log_emission = data.log_component;
-    return;
+  Matrix& per_component = M == 1 ? data.log_emission : data.log_component;
+  {
+    const double* __restrict in = data.by_component.data();
+    double* __restrict out = per_component.data();
+    for (Eigen::Index t = 0; t < T; ++t) {
+      for (int c = 0; c < C; ++c) out[t * C + c] = in[static_cast<Eigen::Index>(c) * T + t];
+    }
   }
+  if (M == 1) return;
   for (Eigen::Index t = 0; t < T; ++t) {
     for (int i = 0; i < L; ++i) {
       double v[64];
@@ -148,6 +174,56 @@ void computeEmissions(const HmmModel& model, HmmData& data, const Matrix& x) {
       data.log_emission(i, t) = logSumExp(v, m_count);
     }
   }
+}
+
+// statistics (C x F) += w * responsibilities (C x T) * features^T (features F x T).
+// The 3-D case (F = 10) is a register-blocked kernel over raw arrays: two components at a time
+// keep their 2 x 10 sums in registers for the whole sequence. Eigen's general product spent
+// about a third of its time packing both operands anew for every sequence.
+template <std::size_t F>
+void accumulateStatisticsFixed(const Matrix& responsibilities, const Matrix& features, double w,
+                               Matrix& statistics) {
+  const auto C = responsibilities.rows();
+  const auto T = responsibilities.cols();
+  const double* __restrict gamma = responsibilities.data();
+  const double* __restrict x = features.data();
+  Eigen::Index c = 0;
+  for (; c + 1 < C; c += 2) {
+    double a0[F] = {}, a1[F] = {};
+    for (Eigen::Index t = 0; t < T; ++t) {
+      const double g0 = gamma[t * C + c], g1 = gamma[t * C + c + 1];
+      const double* xt = x + t * static_cast<Eigen::Index>(F);
+      for (std::size_t f = 0; f < F; ++f) {
+        a0[f] += g0 * xt[f];
+        a1[f] += g1 * xt[f];
+      }
+    }
+    for (std::size_t f = 0; f < F; ++f) {
+      statistics(c, static_cast<Eigen::Index>(f)) += w * a0[f];
+      statistics(c + 1, static_cast<Eigen::Index>(f)) += w * a1[f];
+    }
+  }
+  if (c < C) {
+    double a0[F] = {};
+    for (Eigen::Index t = 0; t < T; ++t) {
+      const double g0 = gamma[t * C + c];
+      const double* xt = x + t * static_cast<Eigen::Index>(F);
+      for (std::size_t f = 0; f < F; ++f) a0[f] += g0 * xt[f];
+    }
+    for (std::size_t f = 0; f < F; ++f) statistics(c, static_cast<Eigen::Index>(f)) += w * a0[f];
+  }
+}
+
+void accumulateStatistics(const Matrix& responsibilities, const Matrix& features, double w,
+                          Matrix& statistics) {
+  KITT_DEMAND(responsibilities.cols() == features.cols() &&
+              statistics.rows() == responsibilities.rows() &&
+              statistics.cols() == features.rows());
+  if (features.rows() == 10) {
+    accumulateStatisticsFixed<10>(responsibilities, features, w, statistics);
+    return;
+  }
+  statistics.noalias() += w * responsibilities * features.transpose();
 }
 
 }  // namespace
@@ -300,13 +376,15 @@ HmmModel initKbins(const HmmConfig& config, const std::vector<Sequence>& sequenc
 
 namespace {
 
-// The scaled pass (algorithms note 1.2, Rabiner's scaling): alpha_t = pred_t o b_t / C_t with
-// C_t = p(o_t | o_1..t-1), and beta_t(i) = sum_j a_ij (b_j(t+1) / C_t+1) beta_t+1(j), so that
-// sum_i alpha_t(i) beta_t(i) = 1 at every t in exact arithmetic. Returns false when that sum
-// leaves 1 or a value overflows (the caller then redoes the sequence in the log domain). What it
-// cannot see: a path the filter dropped below 1e-308 that later observations need; the identity
-// holds for the truncated model as well. Sequences far from the model (corrections) therefore
-// run in the log domain from the start (HmmConfig::log_domain).
+// The scaled pass (algorithms note 1.2, Rabiner's scaling with other scale factors): alpha_t is
+// p(o_1..t, q_t) divided by prod_u<=t max_j b_j(o_u) 2^-k_u (the k_u below), r_t(j) = b_j(o_t)
+// times the same factor of t alone, and beta_t(i) = sum_j a_ij r_t+1(j) beta_t+1(j) from
+// beta_T = 1 / sum_i alpha_T(i), so that sum_i alpha_t(i) beta_t(i) = 1 at every t in exact
+// arithmetic. Returns false when that sum leaves 1 or a value overflows (the caller then redoes
+// the sequence in the log domain). What it cannot see: a path the filter dropped below 1e-308
+// that later observations need; the identity holds for the truncated model as well. Sequences
+// far from the model (corrections) therefore run in the log domain from the start
+// (HmmConfig::log_domain).
 bool scaledForwardBackward(const Vector& priors, const Matrix& transitions, HmmData& data,
                            int num_samples, bool end_in_last_state,
                            ForwardBackwardResult& result) {
@@ -325,19 +403,22 @@ bool scaledForwardBackward(const Vector& priors, const Matrix& transitions, HmmD
   // ratio is above exp(-700) (the others are truncated to 0: the backward recovers their exact
   // factor below); if that leaves no reachable state at some t (a sample far from all of them),
   // the step is redone in the log domain.
+  // Scaling: alpha_t is multiplied by a power of two 2^k_t only when its sum s_t fell below 2^-64
+  // (the sum is then in [0.5, 1)); between such steps the sum can only shrink (the rows of A sum
+  // to 1 and e_t <= 1), so it stays in (1e-280, 1]. A power of two is exact, and the usual step
+  // has no division and no exponent extraction on the serial dependence alpha_t-1 -> alpha_t,
+  // which sets the pace of the pass (Rabiner's 1 / s_t at every t was its slowest link).
   auto log_emission = data.log_emission.leftCols(T);
   data.emission_max = log_emission.colwise().maxCoeff().transpose();
   data.band_scratch.resize(L, 2);
   double* e = data.band_scratch.col(0).data();
-  double scale_product = 1.0;
-  long scale_exponent = 0;
+  long scale_exponent = 0;  // sum_t k_t
   for (int t = 0; t < T; ++t) {
     double* alpha = data.alpha.col(t).data();
     double* r = data.prediction.col(t).data();
     const double* alpha_prev = t > 0 ? data.alpha.col(t - 1).data() : nullptr;
     const double emission_max = data.emission_max(t);
-    // (Two partial sums of s: one chain of dependent additions would set the pace.)
-    double s_even = 0.0, s_odd = 0.0;
+    double s = 0.0;
     for (Eigen::Index i = 0; i < L; ++i) {
       double pred;
       if (t == 0) {
@@ -348,15 +429,14 @@ bool scaledForwardBackward(const Vector& priors, const Matrix& transitions, HmmD
       }
       // r holds the prediction until it is known whether the scaling held.
       r[i] = pred;
+      // (The most likely state's ratio is exactly 1: no exp for it.)
       const double diff = log_emission(i, t) - emission_max;
-      e[i] = pred > 0.0 && diff > -700.0 ? std::exp(diff) : 0.0;
+      e[i] = pred > 0.0 && diff > -700.0 ? (diff == 0.0 ? 1.0 : std::exp(diff)) : 0.0;
       alpha[i] = pred * e[i];
-      ((i & 1) == 0 ? s_even : s_odd) += alpha[i];
+      s += alpha[i];
     }
-    double s = s_even + s_odd;
-    // log C_t = emission_max_t + log s_t (emission_max_t becomes the log-domain maximum when the
-    // scaling did not hold at t).
-    bool rescaled = false;
+    // emission_max_t becomes the log-domain maximum when the scaling did not hold at t.
+    bool rescued = false;
     if (!(s > 1e-280)) {
       double m = kNegInf;
       for (Eigen::Index i = 0; i < L; ++i) {
@@ -371,66 +451,54 @@ bool scaledForwardBackward(const Vector& priors, const Matrix& transitions, HmmD
         s += alpha[i];
       }
       data.emission_max(t) = m;
-      rescaled = true;
+      rescued = true;
     }
-    const double inv_s = 1.0 / s;
-    // sum_t log s_t as the logarithm of prod_t s_t, kept as mantissa times a power of two (a
-    // product of 16 mantissas in [0.5, 1) cannot underflow): one log per sequence.
-    int s_exponent = 0;
-    scale_product *= std::frexp(s, &s_exponent);
-    scale_exponent += s_exponent;
-    if ((t & 15) == 15) {
-      int exponent = 0;
-      scale_product = std::frexp(scale_product, &exponent);
-      scale_exponent += exponent;
+    int k = 0;
+    double factor = 1.0;
+    if (rescued || s < 0x1p-64) {
+      k = -binaryExponent(s);
+      factor = powerOfTwo(k);
+      for (Eigen::Index i = 0; i < L; ++i) alpha[i] *= factor;
     }
-    // r_t(j) = b_j(o_t) / C_t = alpha_t(j) / pred_t(j), the factor that beta_t-1 and xi_t-1
-    // share: e_t(j) / s_t where the forward kept the state, one exp where it truncated it, 0
-    // where it is unreachable (pred = 0; such a state's beta only feeds unreachable states).
-    double log_s = 0.0;
-    bool have_log_s = false;
+    scale_exponent += k;
+    // r_t(j) = alpha_t(j) / pred_t(j) = e_t(j) 2^k_t, the factor that beta_t-1 and xi_t-1 share:
+    // that where the forward kept the state, one exp where it truncated it, 0 where it is
+    // unreachable (pred = 0; such a state's beta only feeds unreachable states).
     for (Eigen::Index i = 0; i < L; ++i) {
-      alpha[i] *= inv_s;
       if (!(r[i] > 0.0)) {
         r[i] = 0.0;
       } else if (alpha[i] > 0.0) {
-        r[i] = rescaled ? alpha[i] / r[i] : e[i] * inv_s;
+        r[i] = rescued ? alpha[i] / r[i] : e[i] * factor;
       } else {
-        // exp(log b - log C_t), log C_t = emission_max_t + log s_t; below -746 the exp is 0 in
-        // double precision (the smallest subnormal is exp(-744.4)), so it is not called. With
-        // s_t = m 2^E, m in [0.5, 1), log s_t >= (E - 1) ln 2 bounds the exponent without a log.
-        const double diff = log_emission(i, t) - data.emission_max(t);
-        if (diff - static_cast<double>(s_exponent - 1) * std::numbers::ln2 < -746.0) {
-          r[i] = 0.0;
-          continue;
-        }
-        if (!have_log_s) {
-          log_s = std::log(s);
-          have_log_s = true;
-        }
-        const double exponent_r = diff - log_s;
+        // b_j(o_t) exp(-emission_max_t) 2^k_t; below exp(-746) it is 0 in double precision
+        // (the smallest subnormal is exp(-744.4)), so the exp is not called.
+        const double exponent_r = log_emission(i, t) - data.emission_max(t) +
+                                  static_cast<double>(k) * std::numbers::ln2;
         r[i] = exponent_r < -746.0 ? 0.0 : std::exp(std::min(exponent_r, 709.0));
       }
     }
   }
-  double log_likelihood = data.emission_max.head(T).sum() + std::log(scale_product) +
-                          static_cast<double>(scale_exponent) * std::numbers::ln2;
-  double end_scale = 1.0;
+  // log p(O) = sum_t emission_max_t - ln 2 sum_t k_t + log of the final sum (alpha_T(L) with the
+  // end constraint, p(O, q_T = L)).
+  const double* alpha_end = data.alpha.col(T - 1).data();
+  double end_sum = 0.0;
   if (end_in_last_state) {
-    // p(O, q_T = L) = prod_t C_t * alpha_T(L); beta_T = e_L / alpha_T(L) keeps
-    // sum_i alpha_t(i) beta_t(i) = 1.
-    const double a_end = data.alpha(L - 1, T - 1);
-    if (!(a_end > 0.0)) return false;
-    log_likelihood += std::log(a_end);
-    end_scale = 1.0 / a_end;
+    end_sum = alpha_end[L - 1];
+  } else {
+    for (Eigen::Index i = 0; i < L; ++i) end_sum += alpha_end[i];
   }
+  if (!(end_sum > 0.0)) return false;
+  const double log_likelihood = data.emission_max.head(T).sum() + std::log(end_sum) -
+                                static_cast<double>(scale_exponent) * std::numbers::ln2;
   result.log_likelihood = log_likelihood;
   if (!std::isfinite(log_likelihood)) return false;
+  // beta_T = 1 / end_sum (on state L only with the end constraint) makes
+  // sum_i alpha_t(i) beta_t(i) = 1 at every t.
   if (end_in_last_state) {
     data.beta.col(T - 1).setZero();
-    data.beta(L - 1, T - 1) = end_scale;
+    data.beta(L - 1, T - 1) = 1.0 / end_sum;
   } else {
-    data.beta.col(T - 1).setOnes();
+    data.beta.col(T - 1).setConstant(1.0 / end_sum);
   }
   // Backward, posteriors and transition counts in one sweep. With u_t(j) = r_t(j) beta_t(j):
   // beta_t-1(i) = a_ii u_t(i) + a_i,i+1 u_t(i+1), xi_t-1(i, j) = alpha_t-1(i) a_ij u_t(j) / z_t-1
@@ -713,7 +781,8 @@ HmmModel baumWelch(const HmmConfig& config, const HmmModel& initial,
       ll += s.weight * fb.log_likelihood;
       const auto T = s.x.cols();
       xi_acc += s.weight * data.xi_sum;
-      gamma_acc += s.weight * data.gamma.leftCols(T - 1).rowwise().sum();
+      // (sum_t<T gamma_t comes with the statistics below: only the last sample is taken off.)
+      gamma_acc -= s.weight * data.gamma.col(T - 1);
       prior_acc += s.weight * data.gamma.col(0);
       const Matrix* responsibilities = &data.gamma;
       if (M > 1) {
@@ -730,8 +799,9 @@ HmmModel baumWelch(const HmmConfig& config, const HmmModel& initial,
       }
       // Sufficient statistics of all components at once: one product of the features with the
       // responsibilities.
-      statistics_acc.noalias() += s.weight * (*responsibilities) * features[k].transpose();
+      accumulateStatistics(*responsibilities, features[k], s.weight, statistics_acc);
     }
+    for (int c = 0; c < C; ++c) gamma_acc(c / M, 0) += statistics_acc(c, 0);
     // Exact EM cannot lower the likelihood; rounding can, by a few ulps of the total. A step
     // that lowers it by more is not taken: EM stops at the previous model.
     if (iteration > 0 && !(ll >= previous - 1e-9 * std::abs(previous))) {
@@ -803,7 +873,8 @@ void computeTimeSpace(HmmModel& model, const std::vector<Sequence>& sequences, H
     soft_local[static_cast<size_t>(i)].reset(D + 1);
     soft_phase[static_cast<size_t>(i)].reset(D + 1);
   }
-  Vector count = Vector::Zero(L), raw_count = Vector::Zero(L), duration_sum = Vector::Zero(L), duration_w = Vector::Zero(L);
+  Vector count = Vector::Zero(L), raw_count = Vector::Zero(L);
+  Vector duration_sum = Vector::Zero(L), duration_w = Vector::Zero(L);
   Vector end_sum = Vector::Zero(D);
   double w_total = 0.0, samples_total = 0.0, duration = 0.0, period = 0.0;
   Vector z(D + 1);
@@ -934,7 +1005,8 @@ std::string checkModel(const HmmModel& model) {
     return "mixture_weights: size";
   }
   if (model.components.size() != static_cast<size_t>(L * M)) return "components: count";
-  if (model.local.size() != static_cast<size_t>(L) || model.phase.size() != static_cast<size_t>(L)) {
+  if (model.local.size() != static_cast<size_t>(L) ||
+      model.phase.size() != static_cast<size_t>(L)) {
     return "time-space terms: count";
   }
   if (model.occupancy.size() != L || model.state_durations.size() != L) {

@@ -211,6 +211,53 @@ TEST(Hmm, CovarianceFloorIsRelativeToTheDataScale) {
   }
 }
 
+// One M-step against the weighted moments of the posteriors, summed here sample by sample: the
+// statistics of 3-D data go through the E-step's fixed-size kernel, 2-D data through the general
+// product.
+TEST(Hmm, OneStepEqualsTheWeightedMomentsOfThePosteriors) {
+  for (const int dim : {3, 2}) {
+    SCOPED_TRACE("D = " + std::to_string(dim));
+    std::vector<Sequence> seqs = test::pickPlaceDemos(3, 11, 400);
+    seqs[1].x = seqs[1].x.leftCols(350).eval();
+    seqs[1].t = seqs[1].t.head(350).eval();
+    const double weights[] = {1.0, 0.5, 2.0};
+    for (size_t k = 0; k < seqs.size(); ++k) {
+      seqs[k].x = seqs[k].x.topRows(dim).eval();
+      seqs[k].weight = weights[k];
+    }
+    HmmConfig config;
+    config.num_states = 5;
+    config.max_iterations = 1;
+    config.min_iterations = 1;
+    config.tolerance = 0.0;
+    const HmmModel init = initKbins(config, seqs);
+    HmmData data;
+    BaumWelchOptions options;
+    options.floor = 1e-15;  // not in effect
+    const HmmModel one = baumWelch(config, init, seqs, data, options);
+    ASSERT_EQ(one.iterations, 1);
+    for (int i = 0; i < config.num_states; ++i) {
+      double n = 0.0;
+      Vector s1 = Vector::Zero(dim);
+      Matrix s2 = Matrix::Zero(dim, dim);
+      for (const Sequence& s : seqs) {
+        forwardBackward(init, data, s.x);
+        for (Eigen::Index t = 0; t < s.x.cols(); ++t) {
+          const double g = s.weight * data.gamma(i, t);
+          n += g;
+          s1 += g * s.x.col(t);
+          s2 += g * s.x.col(t) * s.x.col(t).transpose();
+        }
+      }
+      const Vector mean = s1 / n;
+      const Matrix covariance = s2 / n - mean * mean.transpose();
+      const Gaussian& got = one.components[static_cast<size_t>(i)];
+      EXPECT_LT((got.mean - mean).norm(), 1e-9 * mean.norm()) << "state " << i;
+      EXPECT_LT((got.covariance - covariance).norm(), 1e-7 * covariance.norm()) << "state " << i;
+    }
+  }
+}
+
 TEST(Hmm, MixturesAndOtherDimensionsWork) {
   HmmConfig config;
   config.num_states = 5;

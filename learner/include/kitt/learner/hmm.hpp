@@ -135,11 +135,14 @@ struct HmmModel {
 struct HmmData {
   /// log b_i(o_t), L x T.
   Matrix log_emission;
-  /// log N(o_t; mu_c, Sigma_c) + log c_c per component, (L*M) x T.
+  /// log N(o_t; mu_c, Sigma_c) + log c_c per component, (L*M) x T; filled only when M > 1 (with
+  /// one component per state it is log_emission).
   Matrix log_component;
-  /// Scaled forward variables alpha_t (columns sum to 1), r_t(j) = b_j(o_t) / C_t (the factor
-  /// the backward recursion applies; 0 for a state unreachable at t), backward variables,
-  /// posteriors gamma_t(i) (columns sum to 1), L x T. After a log-domain pass
+  /// Scaled forward variables alpha_t (columns sum to a value in (1e-280, 1]: each is
+  /// p(o_1..t, q_t = i) divided by one positive factor per t), r_t(j) = b_j(o_t) times the
+  /// factor of t (what the backward recursion applies; 0 for a state unreachable at t), backward
+  /// variables with sum_i alpha_t(i) beta_t(i) = 1, posteriors gamma_t(i) (columns sum to 1),
+  /// L x T. After a log-domain pass
   /// (log_domain_passes grew) alpha and beta hold log alpha and log beta instead.
   Matrix alpha;
   Matrix prediction;
@@ -160,11 +163,12 @@ struct HmmData {
   Vector log_det;
   /// Scratch of the emissions: per component the lower triangle of L_c^-1 by rows, L_c^-1 mu_c
   /// and the log normaliser plus log mixture weight (flat, L*M * (D(D+1)/2 + D + 1)); the
-  /// observations per coordinate (T x D); a whitened coordinate and the squared Mahalanobis
-  /// distance (T x 2).
+  /// observations per coordinate (T x D); the log densities per component, contiguous in time
+  /// (T x L*M); a whitened coordinate (T).
   Vector emission_terms;
   Matrix coordinates;
-  Matrix whitened;
+  Matrix by_component;
+  Vector whitened;
   /// Viterbi scores and back-pointers.
   Matrix delta;
   Eigen::MatrixXi psi;
