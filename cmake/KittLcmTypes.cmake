@@ -1,7 +1,7 @@
 # kitt_lcm_types(TARGET <name> JAR <jar path> FILES <.lcm files>)
-# Runs lcm-gen into the build tree (never the source tree): C++ headers for an INTERFACE target
-# that needs only lcm_coretypes.h, pure-Python classes for the report tools, and, when a JDK is
-# present, Java classes packed into a jar for lcm-spy.
+# Runs lcm-gen into the build tree (never the source tree): C++ headers (with bounds checks added
+# to their decoders) for an INTERFACE target that needs only lcm_coretypes.h, pure-Python classes
+# for the report tools, and, when a JDK is present, Java classes packed into a jar for lcm-spy.
 function(kitt_lcm_types)
   cmake_parse_arguments(ARG "" "TARGET;JAR;PACKAGE" "FILES" ${ARGN})
   set(cpp_dir ${CMAKE_BINARY_DIR}/lcmtypes/cpp)
@@ -15,10 +15,13 @@ function(kitt_lcm_types)
     list(APPEND headers ${cpp_dir}/${ARG_PACKAGE}/${type}.hpp)
     list(APPEND java_sources ${java_dir}/${ARG_PACKAGE}/${type}.java)
   endforeach()
+  # lcm-gen's C++ decoders get the bounds checks they lack (KittLcmGuard.cmake).
+  set(guard ${CMAKE_CURRENT_FUNCTION_LIST_DIR}/KittLcmGuard.cmake)
   add_custom_command(
     OUTPUT ${headers}
     COMMAND ${KITT_LCM_GEN} --cpp-std c++11 -x --cpp-hpath ${cpp_dir} ${ARG_FILES}
-    DEPENDS ${ARG_FILES}
+    COMMAND ${CMAKE_COMMAND} -DDIR=${cpp_dir}/${ARG_PACKAGE} -P ${guard}
+    DEPENDS ${ARG_FILES} ${guard}
     WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR}
     COMMENT "lcm-gen: C++ types of package ${ARG_PACKAGE}"
     VERBATIM)

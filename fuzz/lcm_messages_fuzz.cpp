@@ -20,10 +20,11 @@
 //   primitive for a few steps);
 // - sim_push_t: Simulator::makePush accepts only finite pushes on moving links.
 //
-// Inputs on which lcm-gen 1.3.1's code would throw or allocate without bound (negative counts,
-// string lengths < 1, huge counts: fuzz/README.md, "LCM decoder findings") are skipped, unless
-// KITT_FUZZ_LCM_UNGUARDED=1 (reproduces those findings). KITT_FUZZ_LCM_REUSE=1 also decodes into
-// one long-lived message per type, as the nodes do, and requires the same validator verdicts.
+// The decoders are lcm-gen 1.3.1's with kitt's bounds checks (cmake/KittLcmGuard.cmake: negative
+// counts, counts beyond the message and string lengths < 1 fail; without them they threw or
+// allocated without bound, fuzz/README.md LCM-1): every input is decoded and none may throw.
+// KITT_FUZZ_LCM_REUSE=1 also decodes into one long-lived message per type, as the nodes do, and
+// requires the same validator verdicts.
 
 #include <cmath>
 #include <cstring>
@@ -71,7 +72,6 @@ struct World {
   kitt::core::KinematicModel model;
   std::unique_ptr<kitt::sim::Simulator> sim;
   kitt::core::JointVector home;
-  bool unguarded = envFlag("KITT_FUZZ_LCM_UNGUARDED");
   bool reuse = envFlag("KITT_FUZZ_LCM_REUSE");
 
   World()
@@ -356,8 +356,6 @@ void fuzzType(const char* name, const uint8_t* body, size_t size, Validate valid
             "byte decoder into a reused message differs from a fresh decode");
     }
   }
-  if (ref.walk == LcmSchema::Walk::kUnsafe && !w.unguarded) return;
-
   M msg;
   int got = -1;
   try {

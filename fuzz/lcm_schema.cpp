@@ -217,7 +217,7 @@ bool LcmSchema::walkValue(const Member& m, Cursor& c, std::vector<int64_t>& valu
     c.pos += 4;
     if (len > c.remaining()) return c.fail(Walk::kFails, m.name + ": string longer than the rest");
     if (len < 1) {
-      return c.fail(Walk::kUnsafe, m.name + ": string length " + std::to_string(len) + " < 1");
+      return c.fail(Walk::kFails, m.name + ": string length " + std::to_string(len) + " < 1");
     }
     c.pos += static_cast<int>(len);
     return true;
@@ -233,23 +233,22 @@ bool LcmSchema::walkArray(const Member& m, size_t depth, const std::vector<int64
   const int64_t count = dim.constant ? dim.value : values[static_cast<size_t>(dim.member)];
   const std::string what = m.name + "[" + std::to_string(count) + "]";
   const bool last = depth + 1 == m.dims.size();
+  // Before every `v.resize(n)` (a member-sized dimension) the guard fails the decode when n < 0
+  // or n exceeds the bytes left.
+  const bool guarded = !constant && !dim.constant;
   if (last && m.primitive_size > 0) {
-    // `if (n) { v.resize(n); decode n elements }` (variable), or decode n elements (constant).
+    // `if (n) { guard; v.resize(n); decode n elements }` (variable), or decode n elements.
     if (!constant) {
       if (count == 0) return true;
-      if (count < 0) return c.fail(Walk::kUnsafe, what + ": negative count (resize throws)");
-      if (count > kMaxHarmlessCount && count * m.primitive_size > c.remaining()) {
-        return c.fail(Walk::kUnsafe, what + ": huge count (resize before the length check)");
+      if (guarded && (count < 0 || count > c.remaining())) {
+        return c.fail(Walk::kFails, what + ": count beyond the message");
       }
     }
     return c.need(count * m.primitive_size, what);
   }
-  // `v.resize(n);` then each element (lcm-gen 1.3.1 does not catch here; later versions do).
-  if (!constant) {
-    if (count < 0) return c.fail(Walk::kUnsafe, what + ": negative count (resize throws)");
-    if (count > kMaxHarmlessCount && count > c.remaining()) {
-      return c.fail(Walk::kUnsafe, what + ": huge count (resize before the length check)");
-    }
+  // `guard; v.resize(n);` then each element.
+  if (guarded && (count < 0 || count > c.remaining())) {
+    return c.fail(Walk::kFails, what + ": count beyond the message");
   }
   std::vector<int64_t> unused;
   for (int64_t a = 0; a < count; ++a) {

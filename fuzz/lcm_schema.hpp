@@ -3,9 +3,9 @@
 /// A reference reader of the LCM wire format driven by the .lcm files themselves (parsed at
 /// start-up from lcmtypes/), used by the message fuzzer as an oracle for the generated decoders:
 /// it walks an encoded message (after the 8-byte fingerprint) exactly as lcm-gen 1.3.1's C++
-/// `_decodeNoHash` does and says how many bytes it takes, or that the decode fails, or that the
-/// generated code would throw or allocate without bound (negative or huge array counts, string
-/// lengths < 1 — see fuzz/README.md).
+/// `_decodeNoHash` with kitt's bounds checks (cmake/KittLcmGuard.cmake) does, and says how many
+/// bytes it takes or that the decode fails (negative array counts, counts beyond the bytes left
+/// and string lengths < 1 fail too: fuzz/README.md, LCM-1).
 ///
 /// Supports what kitt's types use: primitive members, strings, nested kitt types, arrays with
 /// constant or member-sized dimensions. Not RT-safe; test code only.
@@ -21,19 +21,13 @@ class LcmSchema {
   /// Outcome of walking an encoded message.
   enum class Walk : uint8_t {
     kOk,      ///< decodes; `length` bytes taken
-    kFails,   ///< the generated decoder returns < 0 (and stays within small allocations)
-    kUnsafe,  ///< the generated decoder would throw (count < 0, string length < 1) or allocate
-              ///< more than kMaxHarmlessCount elements of one array before checking the length
+    kFails,   ///< the generated decoder returns < 0
   };
   struct Result {
     Walk walk = Walk::kFails;
     int length = 0;       ///< kOk: bytes after the fingerprint
-    std::string reason;   ///< kUnsafe/kFails: which member
+    std::string reason;   ///< kFails: which member
   };
-
-  /// Largest array count the generated code may resize to before its length check without
-  /// harm (the allocation stays small).
-  static constexpr int64_t kMaxHarmlessCount = 1 << 16;
 
   /// Parses the struct definitions of @p files (kitt's .lcm files). Aborts on syntax it does not
   /// support (so a new .lcm feature is noticed, not mis-walked).

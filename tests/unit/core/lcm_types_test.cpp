@@ -6,6 +6,9 @@
 #include <gtest/gtest.h>
 
 #include <cstdint>
+#include <fstream>
+#include <iterator>
+#include <limits>
 #include <string>
 #include <vector>
 
@@ -15,6 +18,7 @@
 #include "kitt/lwr_status_t.hpp"
 #include "kitt/primitive_t.hpp"
 #include "kitt/teach_command_t.hpp"
+#include "kitt/test/paths.hpp"
 
 namespace {
 
@@ -117,6 +121,92 @@ TEST(LcmTypes, DecodeRejectsAForeignFingerprint) {
   cmd.encode(buf.data(), 0, static_cast<int>(buf.size()));
   kitt::lwr_status_t status;
   EXPECT_LT(status.decode(buf.data(), 0, static_cast<int>(buf.size())), 0);
+}
+
+// The decoders carry kitt's bounds checks (cmake/KittLcmGuard.cmake, fuzz/README.md finding
+// LCM-1): lcm-gen 1.3.1's resized a vector to a count read from the message before checking the
+// bytes (a 2^31 - 1 count of strings asked for 64 GiB: std::bad_alloc), threw std::length_error
+// on a negative count and on a string length < 1. Each now fails like any short message.
+
+template <class M>
+std::vector<uint8_t> encodedBytes(const M& m) {
+  std::vector<uint8_t> buf(static_cast<size_t>(m.getEncodedSize()));
+  EXPECT_EQ(m.encode(buf.data(), 0, static_cast<int>(buf.size())), static_cast<int>(buf.size()));
+  return buf;
+}
+
+void putInt32(std::vector<uint8_t>& buf, size_t at, int32_t v) {
+  const auto u = static_cast<uint32_t>(v);
+  for (size_t i = 0; i < 4; ++i) buf[at + i] = static_cast<uint8_t>(u >> (24 - 8 * i));
+}
+
+template <class M>
+int decodeNoThrow(const std::vector<uint8_t>& buf) {
+  M m;
+  int got = 0;
+  EXPECT_NO_THROW(got = m.decode(buf.data(), 0, static_cast<int>(buf.size())));
+  return got;
+}
+
+TEST(LcmDecode, ArrayCountsTheMessageCannotHoldAreRejected) {
+  kitt::demonstration_t d;
+  d.id = "a";
+  d.primitive = "ee";
+  d.source = "s";
+  d.num_samples = 0;
+  d.num_dims = 0;
+  const std::vector<uint8_t> valid = encodedBytes(d);
+  EXPECT_EQ(decodeNoThrow<kitt::demonstration_t>(valid), static_cast<int>(valid.size()));
+  // With no samples and no dimensions, num_samples and num_dims are the last 8 bytes.
+  const size_t num_dims_at = valid.size() - 4;
+  for (const int32_t count : {std::numeric_limits<int32_t>::max(), 1000, -1,
+                              std::numeric_limits<int32_t>::min()}) {
+    SCOPED_TRACE("num_dims = " + std::to_string(count));
+    std::vector<uint8_t> bad = valid;
+    putInt32(bad, num_dims_at, count);
+    EXPECT_LT(decodeNoThrow<kitt::demonstration_t>(bad), 0);
+  }
+  // num_samples sizes arrays of doubles: a huge count allocated (2^31 - 1: 16 GiB) before the
+  // check, a negative one threw.
+  for (const int32_t count : {1000, -1, std::numeric_limits<int32_t>::min()}) {
+    SCOPED_TRACE("num_samples = " + std::to_string(count));
+    std::vector<uint8_t> bad = valid;
+    putInt32(bad, num_dims_at - 4, count);
+    EXPECT_LT(decodeNoThrow<kitt::demonstration_t>(bad), 0);
+  }
+}
+
+TEST(LcmDecode, StringLengthsBelowOneAreRejected) {
+  kitt::teach_command_t c;
+  c.primitive = "";
+  c.num_params = 0;
+  const std::vector<uint8_t> valid = encodedBytes(c);
+  EXPECT_EQ(decodeNoThrow<kitt::teach_command_t>(valid), static_cast<int>(valid.size()));
+  // fingerprint, utime, sequence, command: the primitive's length (1: the NUL) at byte 21.
+  ASSERT_EQ(valid[24], 1);
+  for (const int32_t length : {0, -1, std::numeric_limits<int32_t>::min()}) {
+    SCOPED_TRACE("length = " + std::to_string(length));
+    std::vector<uint8_t> bad = valid;
+    putInt32(bad, 21, length);
+    EXPECT_LT(decodeNoThrow<kitt::teach_command_t>(bad), 0);
+  }
+}
+
+TEST(LcmDecode, TheFuzzerFindingDecodesToAnError) {
+  // fuzz/seeds/lcm_messages: the first byte picks the type (2: lwr_fri_state_t), the rest is the
+  // message after its fingerprint.
+  std::ifstream in(kitt::test::sourcePath("fuzz/seeds/lcm_messages/lcm_string_length_below_1.bin"),
+                   std::ios::binary);
+  ASSERT_TRUE(in.good());
+  const std::vector<uint8_t> input((std::istreambuf_iterator<char>(in)),
+                                   std::istreambuf_iterator<char>());
+  ASSERT_GT(input.size(), 1u);
+  ASSERT_EQ(input[0] % 12, 2);
+  std::vector<uint8_t> wire(8);
+  const auto hash = static_cast<uint64_t>(kitt::lwr_fri_state_t::getHash());
+  for (size_t i = 0; i < 8; ++i) wire[i] = static_cast<uint8_t>(hash >> (56 - 8 * i));
+  wire.insert(wire.end(), input.begin() + 1, input.end());
+  EXPECT_LT(decodeNoThrow<kitt::lwr_fri_state_t>(wire), 0);
 }
 
 }  // namespace
