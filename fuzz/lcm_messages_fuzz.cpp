@@ -5,10 +5,11 @@
 //
 // Invariants:
 // - the generated decoder agrees with a reference walk of the .lcm definition (lcm_schema.hpp):
-//   same length taken, or both fail; it never throws on inputs the walk calls safe;
+//   same length taken, or both fail; it never throws;
 // - a decoded message has getEncodedSize() == the bytes taken and re-encodes to a message that
-//   decodes to the same encoding (strings with an embedded NUL re-encode shorter: LCM strings are
-//   C strings);
+//   decodes to the same encoding whenever the walk accepts the re-encoding (strings with an
+//   embedded NUL re-encode shorter: LCM strings are C strings; an outer array of empty arrays may
+//   have decoded only thanks to trailing bytes);
 // - lwr_status_t / lwr_command_t: codec::decodeStatusBytes / decodeCommandBytes (what the nodes
 //   call) accept exactly what the walk accepts, on any bytes, and a long-lived message decodes
 //   like a fresh one; codec::decodeStatus / decodeCommand accept only finite, sized, timed input,
@@ -377,11 +378,20 @@ void fuzzType(const char* name, const uint8_t* body, size_t size, Validate valid
   check(msg.getEncodedSize() == got, "getEncodedSize differs from the decoded length");
   const std::vector<uint8_t> once = encoded(msg);
   check(once.size() <= static_cast<size_t>(got), "re-encoding is longer than the input");
+  // The re-encoding decodes as the walk says. It may fail where the input decoded: the bounds
+  // check compares an array count with the bytes left, and an outer array of empty arrays (e.g.
+  // position[n][0]) takes no bytes, so a message that passed only thanks to trailing bytes (or to
+  // a string shortened at an embedded NUL, LCM-3) is refused once re-encoded without them.
+  const LcmSchema::Result again =
+      w.schema.walk(schema_index, once.data() + 8, static_cast<int>(once.size()) - 8);
   M back;
-  check(back.decode(once.data(), 0, static_cast<int>(once.size())) ==
-            static_cast<int>(once.size()),
-        "re-encoded message does not decode");
-  check(encoded(back) == once, "encode(decode(encode(m))) != encode(m)");
+  const int back_got = back.decode(once.data(), 0, static_cast<int>(once.size()));
+  if (again.walk == LcmSchema::Walk::kOk) {
+    check(back_got == static_cast<int>(once.size()), "re-encoded message does not decode");
+    check(encoded(back) == once, "encode(decode(encode(m))) != encode(m)");
+  } else {
+    check(back_got < 0, "re-encoding: decoder accepted what the .lcm walk rejects");
+  }
 
   const M* reused = w.reuse ? reusedDecode<M>(wire) : nullptr;
   validate(msg, reused);

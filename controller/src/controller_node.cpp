@@ -56,7 +56,8 @@ void ControllerNode::publish(const char* channel, const Msg& msg) {
 
 void ControllerNode::onStatus(const lcm::ReceiveBuffer* rbuf, const std::string& /*channel*/) {
   ++stats_.statuses;
-  // Not status_msg_.decode(): lcm-gen's decode throws on a negative count (codec.hpp).
+  // Not status_msg_.decode(): it keeps the previous message's array when a count is 0
+  // (codec.hpp).
   if (!codec::decodeStatusBytes(rbuf->data, rbuf->data_size, status_msg_)) {
     ++stats_.undecodable;
     return;

@@ -72,8 +72,8 @@ bool SimNode::finished() const {
 
 void SimNode::onCommand(const lcm::ReceiveBuffer* rbuf, const std::string& /*channel*/) {
   ++stats_.commands_received;
-  // Not command_msg_.decode(): lcm-gen's decode throws on a negative count and keeps the
-  // previous message's array when a count is 0 (codec.hpp).
+  // Not command_msg_.decode(): it keeps the previous message's array when a count is 0
+  // (codec.hpp).
   if (!codec::decodeCommandBytes(rbuf->data, rbuf->data_size, command_msg_)) {
     ++stats_.undecodable;
     ++input_.rejected;
@@ -110,7 +110,8 @@ void SimNode::onPush(const lcm::ReceiveBuffer* rbuf, const std::string& /*channe
   Push p;
   bool ok = false;
   try {
-    // lcm-gen's decode throws std::length_error on a string length < 1.
+    // Malformed bytes make decode() fail (cmake/KittLcmGuard.cmake); only a failed allocation
+    // could still throw.
     ok = push_msg_.decode(rbuf->data, 0, static_cast<int>(rbuf->data_size)) >= 0;
   } catch (const std::exception&) {
     ok = false;

@@ -111,8 +111,9 @@ TEST_F(NodeTest, AnswersEveryStatusAndHoldsOnBadInput) {
   EXPECT_DOUBLE_EQ(peer_.ttc.back().weights[0], 1.0);
 }
 
-// Found by fuzz/lcm_messages_fuzz: lcm-gen's decode() throws std::length_error on a negative
-// array count, which escaped the status handler (and LCM aborts on the next handle()).
+// Found by fuzz/lcm_messages_fuzz: lcm-gen's decode() threw std::length_error on a negative
+// array count (before cmake/KittLcmGuard.cmake), which escaped the status handler (and LCM
+// aborts on the next handle()).
 TEST_F(NodeTest, StatusesWithCorruptCountsAreCountedAndTheNodeGoesOn) {
   send(statusMsg(1000));
   ASSERT_EQ(peer_.commands.size(), 1u);

@@ -2,7 +2,7 @@
 // lockstep, kitt-controller, kitt-learner as processes over udpm in a private network
 // namespace; this test is the operator and the injector). Every 5 ms of wall time one message
 // goes to the next channel, cycling through the kinds of damage the channel's readers can
-// meet: random bytes, a valid fingerprint hash followed by a few random bytes, a valid message
+// meet: random bytes, a valid fingerprint hash followed by random bytes, a valid message
 // cut short, a valid encoding with wrong sizes, and a valid encoding with NaN fields (the last two
 // only on the channels a kitt process reads; monitors of the status channels get the
 // undecodable kinds). Asserted: the loop completes (fit, corrected execution, refinement,
@@ -220,11 +220,10 @@ class Garbage {
       case kRandom:
         return randomBytes(1 + static_cast<size_t>(byte_(rng_)));
       case kHashRandom:
-        // Fewer bytes than the int64 utime every kitt message starts with. Longer random tails
-        // after a valid hash are not sent: the decoders LCM 1.3.1 generates read out of bounds
-        // (or throw from resize) on a random array count, which kills the receiving process
-        // (see tests/integration/faults/README.md).
-        return s.hash + randomBytes(static_cast<size_t>(byte_(rng_) % 8));
+        // 0 to 255 random bytes: random array counts and string lengths, which the decoders LCM
+        // 1.3.1 generates resized to (or threw on, or read out of bounds for) before the bounds
+        // checks of cmake/KittLcmGuard.cmake (tests/integration/faults/README.md).
+        return s.hash + randomBytes(static_cast<size_t>(byte_(rng_)));
       case kTruncated: {
         const std::string v = s.valid(n);
         std::uniform_int_distribution<size_t> cut(0, v.size() - 1);

@@ -184,9 +184,10 @@ void putInt32(std::vector<uint8_t>& b, size_t at, int32_t v) {
   for (int i = 0; i < 4; ++i) b[at + static_cast<size_t>(i)] = static_cast<uint8_t>(u >> (24 - 8 * i));
 }
 
-// lcm-gen 1.3.1's decode() resizes to an announced count before checking the bytes: a negative
-// count throws out of the LCM handler (found by fuzz/lcm_messages_fuzz). The byte decoders
-// reject such counts first and never throw.
+// lcm-gen 1.3.1's decode() resized to an announced count before checking the bytes (a negative
+// count threw out of the LCM handler: fuzz finding LCM-1); with the bounds checks of
+// cmake/KittLcmGuard.cmake it fails instead. The byte decoders reject such counts first too, and
+// never throw.
 TEST(Codec, ByteDecodersRejectCorruptCountsBeforeResizing) {
   kitt::lwr_status_t status_msg;
   encodeStatus(makeStatus(), status_msg);
@@ -196,8 +197,7 @@ TEST(Codec, ByteDecodersRejectCorruptCountsBeforeResizing) {
   EXPECT_EQ(wire(s), status);
   std::vector<uint8_t> bad = status;
   putInt32(bad, 16, -1);
-  EXPECT_THROW(kitt::lwr_status_t().decode(bad.data(), 0, static_cast<int>(bad.size())),
-               std::length_error);
+  EXPECT_LT(kitt::lwr_status_t().decode(bad.data(), 0, static_cast<int>(bad.size())), 0);
   EXPECT_FALSE(decodeStatusBytes(bad.data(), bad.size(), s));
   putInt32(bad, 16, 1 << 28);  // 2 GB per array announced in a 412-byte message
   EXPECT_FALSE(decodeStatusBytes(bad.data(), bad.size(), s));
@@ -214,9 +214,9 @@ TEST(Codec, ByteDecodersRejectCorruptCountsBeforeResizing) {
   ASSERT_TRUE(decodeCommandBytes(command.data(), command.size(), m));
   std::vector<uint8_t> bad_torques = command;
   putInt32(bad_torques, 20 + 8 * 7, -7);
-  EXPECT_THROW(kitt::lwr_command_t().decode(bad_torques.data(), 0,
-                                            static_cast<int>(bad_torques.size())),
-               std::length_error);
+  EXPECT_LT(kitt::lwr_command_t().decode(bad_torques.data(), 0,
+                                         static_cast<int>(bad_torques.size())),
+            0);
   EXPECT_FALSE(decodeCommandBytes(bad_torques.data(), bad_torques.size(), m));
   std::vector<uint8_t> bad_positions = command;
   putInt32(bad_positions, 16, 0x7fffffff);

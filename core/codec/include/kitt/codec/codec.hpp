@@ -46,11 +46,10 @@ void encodeCommand(const core::JointCommand& command, kitt::lwr_command_t& msg);
 
 /// Decode LWR_STATUS bytes from the network (LCM fingerprint included) into @p msg, which may be a
 /// long-lived message: its vectors keep their capacity. Returns false when the bytes are not an
-/// lwr_status_t. Never throws. Unlike msg.decode() of lcm-gen 1.3.1, which resizes each array to
-/// the announced count before it checks that the bytes hold it (a negative count throws
-/// std::length_error out of the LCM handler, and LCM aborts on the next handle(); a huge one
-/// allocates gigabytes), counts that are negative or larger than the bytes are rejected first;
-/// and an array announced empty is emptied (decode() keeps the previous message's elements).
+/// lwr_status_t. Never throws. Counts that are negative or larger than the bytes are rejected
+/// before any resize (lcm-gen 1.3.1's msg.decode() resized first and threw or allocated
+/// gigabytes; kitt's build now adds that check to it, cmake/KittLcmGuard.cmake), and an array
+/// announced empty is emptied (decode() keeps the previous message's elements).
 /// RT-safe: yes, when the vectors already have the capacity of a valid message.
 bool decodeStatusBytes(const void* data, size_t size, kitt::lwr_status_t& msg);
 
