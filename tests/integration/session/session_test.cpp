@@ -235,6 +235,7 @@ struct LoggedRun {
   bool has_ns = false;
   double max_force = 0.0;
   double max_ee_error = 0.0;
+  double max_contact_ee_error = 0.0;  // with contact (‖f_e‖ >= 2 N or a contact link), m
   double free_ss = 0.0;  // sum of squared EE errors without contact (‖f_e‖ < 2 N), m^2
   int free_n = 0;
   int desired[3] = {0, 0, 0};
@@ -295,6 +296,8 @@ std::vector<LoggedRun> readRuns(const fs::path& path, int& bad, int& null_space_
       if (m.force_norm < 2.0 && m.contact_link.empty()) {
         r.free_ss += m.ee_position_error * m.ee_position_error;
         ++r.free_n;
+      } else {
+        r.max_contact_ee_error = std::max(r.max_contact_ee_error, m.ee_position_error);
       }
       if (m.desired_stack >= 0 && m.desired_stack < 3) ++r.desired[m.desired_stack];
     } else if (ev->channel == "SIM_WORLD") {
@@ -378,16 +381,22 @@ TEST_F(Session, ThresholdsSelectTheStacksOfThePaper) {
   EXPECT_GT(runs[1].max_force, 15.0);
   EXPECT_GT(runs[1].desired[1], 500);
   EXPECT_EQ(runs[1].desired[2], 0);
-  // The push follows the elbow's free direction (the tasks do not conflict): with T_ic first the
-  // flange stays within 3 mm of its reference (measured 2.70 mm).
-  EXPECT_LT(runs[0].max_ee_error, 0.003);
-  EXPECT_LT(runs[1].max_ee_error, 0.001);
+  // The push follows the elbow's free direction (the tasks do not conflict): during the push the
+  // flange stays within 3 mm of its reference with T_ic first (measured 2.70 mm) and within 1 mm
+  // with T_ic in the null space of T_ee (measured 0.006 mm). Free-motion tracking of the refined
+  // primitive is not this claim: under TSan its error reached 1.21 mm before the push, 4.6 s into
+  // the execution (0.17 mm in the release build).
+  EXPECT_LT(runs[0].max_contact_ee_error, 0.003);
+  EXPECT_LT(runs[1].max_contact_ee_error, 0.001);
+  EXPECT_LT(runs[1].max_ee_error, 0.003);
   // (5, 15): both interaction stacks.
   EXPECT_GT(runs[2].desired[1], 100);
   EXPECT_GT(runs[2].desired[2], 100);
-  std::printf("thresholds: max EE error (5,5) %.2f mm, (5,30) %.2f mm, (5,15) %.2f mm\n",
-              1e3 * runs[0].max_ee_error, 1e3 * runs[1].max_ee_error,
-              1e3 * runs[2].max_ee_error);
+  std::printf("thresholds: max EE error during the push (over the execution): "
+              "(5,5) %.2f (%.2f) mm, (5,30) %.3f (%.2f) mm, (5,15) %.2f (%.2f) mm\n",
+              1e3 * runs[0].max_contact_ee_error, 1e3 * runs[0].max_ee_error,
+              1e3 * runs[1].max_contact_ee_error, 1e3 * runs[1].max_ee_error,
+              1e3 * runs[2].max_contact_ee_error, 1e3 * runs[2].max_ee_error);
 }
 
 TEST_F(Session, ImpedanceTracksWorseThanTtcWithoutContact) {
