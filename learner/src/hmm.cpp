@@ -553,10 +553,14 @@ bool scaledForwardBackward(const Vector& priors, const Matrix& transitions, HmmD
   return data.xi_sum.allFinite();
 }
 
+// exp(x), with 0 for x < -746 without calling exp: below -745.13 its result is 0 in double
+// precision anyway, and glibc takes a slow underflow path (errno) to say so.
+double expOrZero(double x) { return x < -746.0 ? 0.0 : std::exp(x); }
+
 double logAdd(double a, double b) {
   if (a == kNegInf) return b;
   if (b == kNegInf) return a;
-  return a > b ? a + std::log1p(std::exp(b - a)) : b + std::log1p(std::exp(a - b));
+  return a > b ? a + std::log1p(expOrZero(b - a)) : b + std::log1p(expOrZero(a - b));
 }
 
 // The same pass on log alpha and log beta (log-sum-exps on the band): it cannot underflow, at
@@ -569,10 +573,15 @@ void logForwardBackward(const Vector& priors, const Matrix& transitions, HmmData
   const int T = num_samples;
   data.xi_sum = Matrix::Zero(L, 2);
   result.num_samples = T;
-  auto log_a = [&](Eigen::Index i, Eigen::Index j) {
-    const double a = transitions(i, j);
-    return a > 0.0 ? std::log(a) : kNegInf;
-  };
+  // log a_ii and log a_i,i+1, once per pass (a log per state-sample was a third of the time).
+  data.band.resize(L, 2);
+  for (Eigen::Index i = 0; i < L; ++i) {
+    const double stay = transitions(i, i);
+    const double next = i + 1 < L ? transitions(i, i + 1) : 0.0;
+    data.band(i, 0) = stay > 0.0 ? std::log(stay) : kNegInf;
+    data.band(i, 1) = next > 0.0 ? std::log(next) : kNegInf;
+  }
+  auto log_a = [&](Eigen::Index i, Eigen::Index j) { return data.band(i, j == i ? 0 : 1); };
   for (Eigen::Index i = 0; i < L; ++i) {
     data.alpha(i, 0) = (priors(i) > 0.0 ? std::log(priors(i)) : kNegInf) + data.log_emission(i, 0);
   }
@@ -607,7 +616,7 @@ void logForwardBackward(const Vector& priors, const Matrix& transitions, HmmData
   }
   for (int t = 0; t < T; ++t) {
     for (Eigen::Index i = 0; i < L; ++i) {
-      data.gamma(i, t) = std::exp(data.alpha(i, t) + data.beta(i, t) - ll);
+      data.gamma(i, t) = expOrZero(data.alpha(i, t) + data.beta(i, t) - ll);
     }
     // Exact up to rounding; normalised so that the statistics sum to the sample count.
     data.gamma.col(t) /= data.gamma.col(t).sum();
@@ -615,10 +624,10 @@ void logForwardBackward(const Vector& priors, const Matrix& transitions, HmmData
       for (Eigen::Index i = 0; i < L; ++i) {
         const double base = data.alpha(i, t) - ll;
         data.xi_sum(i, 0) +=
-            std::exp(base + log_a(i, i) + data.log_emission(i, t + 1) + data.beta(i, t + 1));
+            expOrZero(base + log_a(i, i) + data.log_emission(i, t + 1) + data.beta(i, t + 1));
         if (i + 1 < L) {
-          data.xi_sum(i, 1) += std::exp(base + log_a(i, i + 1) + data.log_emission(i + 1, t + 1) +
-                                        data.beta(i + 1, t + 1));
+          data.xi_sum(i, 1) += expOrZero(base + log_a(i, i + 1) +
+                                         data.log_emission(i + 1, t + 1) + data.beta(i + 1, t + 1));
         }
       }
     }

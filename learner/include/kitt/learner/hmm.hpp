@@ -148,8 +148,8 @@ struct HmmData {
   Matrix prediction;
   Matrix beta;
   Matrix gamma;
-  /// Scratch of the scaled pass: max_i log b_i(o_t) (T), the transition band (a_ii, a_i,i+1)
-  /// and per-sample values of the states (L x 2).
+  /// Scratch of the scaled pass: max_i log b_i(o_t) (T), the transition band (a_ii, a_i,i+1;
+  /// their logarithms after a log-domain pass) and per-sample values of the states (L x 2).
   Vector emission_max;
   Matrix band;
   Matrix band_scratch;
