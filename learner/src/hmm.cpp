@@ -1,8 +1,6 @@
 #include "kitt/learner/hmm.hpp"
 
 #include <algorithm>
-#include <bit>
-#include <cstdint>
 #include <cmath>
 #include <limits>
 #include <numbers>
@@ -28,16 +26,6 @@ double logSumExp(const double* v, int n) {
   double s = 0.0;
   for (int i = 0; i < n; ++i) s += std::exp(v[i] - m);
   return m + std::log(s);
-}
-
-// E with s = m 2^E, m in [0.5, 1), for a positive normal s (std::frexp without the call).
-int binaryExponent(double s) {
-  return static_cast<int>((std::bit_cast<std::uint64_t>(s) >> 52) & 0x7ff) - 1022;
-}
-
-// 2^k for k in [-1022, 1023], exactly.
-double powerOfTwo(int k) {
-  return std::bit_cast<double>(static_cast<std::uint64_t>(k + 1023) << 52);
 }
 
 std::string seqName(size_t k) { return "sequence " + std::to_string(k); }
@@ -122,7 +110,7 @@ void computeEmissions(const HmmModel& model, HmmData& data, const Matrix& x) {
   // (T x D), z_a = sum_b<=a W_ab x_b - (W mu)_a is a few SIMD passes over contiguous arrays
   // (measured faster than a per-sample loop unrolled for D = 3). The results go to contiguous
   // columns (T x C) first and are transposed once into the L x T layout the recursions read
-  // (writing each component straight into its strided row cost twice as much).
+  // (writing each component straight into its strided row had taken a third of the pass's time).
   data.coordinates = x.transpose();
   data.by_component.resize(T, C);
   data.whitened.resize(T);
@@ -176,41 +164,29 @@ void computeEmissions(const HmmModel& model, HmmData& data, const Matrix& x) {
   }
 }
 
-// statistics (C x F) += w * responsibilities (C x T) * features^T (features F x T).
-// The 3-D case (F = 10) is a register-blocked kernel over raw arrays: two components at a time
+// statistics (C x F) += w * responsibilities (C x T) * features^T (features F x T), for the G
+// components from c on. The 3-D case (F = 10) runs with G = 2 over raw arrays: two components
 // keep their 2 x 10 sums in registers for the whole sequence. Eigen's general product spent
 // about a third of its time packing both operands anew for every sequence.
-template <std::size_t F>
-void accumulateStatisticsFixed(const Matrix& responsibilities, const Matrix& features, double w,
-                               Matrix& statistics) {
+template <std::size_t F, std::size_t G>
+void accumulateStatisticsBlock(const Matrix& responsibilities, const Matrix& features, double w,
+                               Eigen::Index c, Matrix& statistics) {
   const auto C = responsibilities.rows();
   const auto T = responsibilities.cols();
-  const double* __restrict gamma = responsibilities.data();
+  const double* __restrict gamma = responsibilities.data() + c;
   const double* __restrict x = features.data();
-  Eigen::Index c = 0;
-  for (; c + 1 < C; c += 2) {
-    double a0[F] = {}, a1[F] = {};
-    for (Eigen::Index t = 0; t < T; ++t) {
-      const double g0 = gamma[t * C + c], g1 = gamma[t * C + c + 1];
-      const double* xt = x + t * static_cast<Eigen::Index>(F);
-      for (std::size_t f = 0; f < F; ++f) {
-        a0[f] += g0 * xt[f];
-        a1[f] += g1 * xt[f];
-      }
-    }
-    for (std::size_t f = 0; f < F; ++f) {
-      statistics(c, static_cast<Eigen::Index>(f)) += w * a0[f];
-      statistics(c + 1, static_cast<Eigen::Index>(f)) += w * a1[f];
+  double sums[G][F] = {};
+  for (Eigen::Index t = 0; t < T; ++t) {
+    const double* xt = x + t * static_cast<Eigen::Index>(F);
+    for (std::size_t g = 0; g < G; ++g) {
+      const double gt = gamma[t * C + static_cast<Eigen::Index>(g)];
+      for (std::size_t f = 0; f < F; ++f) sums[g][f] += gt * xt[f];
     }
   }
-  if (c < C) {
-    double a0[F] = {};
-    for (Eigen::Index t = 0; t < T; ++t) {
-      const double g0 = gamma[t * C + c];
-      const double* xt = x + t * static_cast<Eigen::Index>(F);
-      for (std::size_t f = 0; f < F; ++f) a0[f] += g0 * xt[f];
+  for (std::size_t g = 0; g < G; ++g) {
+    for (std::size_t f = 0; f < F; ++f) {
+      statistics(c + static_cast<Eigen::Index>(g), static_cast<Eigen::Index>(f)) += w * sums[g][f];
     }
-    for (std::size_t f = 0; f < F; ++f) statistics(c, static_cast<Eigen::Index>(f)) += w * a0[f];
   }
 }
 
@@ -220,7 +196,12 @@ void accumulateStatistics(const Matrix& responsibilities, const Matrix& features
               statistics.rows() == responsibilities.rows() &&
               statistics.cols() == features.rows());
   if (features.rows() == 10) {
-    accumulateStatisticsFixed<10>(responsibilities, features, w, statistics);
+    const auto C = responsibilities.rows();
+    Eigen::Index c = 0;
+    for (; c + 1 < C; c += 2) {
+      accumulateStatisticsBlock<10, 2>(responsibilities, features, w, c, statistics);
+    }
+    if (c < C) accumulateStatisticsBlock<10, 1>(responsibilities, features, w, c, statistics);
     return;
   }
   statistics.noalias() += w * responsibilities * features.transpose();
@@ -453,11 +434,13 @@ bool scaledForwardBackward(const Vector& priors, const Matrix& transitions, HmmD
       data.emission_max(t) = m;
       rescued = true;
     }
+    // (Rare: every few dozen samples, so frexp's call is off the usual step.)
     int k = 0;
     double factor = 1.0;
     if (rescued || s < 0x1p-64) {
-      k = -binaryExponent(s);
-      factor = powerOfTwo(k);
+      std::frexp(s, &k);
+      k = -k;
+      factor = std::ldexp(1.0, k);
       for (Eigen::Index i = 0; i < L; ++i) alpha[i] *= factor;
     }
     scale_exponent += k;
@@ -574,14 +557,14 @@ void logForwardBackward(const Vector& priors, const Matrix& transitions, HmmData
   data.xi_sum = Matrix::Zero(L, 2);
   result.num_samples = T;
   // log a_ii and log a_i,i+1, once per pass (a log per state-sample was a third of the time).
-  data.band.resize(L, 2);
+  data.log_band.resize(L, 2);
   for (Eigen::Index i = 0; i < L; ++i) {
     const double stay = transitions(i, i);
     const double next = i + 1 < L ? transitions(i, i + 1) : 0.0;
-    data.band(i, 0) = stay > 0.0 ? std::log(stay) : kNegInf;
-    data.band(i, 1) = next > 0.0 ? std::log(next) : kNegInf;
+    data.log_band(i, 0) = stay > 0.0 ? std::log(stay) : kNegInf;
+    data.log_band(i, 1) = next > 0.0 ? std::log(next) : kNegInf;
   }
-  auto log_a = [&](Eigen::Index i, Eigen::Index j) { return data.band(i, j == i ? 0 : 1); };
+  auto log_a = [&](Eigen::Index i, Eigen::Index j) { return data.log_band(i, j == i ? 0 : 1); };
   for (Eigen::Index i = 0; i < L; ++i) {
     data.alpha(i, 0) = (priors(i) > 0.0 ? std::log(priors(i)) : kNegInf) + data.log_emission(i, 0);
   }

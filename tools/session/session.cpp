@@ -248,24 +248,27 @@ class BusWatcher {
   int deliveredVersion(const std::string& name) const {
     int v = 0;
     for (const auto& [n, d] : delivered_) {
-      const bool match = name == kAnyNullSpace ? n != "ee" : n == name;
-      if (match && statuses_ - d.at_status >= kSettleStatuses) v = std::max(v, d.version);
+      if (matches(name, n) && statuses_ - d.at_status >= kSettleStatuses) {
+        v = std::max(v, d.version);
+      }
     }
     return v;
   }
 
+  // A primitive named n answers a query for name; kAnyNullSpace stands for any null-space
+  // primitive: which link the controller attributes a push near the elbow to depends on the
+  // pose (link_3 or link_4).
+  static bool matches(const std::string& name, const std::string& n) {
+    return name == kAnyNullSpace ? n != "ee" : n == name;
+  }
+
+  // The newest version of a primitive in m.
   static int version(const std::map<std::string, int>& m, const std::string& name) {
-    if (name == kAnyNullSpace) {
-      // The newest version of any null-space primitive: which link the controller attributes
-      // a push near the elbow to depends on the pose (link_3 or link_4).
-      int v = 0;
-      for (const auto& [n, ver] : m) {
-        if (n != "ee") v = std::max(v, ver);
-      }
-      return v;
+    int v = 0;
+    for (const auto& [n, ver] : m) {
+      if (matches(name, n)) v = std::max(v, ver);
     }
-    const auto it = m.find(name);
-    return it == m.end() ? 0 : it->second;
+    return v;
   }
 
   void onStatus(const lcm::ReceiveBuffer* rbuf, const std::string& /*channel*/) {

@@ -148,11 +148,13 @@ struct HmmData {
   Matrix prediction;
   Matrix beta;
   Matrix gamma;
-  /// Scratch of the scaled pass: max_i log b_i(o_t) (T), the transition band (a_ii, a_i,i+1;
-  /// their logarithms after a log-domain pass) and per-sample values of the states (L x 2).
+  /// Scratch of the scaled pass: max_i log b_i(o_t) (T), the transition band (a_ii, a_i,i+1)
+  /// and per-sample values of the states (L x 2); of the log-domain pass: log a_ii, log a_i,i+1
+  /// (L x 2).
   Vector emission_max;
   Matrix band;
   Matrix band_scratch;
+  Matrix log_band;
   /// Number of passes so far that double-precision scaling could not hold and that ran in the
   /// log domain instead (diagnostics; the results are the same either way).
   long log_domain_passes = 0;
