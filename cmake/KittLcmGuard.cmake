@@ -2,9 +2,9 @@
 #
 # Adds the bounds checks that lcm-gen 1.3.1's C++ decoders lack (fuzz/README.md, finding LCM-1):
 # a decoder resized a vector to a count read from the message before checking that the message
-# holds that many elements (a 30-byte PRIMITIVE announcing 2^31 - 1 Gaussians allocated 2^31
-# vectors, std::bad_alloc), a negative count threw std::length_error, and a string length < 1
-# threw from std::string::assign. Every such decode now returns -1 first, as the decoders do for
+# holds that many elements (a DEMONSTRATION announcing 2^31 - 1 dimension names threw
+# std::bad_alloc), a negative count threw std::length_error, and a string length < 1 threw from
+# std::string::assign (core_lcm_types_test, LcmDecode.*). Every such decode now returns -1 first, as the decoders do for
 # any other short or malformed message:
 # - before every `v.resize(this->n)`: n < 0 or n > the bytes left (every element of a kitt type
 #   takes at least one byte on the wire, except an array of empty arrays, which no kitt
