@@ -10,6 +10,7 @@ kitt_lcm_types(
     sim_push_t.lcm
     sim_obstacle_t.lcm
     sim_world_t.lcm
+    sim_gate_t.lcm
     teach_command_t.lcm
     ttc_status_t.lcm
     demonstration_t.lcm

@@ -11,7 +11,7 @@ add_library(kitt_session STATIC
 add_library(kitt::session ALIAS kitt_session)
 target_include_directories(kitt_session PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/session)
 target_link_libraries(kitt_session PUBLIC kitt::core kitt::lcmtypes PkgConfig::LCM yaml-cpp
-  PRIVATE kitt::options)
+  PRIVATE kitt::codec kitt::options)
 add_executable(kitt-session session/main.cpp)
 target_link_libraries(kitt-session PRIVATE kitt::session CLI11::CLI11 kitt::options)
 target_compile_definitions(kitt-session PRIVATE KITT_SOURCE_DIR="${CMAKE_SOURCE_DIR}")

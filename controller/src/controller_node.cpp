@@ -63,8 +63,13 @@ void ControllerNode::onStatus(const lcm::ReceiveBuffer* rbuf, const std::string&
     return;
   }
   const codec::DecodeStatus decoded = codec::decodeStatus(status_msg_, n_, status_);
+  const bool valid = decoded == codec::DecodeStatus::kOk;
+  if (valid && answered(status_msg_.utime)) {
+    ++stats_.duplicate_statuses;
+    return;
+  }
   const auto t0 = std::chrono::steady_clock::now();
-  const StepStatus result = decoded == codec::DecodeStatus::kOk
+  const StepStatus result = valid
                                 ? controller_.step(status_, out_)
                                 : controller_.holdStep(status_msg_.utime, out_);
   const auto t1 = std::chrono::steady_clock::now();
@@ -76,6 +81,9 @@ void ControllerNode::onStatus(const lcm::ReceiveBuffer* rbuf, const std::string&
   codec::encodeCommand(out_.command, command_msg_);
   publish(channels::kLwrCommand, command_msg_);
   ++stats_.commands_published;
+  // Only a valid status counts as answered: bad copies keep being answered with the hold.
+  has_answered_ = valid;
+  answered_utime_ = status_msg_.utime;
   if (++decimation_count_ >= controller_.params().status_decimation) {
     decimation_count_ = 0;
     publishStatus();

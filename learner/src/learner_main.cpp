@@ -17,9 +17,11 @@ namespace {
 volatile std::sig_atomic_t g_stop = 0;
 void onSignal(int) { g_stop = 1; }
 
-int64_t nowUtime() {
+// A monotonic wall clock, µs: it only paces the periodic LEARNER_STATUS (messages carry the
+// robot's clock, LearnerNode::poll).
+int64_t wallUtime() {
   return std::chrono::duration_cast<std::chrono::microseconds>(
-             std::chrono::system_clock::now().time_since_epoch())
+             std::chrono::steady_clock::now().time_since_epoch())
       .count();
 }
 
@@ -64,7 +66,7 @@ int main(int argc, char** argv) {
                  config.sample_period);
     while (g_stop == 0) {
       lcm.handleTimeout(20);
-      node.poll(nowUtime());
+      node.poll(wallUtime());
     }
   } catch (const std::exception& e) {
     std::fprintf(stderr, "kitt-learner: error: %s\n", e.what());

@@ -5,6 +5,7 @@
 #include <cmath>
 #include <stdexcept>
 
+#include "kitt/codec/codec.hpp"
 #include "kitt/core/channels.hpp"
 #include "kitt/core/check.hpp"
 #include "kitt/learner/refinement.hpp"
@@ -182,12 +183,19 @@ LearnerNode::LearnerNode(lcm::LCM& lcm, LearnerNodeConfig config)
   }
   for (const auto& p : problems) pending_events_.push_back("store: " + p);
 
-  lcm_.subscribe(channels::kDemonstration, &LearnerNode::onDemonstration, this);
-  lcm_.subscribe(channels::kTeachCommand, &LearnerNode::onTeachCommand, this);
+  sub_demonstration_ =
+      lcm_.subscribe(channels::kDemonstration, &LearnerNode::onDemonstration, this);
+  sub_command_ = lcm_.subscribe(channels::kTeachCommand, &LearnerNode::onTeachCommand, this);
+  // Only the robot's clock is taken from the status (its utime, without decoding the arrays).
+  sub_status_ = lcm_.subscribe(channels::kLwrStatus, &LearnerNode::onStatus, this);
+  sub_status_->setQueueCapacity(4);
   worker_ = std::thread(&LearnerNode::workerLoop, this);
 }
 
 LearnerNode::~LearnerNode() {
+  for (lcm::Subscription* sub : {sub_demonstration_, sub_command_, sub_status_}) {
+    if (sub != nullptr) lcm_.unsubscribe(sub);
+  }
   {
     std::lock_guard<std::mutex> lock(mutex_);
     stop_ = true;
@@ -199,6 +207,11 @@ LearnerNode::~LearnerNode() {
 bool LearnerNode::idle() const {
   std::lock_guard<std::mutex> lock(mutex_);
   return jobs_.empty() && results_.empty() && !busy_ && pending_events_.empty();
+}
+
+void LearnerNode::onStatus(const lcm::ReceiveBuffer* rbuf, const std::string&) {
+  int64_t t = 0;
+  if (codec::statusUtime(rbuf->data, rbuf->data_size, t)) robot_utime_ = t;
 }
 
 void LearnerNode::onDemonstration(const lcm::ReceiveBuffer* rbuf, const std::string&) {
@@ -260,6 +273,7 @@ void LearnerNode::handleDemonstration(const lcm::ReceiveBuffer* rbuf) {
     j.primitive = d.primitive;
     j.demo_path = path;
     j.params = params_;
+    j.utime = demo_msg_.utime;
     enqueue(j);
     event(d.primitive, "stored refinement " + d.id + " of " + d.primitive, false);
   } else {
@@ -290,6 +304,7 @@ void LearnerNode::handleTeachCommand(const lcm::ReceiveBuffer* rbuf) {
       j.sequence = next_sequence_++;
       j.primitive = c.primitive;
       j.params = params_;
+      j.utime = c.utime;
       store_.saveJob(j);
       enqueue(j);
       event(c.primitive, (j.kind == Job::Kind::kFit ? "fit " : "reset ") + c.primitive +
@@ -355,7 +370,7 @@ void LearnerNode::event(const std::string& primitive, const std::string& text, b
 
 void LearnerNode::publishStatus(const std::string& event_text) {
   kitt::learner_status_t& s = status_msg_;
-  s.utime = utime_;
+  s.utime = robot_utime_;
   s.last_command_sequence = last_command_sequence_;
   s.busy = busy_.load();
   s.event = event_text;
@@ -376,8 +391,7 @@ void LearnerNode::publishStatus(const std::string& event_text) {
   lcm_.publish(channels::kLearnerStatus, &s);
 }
 
-void LearnerNode::poll(int64_t utime) {
-  utime_ = utime;
+void LearnerNode::poll(int64_t wall_utime) {
   std::deque<Result> done;
   std::deque<std::string> events;
   {
@@ -393,7 +407,9 @@ void LearnerNode::poll(int64_t utime) {
       st = PrimitiveStatus{};
     }
     if (r.model) {
-      const kitt::primitive_t msg = toPrimitiveMessage(*r.model, r.reference, utime);
+      // The version's own robot-clock time, not the time of publication: the same version
+      // carries the same utime however long the update took in wall time.
+      const kitt::primitive_t msg = toPrimitiveMessage(*r.model, r.reference, r.model->utime);
       lcm_.publish(channels::kPrimitive, &msg);
       ++published_primitives_;
       st.version = r.model->version;
@@ -406,8 +422,8 @@ void LearnerNode::poll(int64_t utime) {
     }
     publishStatus(r.event);
   }
-  if (last_status_utime_ < 0 || utime - last_status_utime_ >= kStatusPeriodUs) {
-    last_status_utime_ = utime;
+  if (last_status_wall_utime_ < 0 || wall_utime - last_status_wall_utime_ >= kStatusPeriodUs) {
+    last_status_wall_utime_ = wall_utime;
     publishStatus("");
   }
 }
@@ -579,6 +595,7 @@ LearnerNode::Result LearnerNode::learnDemonstration(const Job& job) {
 
 LearnerNode::Result LearnerNode::finish(PrimitiveModel model, const Job& job,
                                         const std::string& what) {
+  model.utime = job.utime;
   try {
     store_.saveModel(model);
   } catch (const std::exception& e) {

@@ -186,6 +186,7 @@ std::string formatModelJson(const PrimitiveModel& model) {
   body["eta"] = model.eta;
   body["correction_start"] = model.correction_start;
   body["last_sequence"] = model.last_sequence;
+  body["utime"] = model.utime;
   body["generation_method"] = std::string(methodName(model.method));
   body["hmm"] = hmm;
   if (model.reference) {
@@ -226,6 +227,14 @@ PrimitiveModel parseModelJson(const std::string& contents, const std::string& fi
     throw ConfigError(w + ": last_sequence: expected an integer");
   }
   m.last_sequence = seq.get<uint64_t>();
+  // Optional: model files written before the robot clock was recorded have none (0: unknown).
+  if (body.contains("utime")) {
+    const json& ut = body["utime"];
+    if (!ut.is_number_integer() || ut.get<int64_t>() < 0) {
+      throw ConfigError(w + ": utime: expected an integer >= 0 (µs), got " + ut.dump());
+    }
+    m.utime = ut.get<int64_t>();
+  }
   const std::string method = text(field(body, "generation_method", w), w + ": generation_method");
   const auto parsed = methodFromName(method);
   if (!parsed) throw ConfigError(w + ": generation_method '" + method + "' unknown");

@@ -150,6 +150,9 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   app.add_flag("--lockstep", node_cfg.lockstep,
                "step only when the command echoing the last status utime arrives");
+  app.add_flag("--gate", node_cfg.gate,
+               "with --lockstep: also step only while SIM_GATE allows it (a session driver "
+               "keeps the sim's time where it acts; see sim_gate_t.lcm)");
   app.add_option("--lockstep-timeout", node_cfg.lockstep_timeout,
                  "lockstep: wall-clock wait for the answer before counting a miss, s")
       ->capture_default_str();

@@ -50,6 +50,10 @@ SimNode::SimNode(lcm::LCM& lcm, Simulator& sim, const SimNodeConfig& config)
     throw core::ConfigError("sim node: duration = " + std::to_string(config_.duration) +
                             ": expected >= 0 s (0 = run until stopped)");
   }
+  if (config_.gate && !config_.lockstep) {
+    throw core::ConfigError("sim node: gate = true needs lockstep = true (a gate paces lockstep "
+                            "steps only)");
+  }
   if (config_.fri_state_every < 1 || config_.world_every < 1) {
     throw core::ConfigError("sim node: fri_state_every / world_every must be >= 1, got " +
                             std::to_string(config_.fri_state_every) + " / " +
@@ -58,12 +62,26 @@ SimNode::SimNode(lcm::LCM& lcm, Simulator& sim, const SimNodeConfig& config)
   input_.command.resize(sim_.numJoints());
   sub_command_ = lcm_.subscribe(channels::kLwrCommand, &SimNode::onCommand, this);
   sub_push_ = lcm_.subscribe(channels::kSimPush, &SimNode::onPush, this);
+  if (config_.gate) sub_gate_ = lcm_.subscribe(channels::kSimGate, &SimNode::onGate, this);
 }
 
 SimNode::~SimNode() {
   if (sub_command_ != nullptr) lcm_.unsubscribe(sub_command_);
   if (sub_push_ != nullptr) lcm_.unsubscribe(sub_push_);
+  if (sub_gate_ != nullptr) lcm_.unsubscribe(sub_gate_);
 }
+
+void SimNode::onGate(const lcm::ReceiveBuffer* rbuf, const std::string& /*channel*/) {
+  // A gate that does not decode is ignored: the sim stays where it is (the safe side).
+  if (gate_msg_.decode(rbuf->data, 0, static_cast<int>(rbuf->data_size)) < 0) {
+    ++stats_.undecodable;
+    return;
+  }
+  ++stats_.gates_received;
+  gate_until_ = std::max(gate_until_, gate_msg_.step_until);
+}
+
+bool SimNode::gateOpen() const { return !config_.gate || sim_.utime() < gate_until_; }
 
 bool SimNode::finished() const {
   return config_.duration > 0.0 &&
@@ -285,9 +303,12 @@ void SimNode::doStep(Clock::time_point now) {
   input_.num_pushes = 0;
   matched_ = false;
   status_time_ = now;
-  publishStatus();
+  // The world and FRI state of this step go out before its status: whoever reacts to the
+  // status (and to what the controller answers) has seen them (one socket each on loopback
+  // keeps the order), which a gated session relies on.
   if (stats_.steps % config_.fri_state_every == 0) publishFriState();
   if (stats_.steps % config_.world_every == 0) publishWorld();
+  publishStatus();
   logRejections(now);
 }
 
@@ -298,9 +319,9 @@ bool SimNode::spinOnce(int max_wait_ms) {
     status_time_ = entry;
     next_step_ = entry;
     last_log_ = entry - std::chrono::seconds(2);
-    publishStatus();
     publishFriState();
     publishWorld();
+    publishStatus();
     if (config_.rate > 0.0) next_step_ = entry + toDuration(sim_.params().dt / config_.rate);
   }
   if (finished()) return false;
@@ -312,15 +333,23 @@ bool SimNode::spinOnce(int max_wait_ms) {
         answered_ever_ ? status_time_ + toDuration(config_.lockstep_timeout)
                        : last_publish_ + toDuration(config_.republish_period);
     due = std::min(due, t_event);
+    if (answered_ever_ && !gateOpen()) due = entry + std::chrono::milliseconds(max_wait_ms);
   } else {
     due = config_.rate > 0.0 ? std::min(due, next_step_) : entry;
   }
-  if (!matched_) waitForTraffic(due);
+  if (!matched_ || !gateOpen()) waitForTraffic(due);
   drain();
 
   const Clock::time_point now = Clock::now();
   if (config_.lockstep) {
-    if (matched_) {
+    if (!gateOpen()) {
+      // Closed gate: wait (no miss); the answer's wait starts again when it opens.
+      if (!answered_ever_ && now - last_publish_ >= toDuration(config_.republish_period)) {
+        publishStatus();
+        ++stats_.republished;
+      }
+      if (answered_ever_) status_time_ = now;
+    } else if (matched_) {
       doStep(now);
     } else if (!answered_ever_) {
       if (now - last_publish_ >= toDuration(config_.republish_period)) {

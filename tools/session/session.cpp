@@ -5,18 +5,21 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <csignal>
 #include <cstdlib>
 #include <cstdio>
 #include <filesystem>
 #include <map>
 
+#include "kitt/codec/codec.hpp"
 #include "kitt/core/channels.hpp"
 #include "kitt/core/check.hpp"
 #include "kitt/demonstration_t.hpp"
 #include "kitt/learner_status_t.hpp"
 #include "kitt/lwr_status_t.hpp"
 #include "kitt/primitive_t.hpp"
+#include "kitt/sim_gate_t.hpp"
 #include "kitt/sim_world_t.hpp"
 #include "kitt/teach_command_t.hpp"
 #include "kitt/ttc_status_t.hpp"
@@ -181,6 +184,7 @@ class BusWatcher {
  public:
   explicit BusWatcher(lcm::LCM& lcm) : lcm_(lcm) {
     lcm_.subscribe(channels::kLwrStatus, &BusWatcher::onStatus, this);
+    lcm_.subscribe(channels::kLwrCommand, &BusWatcher::onCommand, this);
     lcm_.subscribe(channels::kTtcStatus, &BusWatcher::onTtc, this);
     lcm_.subscribe(channels::kLearnerStatus, &BusWatcher::onLearner, this);
     lcm_.subscribe(channels::kPrimitive, &BusWatcher::onPrimitive, this);
@@ -188,7 +192,8 @@ class BusWatcher {
     lcm_.subscribe(channels::kSimWorld, &BusWatcher::onWorld, this);
   }
 
-  // Phase-relative state.
+  // Phase-relative state: only messages of a later simulated time than the phase's start count
+  // for it (those of the start's step may still be arriving when the phase starts).
   void startPhase() {
     phase_start_utime_ = utime_;
     saw_execute_ = false;
@@ -199,22 +204,39 @@ class BusWatcher {
     versions_at_phase_start_ = versions_;
   }
 
-  bool holds(const UntilSpec& u, int32_t last_sequence) const {
+  // The conditions on what the controller and the sim publish ("sync": they follow from the
+  // statuses, so they hold at the same simulated time in every run). They are judged only at a
+  // sync point: right after this process handled the command answering the newest status;
+  // everything the controller and the sim published before it has been handled then (one
+  // socket each, in order on loopback), and nothing after it exists yet (the gate holds the
+  // sim).
+  bool syncHolds(const UntilSpec& u, int32_t last_sequence) const {
     if (u.sim_time && (utime_ < 0 || static_cast<double>(utime_ - phase_start_utime_) * 1e-6 <
                                          *u.sim_time)) {
       return false;
     }
-    if (u.command_taken) {
-      const bool c = controller_sequence_ >= last_sequence;
-      const bool l = learner_sequence_ >= last_sequence;
-      if (*u.command_taken == "controller" && !c) return false;
-      if (*u.command_taken == "learner" && !l) return false;
-      if (*u.command_taken == "both" && !(c && l)) return false;
+    if (u.command_taken && *u.command_taken != "learner" &&
+        controller_sequence_ < last_sequence) {
+      return false;
     }
     if (u.controller_mode && mode_ != *u.controller_mode) return false;
     if (u.execution_finished && !execution_finished_) return false;
     if (u.human_idle && !human_idle_) return false;
     if (u.human_inactive && (!saw_world_ || human_now_)) return false;
+    if (u.demonstrations_primitive) {
+      const auto it = demos_in_phase_.find(*u.demonstrations_primitive);
+      if (it == demos_in_phase_.end() || it->second < u.demonstrations_count) return false;
+    }
+    return true;
+  }
+
+  // The conditions on the learner ("async": its answers take wall time). The session waits for
+  // them with the sim held, so when they come true does not move anything in simulated time.
+  bool asyncHolds(const UntilSpec& u, int32_t last_sequence) const {
+    if (u.command_taken && *u.command_taken != "controller" &&
+        learner_sequence_ < last_sequence) {
+      return false;
+    }
     if (u.version_name) {
       const int have = deliveredVersion(*u.version_name);
       if (u.version_at_least > 0 && have < u.version_at_least) return false;
@@ -223,12 +245,16 @@ class BusWatcher {
         return false;
       }
     }
-    if (u.demonstrations_primitive) {
-      const auto it = demos_in_phase_.find(*u.demonstrations_primitive);
-      if (it == demos_in_phase_.end() || it->second < u.demonstrations_count) return false;
-    }
     return true;
   }
+
+  // True once after each command that answers the newest status (a sync point).
+  bool takeSyncPoint() {
+    const bool s = sync_point_;
+    sync_point_ = false;
+    return s;
+  }
+  int64_t commandUtime() const { return command_utime_; }
 
   int64_t utime() const { return utime_; }
   bool sawStatus() const { return utime_ >= 0; }
@@ -237,20 +263,15 @@ class BusWatcher {
   int primitiveVersion(const std::string& name) const { return version(versions_, name); }
 
  private:
-  // The newest version of a primitive that the controller holds: a PRIMITIVE message seen on
-  // the bus, then kSettleStatuses statuses. The controller installs a primitive in its handler,
-  // in the order of its socket; a status sent after this process saw the PRIMITIVE reaches the
-  // controller after it, and in lockstep the status after that one is only sent once the
-  // controller has answered it. (The learner's status lists a version before the PRIMITIVE is
-  // on the bus, and a slow controller, e.g. under a sanitizer, may not have decoded it yet:
-  // an EXECUTE sent then is rejected or runs the previous version.)
-  static constexpr int64_t kSettleStatuses = 3;
+  // The newest version of a primitive whose PRIMITIVE this process has received. The controller
+  // has it then too: a multicast datagram reaches every socket on loopback in the same send,
+  // so anything this process sends afterwards (an EXECUTE, or the gate that lets the next
+  // status out) reaches the controller after it. (The learner's status lists a version before
+  // the PRIMITIVE is on the bus: not enough.)
   int deliveredVersion(const std::string& name) const {
     int v = 0;
-    for (const auto& [n, d] : delivered_) {
-      if (matches(name, n) && statuses_ - d.at_status >= kSettleStatuses) {
-        v = std::max(v, d.version);
-      }
+    for (const auto& [n, ver] : delivered_) {
+      if (matches(name, n)) v = std::max(v, ver);
     }
     return v;
   }
@@ -272,13 +293,15 @@ class BusWatcher {
   }
 
   void onStatus(const lcm::ReceiveBuffer* rbuf, const std::string& /*channel*/) {
-    // Only utime is needed: read it without decoding the arrays (8-byte hash, then int64 BE).
-    if (rbuf->data_size < 16) return;
-    const auto* b = static_cast<const uint8_t*>(rbuf->data);
-    uint64_t v = 0;
-    for (int i = 8; i < 16; ++i) v = (v << 8) | b[i];
-    utime_ = static_cast<int64_t>(v);
-    ++statuses_;
+    int64_t t = 0;
+    if (codec::statusUtime(rbuf->data, rbuf->data_size, t)) utime_ = t;
+  }
+
+  void onCommand(const lcm::ReceiveBuffer* rbuf, const std::string& /*channel*/) {
+    int64_t t = 0;
+    if (!codec::commandUtime(rbuf->data, rbuf->data_size, t) || t != utime_) return;
+    command_utime_ = t;
+    sync_point_ = true;
   }
 
   void onTtc(const lcm::ReceiveBuffer* rbuf, const std::string& /*channel*/) {
@@ -289,9 +312,10 @@ class BusWatcher {
     // An execution runs in EXECUTE (TTC) or IMPEDANCE (the comparison controller) mode.
     const bool running = m.mode == kitt::ttc_status_t::MODE_EXECUTE ||
                          m.mode == kitt::ttc_status_t::MODE_IMPEDANCE;
+    mode_ = m.mode;
+    if (m.utime <= phase_start_utime_) return;
     if (running) saw_execute_ = true;
     if (saw_execute_ && !running) execution_finished_ = true;
-    mode_ = m.mode;
   }
 
   void onLearner(const lcm::ReceiveBuffer* rbuf, const std::string& /*channel*/) {
@@ -308,14 +332,17 @@ class BusWatcher {
     kitt::primitive_t m;
     if (m.decode(rbuf->data, 0, static_cast<int>(rbuf->data_size)) < 0) return;
     versions_[m.name] = std::max(version(versions_, m.name), static_cast<int>(m.version));
-    Delivery& d = delivered_[m.name];
-    if (static_cast<int>(m.version) > d.version) d = {static_cast<int>(m.version), statuses_};
+    int& d = delivered_[m.name];
+    d = std::max(d, static_cast<int>(m.version));
   }
 
   void onDemonstration(const lcm::ReceiveBuffer* rbuf, const std::string& /*channel*/) {
     kitt::demonstration_t m;
     if (m.decode(rbuf->data, 0, static_cast<int>(rbuf->data_size)) < 0) return;
-    ++demos_in_phase_[m.primitive];
+    // The controller publishes a demonstration in a status handler, after that step's command:
+    // it belongs to the step of the last command seen (its own utime is the recording's last
+    // status, which for RECORD_STOP is the phase's start).
+    if (command_utime_ > phase_start_utime_) ++demos_in_phase_[m.primitive];
   }
 
   void onWorld(const lcm::ReceiveBuffer* rbuf, const std::string& /*channel*/) {
@@ -323,6 +350,7 @@ class BusWatcher {
     if (m.decode(rbuf->data, 0, static_cast<int>(rbuf->data_size)) < 0) return;
     saw_world_ = true;
     human_now_ = m.human_active;
+    if (m.utime <= phase_start_utime_) return;
     if (m.human_active) saw_human_ = true;
     if (saw_human_ && !m.human_active) human_idle_ = true;
   }
@@ -342,12 +370,9 @@ class BusWatcher {
   bool saw_world_ = false;
   bool human_now_ = false;
   std::map<std::string, int> versions_;
-  struct Delivery {
-    int version = 0;
-    int64_t at_status = 0;  // statuses_ when that version's PRIMITIVE was seen
-  };
-  std::map<std::string, Delivery> delivered_;
-  int64_t statuses_ = 0;
+  std::map<std::string, int> delivered_;  // newest version per primitive seen on PRIMITIVE
+  int64_t command_utime_ = -1;
+  bool sync_point_ = false;
   std::map<std::string, int> versions_at_phase_start_;
   std::map<std::string, int> demos_in_phase_;
 };
@@ -410,7 +435,8 @@ ScenarioResult runScenario(const ScenarioSpec& scenario, const SessionOptions& o
     std::vector<std::string> controller;
     for (std::string& a : args("controller")) controller.push_back(std::move(a));
     group.start(spec("kitt-controller", options.bin_dir + "/kitt-controller", controller));
-    std::vector<std::string> sim = {"--lockstep", "--rate", "0"};
+    // Gated lockstep: the sim steps only when this process lets it (runPhase below).
+    std::vector<std::string> sim = {"--lockstep", "--gate", "--rate", "0"};
     for (std::string& a : args("sim")) sim.push_back(std::move(a));
     group.start(spec("kitt-sim", options.bin_dir + "/kitt-sim", sim));
   } catch (const std::exception& e) {
@@ -468,6 +494,16 @@ ScenarioResult runScenario(const ScenarioSpec& scenario, const SessionOptions& o
   if (!waitFor([&] { return bus.sawLearner(); }, 30.0, "start-up: learner on the bus", error)) {
     return fail(error);
   }
+  // The gate (sim_gate_t): the largest step_until sent so far.
+  int64_t granted = 0;
+  const auto grant = [&](int64_t until) {
+    if (until <= granted) return;
+    granted = until;
+    kitt::sim_gate_t g;
+    g.utime = bus.utime();
+    g.step_until = until;
+    lcm.publish(channels::kSimGate, &g);
+  };
   int32_t sequence = 0;
   int phase_number = 0;
   int phase_total = 0;
@@ -495,8 +531,26 @@ ScenarioResult runScenario(const ScenarioSpec& scenario, const SessionOptions& o
         }
         lcm.publish(channels::kTeachCommand, &m);
       }
-      if (!waitFor([&] { return bus.holds(phase.until, sequence); }, phase.timeout, label,
-                   error)) {
+      // The phase's conditions are judged at sync points only, the first one after one step
+      // (a sync point left over from before the phase started does not count).
+      (void)bus.takeSyncPoint();
+      grant(bus.commandUtime() + 1);
+      const UntilSpec& u = phase.until;
+      // A wait that is only a time span lets the sim run to its end without a stop per step.
+      const bool time_only = u.sim_time && !u.command_taken && !u.controller_mode &&
+                             !u.execution_finished && !u.demonstrations_primitive &&
+                             !u.human_idle && !u.human_inactive;
+      const int64_t t_end =
+          time_only ? sim_t0 + static_cast<int64_t>(std::llround(*u.sim_time * 1e6)) : 0;
+      bool sync_ok = false;
+      const auto done = [&] {
+        if (!sync_ok && bus.takeSyncPoint()) {
+          sync_ok = bus.syncHolds(u, sequence);
+          if (!sync_ok) grant(std::max(bus.commandUtime() + 1, t_end));
+        }
+        return sync_ok && bus.asyncHolds(u, sequence);
+      };
+      if (!waitFor(done, phase.timeout, label, error)) {
         return fail(error);
       }
       std::printf("[%s] %d/%d %-40s done in %6.1f s wall, %6.1f s simulated\n",

@@ -163,6 +163,33 @@ bool decodeStatusBytes(const void* data, size_t size, kitt::lwr_status_t& msg) {
   }
 }
 
+namespace {
+
+// Big-endian int64 at b[at], as LCM encodes it.
+int64_t int64At(const uint8_t* b, size_t at) {
+  uint64_t v = 0;
+  for (size_t i = at; i < at + 8; ++i) v = (v << 8) | b[i];
+  return static_cast<int64_t>(v);
+}
+
+bool utimeOf(const void* data, size_t size, int64_t fingerprint, int64_t& utime) {
+  if (data == nullptr || size < kFingerprintAndTime) return false;
+  const auto* b = static_cast<const uint8_t*>(data);
+  if (int64At(b, 0) != fingerprint) return false;
+  utime = int64At(b, 8);
+  return true;
+}
+
+}  // namespace
+
+bool statusUtime(const void* data, size_t size, int64_t& utime) {
+  return utimeOf(data, size, kitt::lwr_status_t::getHash(), utime);
+}
+
+bool commandUtime(const void* data, size_t size, int64_t& utime) {
+  return utimeOf(data, size, kitt::lwr_command_t::getHash(), utime);
+}
+
 bool decodeCommandBytes(const void* data, size_t size, kitt::lwr_command_t& msg) {
   if (data == nullptr || size > INT_MAX) return false;
   const auto* b = static_cast<const uint8_t*>(data);

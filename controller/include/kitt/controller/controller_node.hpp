@@ -19,7 +19,10 @@
 ///     command is sent. A message that does not decode at all has no utime to echo: counted,
 ///     not answered.
 ///  5. Staleness: the driver/sim owns staleness (it holds when commands stop); a status older
-///     than the last one is answered with dt = 0.
+///     than the last one is answered with dt = 0. A second copy of the status just answered
+///     (same utime: a lockstep sim re-publishes its first status until someone answers) is
+///     counted and not answered, so a session has exactly one command per status time however
+///     early or late the controller started.
 ///  6. Forbidden in the step: allocation, locks, printing, throwing. Handlers decode into
 ///     preallocated members (raw subscriptions) and never throw. PRIMITIVE and TEACH_COMMAND
 ///     handling, and building DEMONSTRATION messages after an execution, allocate: they run on
@@ -48,6 +51,7 @@ namespace kitt::controller {
 /// Node statistics.
 struct NodeStats {
   int64_t statuses = 0;
+  int64_t duplicate_statuses = 0;  ///< copies of the status just answered, not answered again
   int64_t commands_published = 0;
   int64_t undecodable = 0;      ///< messages that failed LCM decoding (any channel)
   int64_t overruns = 0;
@@ -72,6 +76,7 @@ class ControllerNode {
 
  private:
   void onStatus(const lcm::ReceiveBuffer* rbuf, const std::string& channel);
+  bool answered(int64_t utime) const { return has_answered_ && utime == answered_utime_; }
   void onPrimitive(const lcm::ReceiveBuffer* rbuf, const std::string& channel);
   void onTeachCommand(const lcm::ReceiveBuffer* rbuf, const std::string& channel);
   void publishStatus();
@@ -96,6 +101,8 @@ class ControllerNode {
   std::vector<uint8_t> buffer_;
   std::vector<kitt::demonstration_t> demos_;
   int64_t decimation_count_ = 0;
+  bool has_answered_ = false;
+  int64_t answered_utime_ = 0;  // utime of the last status answered
   NodeStats stats_;
 };
 

@@ -15,6 +15,8 @@ inline constexpr const char* kLwrFriState = "LWR_FRI_STATE";
 inline constexpr const char* kSimPush = "SIM_PUSH";
 /// kitt::sim_world_t, 10 Hz, sim -> reports, monitors.
 inline constexpr const char* kSimWorld = "SIM_WORLD";
+/// kitt::sim_gate_t, event, session driver -> sim (lockstep with --gate).
+inline constexpr const char* kSimGate = "SIM_GATE";
 /// kitt::teach_command_t, event, tools/operator -> controller, learner.
 inline constexpr const char* kTeachCommand = "TEACH_COMMAND";
 /// kitt::ttc_status_t, 1 kHz or decimated, controller.

@@ -76,8 +76,11 @@ class LearnerNode {
   LearnerNode(const LearnerNode&) = delete;
   LearnerNode& operator=(const LearnerNode&) = delete;
 
-  /// Publishes finished results and, every second of @p utime (µs), LEARNER_STATUS.
-  void poll(int64_t utime);
+  /// Publishes finished results and, every second of @p wall_utime (µs, a wall clock: the
+  /// periodic status must go out while the robot's clock stands still, e.g. a lockstep sim
+  /// waiting for this learner), LEARNER_STATUS. Messages carry robot-clock times only: PRIMITIVE
+  /// the version's own utime, LEARNER_STATUS the utime of the last LWR_STATUS seen.
+  void poll(int64_t wall_utime);
 
   /// True when nothing is queued, running or waiting to be published.
   bool idle() const;
@@ -107,6 +110,7 @@ class LearnerNode {
     double duration = 0.0;
   };
 
+  void onStatus(const lcm::ReceiveBuffer* rbuf, const std::string& channel);
   void onDemonstration(const lcm::ReceiveBuffer* rbuf, const std::string& channel);
   void onTeachCommand(const lcm::ReceiveBuffer* rbuf, const std::string& channel);
   void handleDemonstration(const lcm::ReceiveBuffer* rbuf);
@@ -134,8 +138,12 @@ class LearnerNode {
   std::set<std::string> known_ids_;
   uint64_t next_sequence_ = 1;
   int32_t last_command_sequence_ = -1;
-  int64_t last_status_utime_ = -1;
-  int64_t utime_ = 0;
+  int64_t last_status_wall_utime_ = -1;
+  /// utime of the last LWR_STATUS seen, µs (0 before the first).
+  int64_t robot_utime_ = 0;
+  lcm::Subscription* sub_demonstration_ = nullptr;
+  lcm::Subscription* sub_command_ = nullptr;
+  lcm::Subscription* sub_status_ = nullptr;
   int rejected_messages_ = 0;
   int published_primitives_ = 0;
   std::deque<std::string> pending_events_;

@@ -44,6 +44,11 @@ struct PrimitiveModel {
   double correction_start = -1.0;
   /// Store bookkeeping: highest store sequence number learned into this version (0: none).
   uint64_t last_sequence = 0;
+  /// Robot-clock time of the request this version was made for, µs (the last LWR_STATUS of
+  /// the refinement's demonstration, or the FIT command's utime); 0 when unknown (kitt-learn,
+  /// work redone after a restart). It is PRIMITIVE's utime, so a republished version carries
+  /// the same time as when it was first published.
+  int64_t utime = 0;
   /// Preferred generation method.
   GenerationMethod method = kDefaultGenerationMethod;
   /// Refined versions: the reference trajectory (previous reference before the correction,

@@ -50,6 +50,10 @@ struct Job {
   /// kLearn: the stored demonstration file.
   std::filesystem::path demo_path;
   LearnerParams params;
+  /// Robot-clock time of the request, µs: the DEMONSTRATION's utime (kLearn) or the FIT/RESET
+  /// command's (kFit, kReset); it becomes the new version's utime. Not stored with the job: work
+  /// redone after a restart has 0 (unknown).
+  int64_t utime = 0;
 };
 
 /// Fault-injection points (crash tests): called with "after-demo-stored",

@@ -11,6 +11,10 @@
 ///     passes without it (a miss: counted, the last command is kept until the stale rule holds).
 ///     Before the first answer ever, lockstep re-publishes the same status every
 ///     republish_period (no simulated time passes), so start order does not matter.
+///     Gated lockstep (`gate`): in addition, a step is taken only while the simulated time is
+///     below the largest SIM_GATE step_until received (0 at start); while the gate is closed
+///     no miss is counted, however long it stays closed. A session driver gates the sim so its
+///     commands land at the same simulated time in every run (tools/session).
 ///  2. Period: dt of the Simulator (1 ms), one LWR_STATUS per step, utime = simulated time (µs,
 ///     starting at 0).
 ///  3. First cycle: the status of utime 0 is published before any step.
@@ -38,6 +42,7 @@
 #include "kitt/lwr_fri_state_t.hpp"
 #include "kitt/lwr_status_t.hpp"
 #include "kitt/sim/simulator.hpp"
+#include "kitt/sim_gate_t.hpp"
 #include "kitt/sim_push_t.hpp"
 #include "kitt/sim_world_t.hpp"
 
@@ -47,6 +52,8 @@ namespace kitt::sim {
 struct SimNodeConfig {
   /// Lockstep with the commander (see the contract above).
   bool lockstep = false;
+  /// Lockstep only: also wait for SIM_GATE (see the contract above).
+  bool gate = false;
   /// Free running: simulated seconds per wall-clock second (1 = real time, 0 = unpaced).
   double rate = 1.0;
   /// Lockstep: wall-clock wait for the answering command before counting a miss, s.
@@ -72,6 +79,7 @@ struct SimNodeStats {
   int64_t commands_received = 0;
   int64_t undecodable = 0;   ///< LCM decode failed
   int64_t pushes_received = 0;
+  int64_t gates_received = 0;
 };
 
 /// LCM node around a Simulator.
@@ -104,6 +112,8 @@ class SimNode {
 
   void onCommand(const lcm::ReceiveBuffer* rbuf, const std::string& channel);
   void onPush(const lcm::ReceiveBuffer* rbuf, const std::string& channel);
+  void onGate(const lcm::ReceiveBuffer* rbuf, const std::string& channel);
+  bool gateOpen() const;
   void waitForTraffic(Clock::time_point until);
   void drain();
   void doStep(Clock::time_point now);
@@ -117,6 +127,8 @@ class SimNode {
   SimNodeConfig config_;
   lcm::Subscription* sub_command_ = nullptr;
   lcm::Subscription* sub_push_ = nullptr;
+  lcm::Subscription* sub_gate_ = nullptr;
+  int64_t gate_until_ = 0;  // largest SIM_GATE step_until received, µs
 
   bool started_ = false;
   // What arrived since the last step.
@@ -136,6 +148,7 @@ class SimNode {
 
   kitt::lwr_command_t command_msg_;
   kitt::sim_push_t push_msg_;
+  kitt::sim_gate_t gate_msg_;
   kitt::lwr_status_t status_msg_;
   kitt::lwr_fri_state_t fri_msg_;
   kitt::sim_world_t world_msg_;

@@ -56,4 +56,11 @@ bool decodeStatusBytes(const void* data, size_t size, kitt::lwr_status_t& msg);
 /// The same for LWR_COMMAND bytes (num_joints positions, then num_torques torques).
 bool decodeCommandBytes(const void* data, size_t size, kitt::lwr_command_t& msg);
 
+/// The utime (µs) of encoded LWR_STATUS / LWR_COMMAND bytes without decoding their arrays: false
+/// when the bytes are too short or carry another type's fingerprint. For processes that only
+/// take the robot's clock from the bus (learner, session driver, logger).
+/// RT-safe: yes.
+bool statusUtime(const void* data, size_t size, int64_t& utime);
+bool commandUtime(const void* data, size_t size, int64_t& utime);
+
 }  // namespace kitt::codec
