@@ -2,6 +2,8 @@
 
 #include <cstdio>
 
+#include "kitt/codec/codec.hpp"
+#include "kitt/core/channels.hpp"
 #include "kitt/core/check.hpp"
 
 namespace kitt::tools {
@@ -28,9 +30,14 @@ Logger::Logger(const LoggerConfig& config) : config_(config) {
 }
 
 void Logger::onMessage(const lcm::ReceiveBuffer* rbuf, const std::string& channel) {
+  if (channel == channels::kLwrStatus) {
+    int64_t t = 0;
+    if (codec::statusUtime(rbuf->data, rbuf->data_size, t)) robot_utime_ = t;
+  }
   lcm::LogEvent ev;
   ev.eventnum = counters_.events;
-  ev.timestamp = rbuf->recv_utime;  // as lcm-logger: the receive time, µs since the epoch
+  // lcm-logger's choice is the receive time, µs since the epoch.
+  ev.timestamp = config_.robot_clock ? robot_utime_ : rbuf->recv_utime;
   ev.channel = channel;
   ev.datalen = static_cast<int32_t>(rbuf->data_size);
   ev.data = rbuf->data;

@@ -7,6 +7,12 @@
 /// real time) loses them: 5 % of LWR_STATUS and single TEACH_COMMANDs were missing from session
 /// logs on a loaded 2-core machine. Here the queue holds `queue_capacity` messages, the socket
 /// asks for a 4 MiB receive buffer, and the writer counts what it wrote. Not real-time.
+///
+/// Event timestamps are the robot's clock by default: the utime of the last LWR_STATUS received
+/// (simulated time under kitt-sim; 0 before the first status), so a lockstep session's log plays
+/// back (`lcm-logplayer -s 1`) at the robot's pace, and two runs of a session give the same
+/// timestamps. `robot_clock = false` writes the receive time instead (µs since the epoch, as
+/// lcm-logger), for a bus without a robot.
 
 #include <lcm/lcm-cpp.hpp>
 
@@ -21,6 +27,7 @@ struct LoggerConfig {
   std::string lcm_url;                 ///< bus; udpm URLs get recv_buf_size=4194304 added
   std::string path;                    ///< log file, overwritten
   int queue_capacity = 1'000'000;      ///< messages LCM may hold for the writer (~1 KiB each)
+  bool robot_clock = true;             ///< timestamps from LWR_STATUS utime (else receive time)
 };
 
 struct LoggerCounters {
@@ -48,6 +55,7 @@ class Logger {
   std::unique_ptr<lcm::LCM> lcm_;
   std::unique_ptr<lcm::LogFile> log_;
   LoggerCounters counters_;
+  int64_t robot_utime_ = 0;  // utime of the last LWR_STATUS received, µs
 };
 
 }  // namespace kitt::tools

@@ -26,11 +26,18 @@ int main(int argc, char** argv) {
   app.add_option("--lcm-url", config.lcm_url, "LCM bus (default: $LCM_DEFAULT_URL, else udpm ttl=0)");
   app.add_option("--queue", config.queue_capacity, "messages LCM may queue for the writer")
       ->capture_default_str();
+  std::string clock = "robot";
+  app.add_option("--clock", clock,
+                 "event timestamps: robot (utime of the last LWR_STATUS, 0 before it) or "
+                 "receive (µs since the epoch, as lcm-logger)")
+      ->check(CLI::IsMember({"robot", "receive"}))
+      ->capture_default_str();
   bool quiet = false;
   app.add_flag("-q,--quiet", quiet, "no summary at exit");
   CLI11_PARSE(app, argc, argv);
   std::signal(SIGINT, onSignal);
   std::signal(SIGTERM, onSignal);
+  config.robot_clock = clock == "robot";
   try {
     kitt::tools::Logger logger(config);
     const kitt::tools::LoggerCounters c = logger.run(g_stop);
