@@ -1,6 +1,3 @@
-kitt_add_test(NAME controller_replay_test LABEL replay SOURCES controller_replay_test.cpp
-  LIBS kitt::controller kitt::sim)
-
 # The controller against its recorded behaviour (tests/data/replay/controller.lcmlog, written by
 # controller_replay_record: tests/data/replay/README.md).
 add_library(kitt_controller_recorded_session STATIC recorded_session.cpp)
@@ -11,5 +8,5 @@ target_link_libraries(controller_replay_record PRIVATE kitt_controller_recorded_
   kitt::options)
 set_target_properties(controller_replay_record PROPERTIES
   RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/tests)
-kitt_add_test(NAME controller_recorded_behaviour_test LABEL replay
-  SOURCES recorded_behaviour_test.cpp LIBS kitt::controller PkgConfig::LCM)
+kitt_add_test(NAME controller_replay_test LABEL replay
+  SOURCES recorded_behaviour_test.cpp LIBS kitt_controller_recorded_session)

@@ -11,6 +11,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <string>
 #include <vector>
 
@@ -19,6 +20,8 @@
 #include "kitt/core/channels.hpp"
 #include "kitt/lwr_command_t.hpp"
 #include "kitt/test/paths.hpp"
+#include "kitt/ttc_status_t.hpp"
+#include "recorded_session.hpp"
 
 namespace kitt::controller {
 namespace {
@@ -27,7 +30,11 @@ struct Commands {
   void onCommand(const lcm::ReceiveBuffer*, const std::string&, const kitt::lwr_command_t* m) {
     list.push_back(*m);
   }
+  void onTtc(const lcm::ReceiveBuffer*, const std::string&, const kitt::ttc_status_t* m) {
+    if (m->desired_stack == kStackIcEe) ++interaction_first;
+  }
   std::vector<kitt::lwr_command_t> list;
+  int interaction_first = 0;
 };
 
 struct Replay {
@@ -36,21 +43,28 @@ struct Replay {
   int statuses = 0;
   int teach_commands = 0;
   int primitives = 0;
+  int interaction_first = 0;  // replayed TTC_STATUS with [T_ic, T_ee] desired
 };
 
-// Feeds the recorded inputs to a ControllerNode built with @p params.
-Replay replay(const ControllerParams& params) {
+const std::string& committedLog() {
+  static const std::string path = test::sourcePath("tests/data/replay/controller.lcmlog");
+  return path;
+}
+
+// Feeds the recorded inputs of @p path to a ControllerNode built with @p params.
+Replay replay(const ControllerParams& params, const std::string& path = committedLog()) {
   const core::KinematicModel model =
       core::KinematicModel::fromUrdfFile(test::lwrUrdfPath(), "link_0", "link_7");
   Replay r;
-  lcm::LogFile log(test::sourcePath("tests/data/replay/controller.lcmlog"), "r");
-  EXPECT_TRUE(log.good()) << "tests/data/replay/controller.lcmlog";
+  lcm::LogFile log(path, "r");
+  EXPECT_TRUE(log.good()) << path;
   if (!log.good()) return r;
   lcm::LCM lcm("memq://");
   Controller controller(model, params);
   ControllerNode node(lcm, controller);
   Commands out;
   lcm.subscribe(channels::kLwrCommand, &Commands::onCommand, &out);
+  lcm.subscribe(channels::kTtcStatus, &Commands::onTtc, &out);
   for (const lcm::LogEvent* e = log.readNextEvent(); e != nullptr; e = log.readNextEvent()) {
     if (e->channel == channels::kLwrCommand) {
       kitt::lwr_command_t m;
@@ -70,6 +84,7 @@ Replay replay(const ControllerParams& params) {
     }
   }
   r.replayed = out.list;
+  r.interaction_first = out.interaction_first;
   return r;
 }
 
@@ -111,8 +126,8 @@ ControllerParams recordedParams() {
 
 TEST(ControllerRecordedBehaviour, AnswersEveryStatusAsRecorded) {
   const Replay r = replay(recordedParams());
-  // The log covers the session of recorded_session.hpp: the statuses of 0 .. 2.599 s, 5 commands, 1
-  // primitive (a truncated or foreign log fails here).
+  // The log covers the session of recorded_session.hpp: the statuses of 0 .. 2.599 s, 5
+  // commands, 1 primitive (a truncated or foreign log fails here).
   EXPECT_EQ(r.statuses, 2600);
   EXPECT_EQ(r.teach_commands, 5);
   EXPECT_EQ(r.primitives, 1);
@@ -122,8 +137,24 @@ TEST(ControllerRecordedBehaviour, AnswersEveryStatusAsRecorded) {
       << "the controller's command #" << c.first_mismatch << " differs from the recorded one "
       << "(max relative difference so far " << c.max_relative << "); if the behaviour is meant "
       << "to change, regenerate the log (tests/data/replay/README.md)";
+  // The push made the controller give the interaction the priority: the log covers it.
+  EXPECT_GT(r.interaction_first, 100);
   RecordProperty("commands", static_cast<int>(r.logged.size()));
   RecordProperty("not_bit_identical", c.inexact);
+}
+
+// The controller is a deterministic function of its inputs: a session recorded now by this
+// build replays bit for bit (no tolerance: same build, same libm).
+TEST(ControllerRecordedBehaviour, AFreshRecordingReplaysBitForBit) {
+  const std::string path = std::string(::testing::TempDir()) + "/controller_fresh.lcmlog";
+  replay::recordSession(path);
+  const Replay r = replay(recordedParams(), path);
+  ASSERT_EQ(r.replayed.size(), r.logged.size());
+  ASSERT_GT(r.statuses, 2000);
+  const Comparison c = compare(r);
+  EXPECT_EQ(c.first_mismatch, SIZE_MAX);
+  EXPECT_EQ(c.inexact, 0);
+  std::remove(path.c_str());
 }
 
 // The comparison sees a small change of behaviour: the same inputs with the end-effector gain
