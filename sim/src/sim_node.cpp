@@ -333,7 +333,8 @@ bool SimNode::spinOnce(int max_wait_ms) {
         answered_ever_ ? status_time_ + toDuration(config_.lockstep_timeout)
                        : last_publish_ + toDuration(config_.republish_period);
     due = std::min(due, t_event);
-    if (answered_ever_ && !gateOpen()) due = entry + std::chrono::milliseconds(max_wait_ms);
+    // Gated: no miss ever, so no deadline but the caller's.
+    if (config_.gate && answered_ever_) due = entry + std::chrono::milliseconds(max_wait_ms);
   } else {
     due = config_.rate > 0.0 ? std::min(due, next_step_) : entry;
   }
@@ -343,12 +344,11 @@ bool SimNode::spinOnce(int max_wait_ms) {
   const Clock::time_point now = Clock::now();
   if (config_.lockstep) {
     if (!gateOpen()) {
-      // Closed gate: wait (no miss); the answer's wait starts again when it opens.
+      // Closed gate: wait.
       if (!answered_ever_ && now - last_publish_ >= toDuration(config_.republish_period)) {
         publishStatus();
         ++stats_.republished;
       }
-      if (answered_ever_) status_time_ = now;
     } else if (matched_) {
       doStep(now);
     } else if (!answered_ever_) {
@@ -356,7 +356,7 @@ bool SimNode::spinOnce(int max_wait_ms) {
         publishStatus();
         ++stats_.republished;
       }
-    } else if (now - status_time_ >= toDuration(config_.lockstep_timeout)) {
+    } else if (!config_.gate && now - status_time_ >= toDuration(config_.lockstep_timeout)) {
       input_.missed = true;
       ++stats_.misses;
       doStep(now);

@@ -34,6 +34,12 @@ namespace {
 // primitive_version name that stands for any null-space primitive (session.hpp).
 constexpr const char* kAnyNullSpace = "null_space";
 
+// A phase's conditions are judged every this much simulated time, µs: ten 1 ms steps per stop of
+// the gate (a stop per step cost a quarter of the session's speed). SIM_WORLD comes at 10 Hz, so
+// only the controller's conditions are seen up to 10 ms later than they came true, the same
+// 10 ms in every run.
+constexpr int64_t kJudgePeriodUs = 10'000;
+
 }  // namespace
 using core::ConfigError;
 
@@ -248,7 +254,10 @@ class BusWatcher {
     return true;
   }
 
-  // True once after each command that answers the newest status (a sync point).
+  // The next sync point is the command answering the status of utime >= @p utime (where the
+  // gate stops the sim).
+  void syncAt(int64_t utime) { sync_at_ = utime; }
+  // True once after the command of a sync point.
   bool takeSyncPoint() {
     const bool s = sync_point_;
     sync_point_ = false;
@@ -301,7 +310,7 @@ class BusWatcher {
     int64_t t = 0;
     if (!codec::commandUtime(rbuf->data, rbuf->data_size, t) || t != utime_) return;
     command_utime_ = t;
-    sync_point_ = true;
+    if (t >= sync_at_) sync_point_ = true;
   }
 
   void onTtc(const lcm::ReceiveBuffer* rbuf, const std::string& /*channel*/) {
@@ -372,6 +381,7 @@ class BusWatcher {
   std::map<std::string, int> versions_;
   std::map<std::string, int> delivered_;  // newest version per primitive seen on PRIMITIVE
   int64_t command_utime_ = -1;
+  int64_t sync_at_ = 0;
   bool sync_point_ = false;
   std::map<std::string, int> versions_at_phase_start_;
   std::map<std::string, int> demos_in_phase_;
@@ -494,9 +504,11 @@ ScenarioResult runScenario(const ScenarioSpec& scenario, const SessionOptions& o
   if (!waitFor([&] { return bus.sawLearner(); }, 30.0, "start-up: learner on the bus", error)) {
     return fail(error);
   }
-  // The gate (sim_gate_t): the largest step_until sent so far.
+  // The gate (sim_gate_t): the largest step_until sent so far. The sim stops at the first
+  // status of utime >= step_until; the command answering it is the next sync point.
   int64_t granted = 0;
   const auto grant = [&](int64_t until) {
+    bus.syncAt(std::max(until, granted));
     if (until <= granted) return;
     granted = until;
     kitt::sim_gate_t g;
@@ -531,10 +543,10 @@ ScenarioResult runScenario(const ScenarioSpec& scenario, const SessionOptions& o
         }
         lcm.publish(channels::kTeachCommand, &m);
       }
-      // The phase's conditions are judged at sync points only, the first one after one step
-      // (a sync point left over from before the phase started does not count).
+      // The phase's conditions are judged at sync points only, every kJudgePeriodUs of
+      // simulated time (a sync point left over from before the phase started does not count).
       (void)bus.takeSyncPoint();
-      grant(bus.commandUtime() + 1);
+      grant(bus.commandUtime() + kJudgePeriodUs);
       const UntilSpec& u = phase.until;
       // A wait that is only a time span lets the sim run to its end without a stop per step.
       const bool time_only = u.sim_time && !u.command_taken && !u.controller_mode &&
@@ -546,7 +558,7 @@ ScenarioResult runScenario(const ScenarioSpec& scenario, const SessionOptions& o
       const auto done = [&] {
         if (!sync_ok && bus.takeSyncPoint()) {
           sync_ok = bus.syncHolds(u, sequence);
-          if (!sync_ok) grant(std::max(bus.commandUtime() + 1, t_end));
+          if (!sync_ok) grant(std::max(bus.commandUtime() + kJudgePeriodUs, t_end));
         }
         return sync_ok && bus.asyncHolds(u, sequence);
       };

@@ -22,9 +22,10 @@
 ///       timeout: 120                                # wall-clock seconds (a deadline only)
 ///
 /// Time: the session runs kitt-sim in gated lockstep (`--lockstep --gate`, sim_gate_t.lcm) and
-/// lets it take one step at a time. A phase's conditions on the controller and the sim are
-/// judged right after the command answering the newest status arrives (a sync point: what they
-/// published before it has been seen, nothing after it exists yet); the conditions on the
+/// lets it run 10 ms of simulated time at a time. A phase's conditions on the controller and the
+/// sim are judged right after the command answering the status where the gate stopped the sim
+/// (a sync point: what they published before it has been seen, nothing after it exists yet);
+/// the conditions on the
 /// learner are awaited with the sim held. So every command goes out at the same simulated time
 /// in every run, and two runs of the same scenarios give the same messages
 /// (tests/integration/session/reproducible_test.cpp). A phase that waits only for sim_time lets

@@ -5,8 +5,11 @@
 //
 // Compared byte for byte, per channel, in order: LWR_STATUS, LWR_COMMAND, SIM_WORLD,
 // TTC_STATUS, DEMONSTRATION, PRIMITIVE. TTC_STATUS is compared with its two wall-clock fields
-// (step_time_ns, overruns: measured compute time, ttc_status_t.lcm) set to 0; LEARNER_STATUS
-// and LWR_FRI_STATE carry wall-clock figures and pace and are not compared.
+// (step_time_ns, overruns: measured compute time, ttc_status_t.lcm) set to 0, and LWR_STATUS
+// with the copies of the first status that the lockstep sim re-publishes until a controller
+// answers (a wall-clock handshake at start-up: how many depends on when the controller
+// subscribed) counted once. LEARNER_STATUS and LWR_FRI_STATE carry wall-clock figures and pace
+// and are not compared.
 
 #include <gtest/gtest.h>
 #include <lcm/lcm-cpp.hpp>
@@ -52,7 +55,10 @@ Streams readStreams(const fs::path& log_path) {
       s[ev->channel].push_back(withoutWallClock(ev));
     } else {
       const auto* b = static_cast<const uint8_t*>(ev->data);
-      s[ev->channel].emplace_back(b, b + ev->datalen);
+      std::vector<uint8_t> bytes(b, b + ev->datalen);
+      auto& stream = s[ev->channel];
+      if (ev->channel == "LWR_STATUS" && !stream.empty() && stream.back() == bytes) continue;
+      stream.push_back(std::move(bytes));
     }
   }
   return s;

@@ -6,7 +6,9 @@
 // elbow-refine (Fig. 4): the original motion passes the pole within 1 cm; three pushes teach a
 // null-space primitive; the autonomous execution keeps link_3 and link_4 5 cm away.
 // thresholds (Fig. 7): the stacks each (fi, fs) allows. impedance (Fig. 6): without contact the
-// impedance controller's EE error is at least 5x TTC's; position control holds its path at 20 N.
+// impedance controller's EE error is hundreds of times TTC's; position control holds its path
+// at 20 N. The session is reproducible (session_reproducible_test), so the bounds sit at about
+// twice the measured values (or at the paper's limit where that is tighter).
 
 #include <gtest/gtest.h>
 #include <lcm/lcm-cpp.hpp>
@@ -114,21 +116,26 @@ TEST_F(Session, BatchFitsFiveDemonstrations) {
   EXPECT_EQ(primitive.version, 1);
   EXPECT_EQ(primitive.num_states, 7);
   ASSERT_GT(primitive.num_samples, 100);
-  // From the grasp position G to the release position p (scenarios/batch.yaml's task), within
-  // 2 cm: the human pulls to within 1 cm, and GMR averages the five demonstrations.
+  // From the grasp position G to the release position p (scenarios/batch.yaml's task). Bounds
+  // here and below are about twice what the (reproducible) session measures, noted as
+  // "measured"; a bound that is a limit of the paper's claim says so. Measured 9.2 mm from G
+  // (GMR averages the five demonstrations' starts) and 1.7 mm from p.
   const double kGrasp[3] = {-0.45, -0.20, 0.05};
   const double kRelease[3] = {-0.60, 0.14, 0.027};
-  EXPECT_LT(distance(primitive.position.front(), kGrasp), 0.02);
-  EXPECT_LT(distance(primitive.position.back(), kRelease), 0.02);
-  // Smooth: no step between samples above 2 cm (10 ms; the demonstrations move ~0.1 m/s).
+  EXPECT_LT(distance(primitive.position.front(), kGrasp), 0.018);
+  EXPECT_LT(distance(primitive.position.back(), kRelease), 0.0035);
+  // Smooth: no step between samples above 2.7 mm (10 ms; measured 1.34 mm).
   double max_step = 0.0;
   for (size_t k = 1; k < primitive.position.size(); ++k) {
     const double s[3] = {primitive.position[k - 1][0], primitive.position[k - 1][1],
                          primitive.position[k - 1][2]};
     max_step = std::max(max_step, distance(primitive.position[k], s));
   }
-  EXPECT_LT(max_step, 0.02);
+  EXPECT_LT(max_step, 0.0027);
   RecordProperty("max_step_m", std::to_string(max_step));
+  std::printf("batch: v1 starts %.2f mm from G, ends %.2f mm from p, largest step %.2f mm\n",
+              1e3 * distance(primitive.position.front(), kGrasp),
+              1e3 * distance(primitive.position.back(), kRelease), 1e3 * max_step);
 }
 
 // The executions in a log: maximal runs of EXECUTE statuses with a running primitive, each as
@@ -189,19 +196,23 @@ TEST_F(Session, EeRefineReachesTheNewReleasePosition) {
   EXPECT_LT(executions[3].max_force, 1.0);
   ASSERT_TRUE(std::isfinite(release_v1_z));
 
-  // After three refinements the executed release position is within 5 mm of p_bar.
+  // After three refinements the executed release position is within 5 mm of p_bar (the paper's
+  // claim); measured 1.97 mm, bound 4 mm.
   const std::vector<double> p_bar = {-0.5, 0.006, 0.027};
   const std::vector<double>& release = executions[3].samples.back().second;
   const double release_error = dist3(release, p_bar);
-  EXPECT_LT(release_error, 0.005);
+  EXPECT_LT(release_error, 0.004);
   // z is not changed by the teaching: p and p_bar share z = 0.027 m (paper Sec. V-B), and the
   // release keeps it. Against the taught release (v1) the change is reported too: the batch
   // hand lands about 1.7 mm below p, so that difference is the simulated teacher's, not kitt's.
+  // Measured -1.16 mm (bound: the claim's 2 mm) and 0.52 mm (bound 1 mm).
   const double z_change = release[2] - p_bar[2];
   EXPECT_LT(std::abs(z_change), 0.002);
   const double z_change_taught = release[2] - release_v1_z;
-  EXPECT_LT(std::abs(z_change_taught), 0.005);
-  // The first 3 s of the motion (before the human took the flange) are unchanged.
+  EXPECT_LT(std::abs(z_change_taught), 0.001);
+  // The first 3 s of the motion (before the human took the flange) are unchanged: measured
+  // 0.000 mm, because each refined version copies the previous reference before the
+  // correction's start (the reference splice, learner/README.md), not by the HMM update.
   double first_change = 0.0;
   for (size_t k = 1; k < 4; ++k) {
     size_t j = 0;
@@ -218,9 +229,11 @@ TEST_F(Session, EeRefineReachesTheNewReleasePosition) {
   RecordProperty("z_change_taught_m", std::to_string(z_change_taught));
   RecordProperty("first_3s_change_m", std::to_string(first_change));
   std::printf("ee-refine: release %.2f mm from p_bar, z %.2f mm from p_bar's (%.2f mm from the "
-              "taught release), first 3 s change %.3f mm\n",
+              "taught release), first 3 s change %.3f mm; push forces %.1f / %.1f / %.1f N, "
+              "autonomous %.2f N\n",
               1000.0 * release_error, 1000.0 * z_change, 1000.0 * z_change_taught,
-              1000.0 * first_change);
+              1000.0 * first_change, executions[0].max_force, executions[1].max_force,
+              executions[2].max_force, executions[3].max_force);
 }
 
 }  // namespace
@@ -354,7 +367,9 @@ TEST_F(Session, ElbowRefineTeachesTheElbowToAvoidThePole) {
   // The original motion, three corrected executions, the autonomous one.
   ASSERT_EQ(runs.size(), 5u);
   EXPECT_FALSE(runs[0].has_ns);
-  EXPECT_LE(runs[0].min_distance_link34, 0.01) << "the original elbow motion must pass the pole";
+  // Measured: 1.9 mm (bound 4 mm); autonomous 76.2 mm (bound: the claim's 5 cm); EE error
+  // 0.17 mm (bound 0.35 mm).
+  EXPECT_LE(runs[0].min_distance_link34, 0.004) << "the original elbow motion must pass the pole";
   EXPECT_LT(runs[0].max_force, 1.0);
   for (size_t k = 1; k <= 3; ++k) EXPECT_GT(runs[k].max_force, 5.0) << "execution " << k;
   // A null-space primitive taught after the first push and refined after the next two.
@@ -364,34 +379,48 @@ TEST_F(Session, ElbowRefineTeachesTheElbowToAvoidThePole) {
   EXPECT_TRUE(last.has_ns);
   EXPECT_LT(last.max_force, 1.0);
   EXPECT_GE(last.min_distance_link34, 0.05);
-  EXPECT_LE(last.max_ee_error, 0.003);
-  std::printf("elbow-refine: original %.1f mm from the pole, autonomous %.1f mm, EE error %.2f mm\n",
+  EXPECT_LE(last.max_ee_error, 0.00035);
+  std::printf("elbow-refine: original %.1f mm from the pole, autonomous %.1f mm, EE error %.2f mm; "
+              "push forces %.1f / %.1f / %.1f N\n",
               1e3 * runs[0].min_distance_link34, 1e3 * last.min_distance_link34,
-              1e3 * last.max_ee_error);
+              1e3 * last.max_ee_error, runs[1].max_force, runs[2].max_force, runs[3].max_force);
 }
 
 TEST_F(Session, ThresholdsSelectTheStacksOfThePaper) {
   int null_space = 0;
   const std::vector<LoggedRun> runs = readLog("thresholds.lcmlog", null_space);
   ASSERT_EQ(runs.size(), 3u);
-  // (fi, fs) = (5, 5): [T_ic, T_ee] is the only interaction stack.
+  // (fi, fs) = (5, 5): [T_ic, T_ee] is the only interaction stack (measured 1,392 steps of it;
+  // with fi = fs the stack [T_ee, T_ic] cannot be desired by the rule of Table I, so the zero
+  // is a consequence of the thresholds, not a measurement of the controller).
   EXPECT_EQ(runs[0].desired[1], 0);
-  EXPECT_GT(runs[0].desired[2], 500);
-  // (5, 30): T_ic stays in the null space of T_ee (the push reaches 20 N).
+  EXPECT_GT(runs[0].desired[2], 700);
+  // (5, 30): T_ic stays in the null space of T_ee (measured 1,613 steps; the push reaches
+  // 18.9 N, and the scripted hand's force limit is 20 N, so fs = 30 N is never crossed).
   EXPECT_GT(runs[1].max_force, 15.0);
-  EXPECT_GT(runs[1].desired[1], 500);
+  EXPECT_GT(runs[1].desired[1], 800);
   EXPECT_EQ(runs[1].desired[2], 0);
   // The push follows the elbow's free direction (the tasks do not conflict): during the push the
   // flange stays within 3 mm of its reference with T_ic first (measured 2.70 mm) and within 1 mm
   // with T_ic in the null space of T_ee (measured 0.006 mm). Free-motion tracking of the refined
   // primitive is not this claim: under TSan its error reached 1.21 mm before the push, 4.6 s into
   // the execution (0.17 mm in the release build).
+  // Measured (5, 5) 2.70 mm (bound: the claim's 3 mm), (5, 30) 0.005 mm during the push (bound
+  // 0.01 mm) and 0.17 mm over the execution (bound 0.35 mm).
   EXPECT_LT(runs[0].max_contact_ee_error, 0.003);
-  EXPECT_LT(runs[1].max_contact_ee_error, 0.001);
-  EXPECT_LT(runs[1].max_ee_error, 0.003);
-  // (5, 15): both interaction stacks.
-  EXPECT_GT(runs[2].desired[1], 100);
-  EXPECT_GT(runs[2].desired[2], 100);
+  EXPECT_LT(runs[1].max_contact_ee_error, 0.00001);
+  EXPECT_LT(runs[1].max_ee_error, 0.00035);
+  // (5, 15): both interaction stacks (measured 1,221 and 393 steps), and while T_ic leads the
+  // flange leaves its path by 4.19 mm (the paper reports no practical effect of fs when the
+  // tasks do not conflict; kitt's push moves the flange: bounded within 2x either way).
+  EXPECT_GT(runs[2].desired[1], 600);
+  EXPECT_GT(runs[2].desired[2], 190);
+  EXPECT_GT(runs[2].max_contact_ee_error, 0.0021);
+  EXPECT_LT(runs[2].max_contact_ee_error, 0.0084);
+  std::printf("thresholds: desired [Tee,Tic] / [Tic,Tee] steps: (5,5) %d / %d, (5,30) %d / %d, "
+              "(5,15) %d / %d; (5,30) max force %.1f N\n",
+              runs[0].desired[1], runs[0].desired[2], runs[1].desired[1], runs[1].desired[2],
+              runs[2].desired[1], runs[2].desired[2], runs[1].max_force);
   std::printf("thresholds: max EE error during the push (over the execution): "
               "(5,5) %.2f (%.2f) mm, (5,30) %.3f (%.2f) mm, (5,15) %.2f (%.2f) mm\n",
               1e3 * runs[0].max_contact_ee_error, 1e3 * runs[0].max_ee_error,
@@ -413,17 +442,20 @@ TEST_F(Session, ImpedanceTracksWorseThanTtcWithoutContact) {
   EXPECT_EQ(runs[4].mode, kExe);
   for (size_t k : {0u, 1u, 4u}) EXPECT_GT(runs[k].max_force, 5.0) << "execution " << k;
   EXPECT_LT(runs[2].max_force, 2.0);
-  // Position control (fi = 100 N) keeps its path under the 20 N pull.
-  EXPECT_LT(runs[0].max_ee_error, 0.001);
+  // Position control (fi = 100 N) keeps its path under the 20 N pull (measured 0.171 mm).
+  EXPECT_LT(runs[0].max_ee_error, 0.00035);
   ASSERT_GT(runs[2].free_n, 5000);
   ASSERT_GT(runs[3].free_n, 5000);
+  // Measured 911x (the paper's claim is "worse"; the bound is half the measured ratio).
   const double ratio = runs[3].freeRms() / runs[2].freeRms();
-  EXPECT_GE(ratio, 5.0);
-  // And the impedance controller is stable in the sim (measured max 14 mm without contact; with
-  // the first rotational damping, 6.3 Nm s/rad on the light wrist, the arm flailed by 1 m).
-  EXPECT_LT(runs[3].max_ee_error, 0.05);
-  std::printf("impedance: RMS EE error without contact: impedance %.2f mm, TTC %.3f mm (%.1fx)\n",
-              1e3 * runs[3].freeRms(), 1e3 * runs[2].freeRms(), ratio);
+  EXPECT_GE(ratio, 450.0);
+  // And the impedance controller is stable in the sim (measured max 13.85 mm; with the first
+  // rotational damping, 6.3 Nm s/rad on the light wrist, the arm flailed by 1 m).
+  EXPECT_LT(runs[3].max_ee_error, 0.028);
+  std::printf("impedance: RMS EE error without contact: impedance %.2f mm, TTC %.3f mm (%.1fx); "
+              "max EE error: position control %.3f mm, impedance %.2f mm\n",
+              1e3 * runs[3].freeRms(), 1e3 * runs[2].freeRms(), ratio, 1e3 * runs[0].max_ee_error,
+              1e3 * runs[3].max_ee_error);
 }
 
 }  // namespace

@@ -12,9 +12,11 @@
 ///     Before the first answer ever, lockstep re-publishes the same status every
 ///     republish_period (no simulated time passes), so start order does not matter.
 ///     Gated lockstep (`gate`): in addition, a step is taken only while the simulated time is
-///     below the largest SIM_GATE step_until received (0 at start); while the gate is closed
-///     no miss is counted, however long it stays closed. A session driver gates the sim so its
-///     commands land at the same simulated time in every run (tools/session).
+///     below the largest SIM_GATE step_until received (0 at start), and it never counts a
+///     miss: it waits for the answer however long it takes (a wall-clock deadline would make
+///     the run depend on the machine's load; the session driver that gates the sim watches its
+///     processes and has its own deadlines). The driver gates the sim so its commands land at
+///     the same simulated time in every run (tools/session).
 ///  2. Period: dt of the Simulator (1 ms), one LWR_STATUS per step, utime = simulated time (µs,
 ///     starting at 0).
 ///  3. First cycle: the status of utime 0 is published before any step.
