@@ -217,6 +217,10 @@ int main(int argc, char** argv) {
                                       "': expected HOST:PORT (IPv4 or localhost, port "
                                       "1..65535): " + e.what());
       }
+      if (node_cfg.gate) {
+        throw kitt::core::ConfigError("--gate with --fri: the gate paces the LCM lockstep only "
+                                      "(kitt-fri answers the FRI cycle)");
+      }
       if (params.mode != ControlMode::kPosition) {
         throw kitt::core::ConfigError("--mode " + mode + " with --fri: FRI plays joint "
                                       "position control, use --mode position");

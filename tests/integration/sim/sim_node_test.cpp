@@ -12,7 +12,10 @@
 #include "kitt/core/dynamics.hpp"
 #include "kitt/lwr_fri_state_t.hpp"
 #include "kitt/sim/scenario.hpp"
+#include "kitt/core/channels.hpp"
+#include "kitt/core/check.hpp"
 #include "kitt/sim/sim_node.hpp"
+#include "kitt/sim_gate_t.hpp"
 
 namespace kitt::sim {
 namespace {
@@ -135,6 +138,44 @@ TEST(SimNodeLockstep, WaitsForALateCommanderWithoutAdvancingTime) {
   for (int i = 0; i < 4; ++i) EXPECT_EQ(cmd.statuses[static_cast<size_t>(i)].utime, 0);
   EXPECT_EQ(s.sim.utime(), 10000);
   EXPECT_EQ(s.node.stats().misses, 0);
+}
+
+// Gated lockstep: the sim steps only up to the largest SIM_GATE step_until, and a closed gate
+// or a dead commander is waited for without a miss (the wall-clock timeout is 10 ms here).
+TEST(SimNodeGate, StepsOnlyAsFarAsTheGateAllowsAndNeverCountsAMiss) {
+  SimNodeConfig cfg = lockstep(0.01);
+  cfg.gate = true;
+  Session s(cfg);
+  Commander cmd(s.lcm, &trajectory);
+  for (int i = 0; i < 40; ++i) s.node.spinOnce(1);  // > 10 ms of wall time, gate closed
+  EXPECT_EQ(s.sim.utime(), 0);
+  kitt::sim_gate_t g{};
+  g.step_until = 5000;
+  s.lcm.publish(channels::kSimGate, &g);
+  for (int i = 0; i < 40; ++i) s.node.spinOnce(1);
+  EXPECT_EQ(s.sim.utime(), 5000) << "the sim stops at the first time >= step_until";
+  g.step_until = 3000;  // an older gate never closes it again
+  s.lcm.publish(channels::kSimGate, &g);
+  g.step_until = 400000;
+  s.lcm.publish(channels::kSimGate, &g);
+  s.runUntil(400000);
+  EXPECT_EQ(s.sim.utime(), 400000);
+  cmd.kill();
+  g.step_until = 500000;
+  s.lcm.publish(channels::kSimGate, &g);
+  for (int i = 0; i < 40; ++i) s.node.spinOnce(1);  // > 10 ms: no answer, no miss
+  EXPECT_EQ(s.sim.utime(), 400000);
+  EXPECT_EQ(s.node.stats().misses, 0);
+  EXPECT_EQ(s.node.stats().gates_received, 4);
+}
+
+TEST(SimNodeGate, NeedsLockstep) {
+  SimNodeConfig cfg;
+  cfg.gate = true;
+  lcm::LCM lcm("memq://");
+  const core::KinematicModel model = lwrModel();
+  Simulator sim(model, lwrHome());
+  EXPECT_THROW(SimNode(lcm, sim, cfg), core::ConfigError);
 }
 
 TEST(SimNodeLockstep, BadCommandsAreRejectedAndCountedOnFriState) {
