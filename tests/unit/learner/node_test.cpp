@@ -12,6 +12,7 @@
 
 #include "kitt/core/channels.hpp"
 #include "kitt/learner/learner_node.hpp"
+#include "kitt/lwr_status_t.hpp"
 #include "kitt/learner/refinement.hpp"
 #include "synthetic.hpp"
 
@@ -152,6 +153,41 @@ class Node : public ::testing::Test {
   fs::path store_;
   int64_t utime_ = 0;
 };
+
+// Messages carry the robot's clock: a version's PRIMITIVE has the utime of the request it was
+// made for (the FIT command's, the refinement demonstration's), also when it is republished at
+// the next start; LEARNER_STATUS has the utime of the last LWR_STATUS seen. poll()'s argument
+// (a wall clock) only paces the periodic status.
+TEST_F(Node, MessagesCarryTheRobotClock) {
+  auto node = start();
+  kitt::lwr_status_t status{};
+  status.utime = 4'321'000;
+  lcm_.publish(channels::kLwrStatus, &status);
+  const std::vector<Sequence> demos = test::pickPlaceDemos(5, 7);
+  for (size_t k = 0; k < demos.size(); ++k) {
+    const auto m = toMessage(demos[k], "ee-batch-" + std::to_string(k), "ee",
+                             kitt::demonstration_t::KIND_BATCH);
+    lcm_.publish(channels::kDemonstration, &m);
+  }
+  auto fit = command(kitt::teach_command_t::FIT, "ee", 1);
+  fit.utime = 7'000'000;
+  lcm_.publish(channels::kTeachCommand, &fit);
+  ASSERT_TRUE(pump(*node, [&] { return seen_.version("ee", 1) != nullptr && node->idle(); }));
+  EXPECT_EQ(seen_.version("ee", 1)->utime, 7'000'000);
+  ASSERT_FALSE(seen_.statuses.empty());
+  EXPECT_EQ(seen_.statuses.back().utime, 4'321'000);
+  auto refinement = correction(*seen_.version("ee", 1), "ee-refine-1");
+  refinement.utime = 9'500'000;
+  lcm_.publish(channels::kDemonstration, &refinement);
+  ASSERT_TRUE(pump(*node, [&] { return seen_.version("ee", 2) != nullptr && node->idle(); }));
+  EXPECT_EQ(seen_.version("ee", 2)->utime, 9'500'000);
+  // Restarted on the same store: the republished version keeps its time.
+  node.reset();
+  seen_.primitives.clear();
+  node = start();
+  ASSERT_TRUE(pump(*node, [&] { return seen_.version("ee", 2) != nullptr; }));
+  EXPECT_EQ(seen_.version("ee", 2)->utime, 9'500'000);
+}
 
 TEST_F(Node, BatchFitThenRefinement) {
   auto node = start();
