@@ -29,25 +29,27 @@ void StackSolver::reset() {
 LevelReport StackSolver::addLevel(const TaskJacobian& J, const TaskVector& x_dot) {
   const int m = static_cast<int>(J.rows());
   KITT_DEMAND(m >= 1 && m <= kMaxTaskDim && J.cols() == n_ && x_dot.size() == m);
-  // Fixed-size kernels: the symmetric eigensolver is several times faster on fixed-size
-  // matrices than on dynamic ones with a fixed capacity. Products are lazy (coefficient-wise):
-  // at these sizes Eigen's blocked matrix product costs more than the arithmetic.
+  // Fixed-size kernels for the task sizes the controller uses (6: T_ee; 3: T_ic, the null-space
+  // and orientation tasks): the symmetric eigensolver is several times faster on fixed-size
+  // matrices than on dynamic ones with a fixed capacity. Any other size takes the same kernel on
+  // dynamic matrices of capacity kMaxTaskDim (still no allocation). Products are lazy
+  // (coefficient-wise): at these sizes Eigen's blocked matrix product costs more than the
+  // arithmetic.
   switch (m) {
-    case 1: return addLevelFixed<1>(J, x_dot);
-    case 2: return addLevelFixed<2>(J, x_dot);
-    case 3: return addLevelFixed<3>(J, x_dot);
-    case 4: return addLevelFixed<4>(J, x_dot);
-    case 5: return addLevelFixed<5>(J, x_dot);
-    default: return addLevelFixed<6>(J, x_dot);
+    case 3: return addLevelKernel<3>(J, x_dot);
+    case 6: return addLevelKernel<6>(J, x_dot);
+    default: return addLevelKernel<Eigen::Dynamic>(J, x_dot);
   }
 }
 
 template <int M>
-LevelReport StackSolver::addLevelFixed(const TaskJacobian& J, const TaskVector& x_dot) {
-  using MatM = Eigen::Matrix<double, M, M>;
-  using VecM = Eigen::Matrix<double, M, 1>;
-  using JacM = Eigen::Matrix<double, M, Eigen::Dynamic, (M == 1 ? Eigen::RowMajor : Eigen::ColMajor),
-                             M, core::kMaxJoints>;
+LevelReport StackSolver::addLevelKernel(const TaskJacobian& J, const TaskVector& x_dot) {
+  // M: the task size, or Eigen::Dynamic (m = J.rows() <= kMaxTaskDim).
+  constexpr int kMax = M == Eigen::Dynamic ? kMaxTaskDim : M;
+  using MatM = Eigen::Matrix<double, M, M, Eigen::ColMajor, kMax, kMax>;
+  using VecM = Eigen::Matrix<double, M, 1, Eigen::ColMajor, kMax, 1>;
+  using JacM = Eigen::Matrix<double, M, Eigen::Dynamic, Eigen::ColMajor, kMax, core::kMaxJoints>;
+  const int m = static_cast<int>(J.rows());
   // Jt = J N; N is symmetric, so Jt's rows lie in the range of N and Jt^T y moves only within the
   // null space of the levels above.
   JacM Jt;
@@ -61,7 +63,7 @@ LevelReport StackSolver::addLevelFixed(const TaskJacobian& J, const TaskVector& 
   // and the damped inverse is the exact one, Jt^# = Jt^T G^-1: two small Cholesky
   // factorisations instead of an eigendecomposition. Both paths give the same result there, so
   // the switch between them is continuous.
-  const Eigen::LLT<MatM> shifted(G - eps2 * MatM::Identity());
+  const Eigen::LLT<MatM> shifted(G - eps2 * MatM::Identity(m, m));
   if (shifted.info() == Eigen::Success) {
     const Eigen::LLT<MatM> llt(G);
     const VecM y = llt.solve(r);
@@ -84,12 +86,13 @@ LevelReport StackSolver::addLevelFixed(const TaskJacobian& J, const TaskVector& 
   // y = U D U^T r with D = diag(1 / max(sigma^2, eps^2)); B = Jt^T U sqrt(D) gives the projector
   // update N -= B B^T = Jt^# Jt in one symmetric rank-M product.
   VecM d;
-  for (int i = 0; i < M; ++i) d(i) = 1.0 / std::max(s2(i), eps2);
+  d.resize(m);
+  for (int i = 0; i < m; ++i) d(i) = 1.0 / std::max(s2(i), eps2);
   const VecM y = U * d.cwiseProduct(U.transpose() * r);
   qdot_.noalias() += Jt.transpose().lazyProduct(y);
-  Eigen::Matrix<double, Eigen::Dynamic, M, Eigen::ColMajor, core::kMaxJoints, M> B =
+  Eigen::Matrix<double, Eigen::Dynamic, M, Eigen::ColMajor, core::kMaxJoints, kMax> B =
       Jt.transpose().lazyProduct(U);
-  for (int i = 0; i < M; ++i) B.col(i) *= std::sqrt(d(i));
+  for (int i = 0; i < m; ++i) B.col(i) *= std::sqrt(d(i));
   N_.noalias() -= B.lazyProduct(B.transpose());
   report.sigma_min = std::sqrt(std::max(0.0, s2.minCoeff()));
   report.damped = s2.minCoeff() < eps2;

@@ -188,5 +188,43 @@ TEST_F(LwrIk, SolverDoesNotAllocate) {
   EXPECT_EQ(counter.allocations(), 0);
 }
 
+// Every task size, 1..6 (the controller's 3 and 6 have fixed-size kernels, the others share the
+// capacity-bounded one), on both paths without allocating: a full-rank level is met exactly and
+// undamped; a level whose rows repeat one row is damped and bounded by |residual| / eps.
+TEST(StackSolverSizes, EverySizeOnBothPathsWithoutAllocating) {
+  std::mt19937 rng(11);
+  std::normal_distribution<double> normal;
+  constexpr double eps = 0.05;
+  StackSolver solver(7, eps);
+  for (int m = 1; m <= kMaxTaskDim; ++m) {
+    TaskJacobian J(m, 7), J_rank1(m, 7);
+    for (int i = 0; i < J.size(); ++i) J.data()[i] = normal(rng);
+    for (int i = 0; i < m; ++i) J_rank1.row(i) = J.row(0);
+    TaskVector x(m);
+    for (int i = 0; i < m; ++i) x(i) = normal(rng);
+    const double sigma = Eigen::JacobiSVD<Eigen::MatrixXd>(Eigen::MatrixXd(J)).singularValues().minCoeff();
+    ASSERT_GT(sigma, eps) << "m = " << m;
+    LevelReport full, rank1;
+    core::JointVector qdot_full, qdot_rank1;
+    {
+      test::AllocationCounter counter;
+      solver.reset();
+      full = solver.addLevel(J, x);
+      qdot_full = solver.qdot();
+      solver.reset();
+      rank1 = solver.addLevel(J_rank1, x);
+      qdot_rank1 = solver.qdot();
+      EXPECT_EQ(counter.allocations(), 0) << "m = " << m;
+    }
+    EXPECT_FALSE(full.damped) << "m = " << m;
+    EXPECT_LE((J * qdot_full - x).cwiseAbs().maxCoeff(), 1e-9) << "m = " << m;
+    if (m > 1) {
+      EXPECT_TRUE(rank1.damped) << "m = " << m;
+      EXPECT_LT(rank1.sigma_min, eps) << "m = " << m;
+    }
+    EXPECT_LE(qdot_rank1.norm(), x.norm() / eps + 1e-12) << "m = " << m;
+  }
+}
+
 }  // namespace
 }  // namespace kitt::controller

@@ -76,8 +76,9 @@ class StackSolver {
   int numJoints() const { return n_; }
 
  private:
+  /// One level with M x M (or, M = Eigen::Dynamic, capacity-bounded) kernels.
   template <int M>
-  LevelReport addLevelFixed(const TaskJacobian& J, const TaskVector& x_dot);
+  LevelReport addLevelKernel(const TaskJacobian& J, const TaskVector& x_dot);
 
   int n_;
   double eps_;
