@@ -16,6 +16,10 @@ option(KITT_BUILD_BENCH "Build the Google Benchmark suites" ON)
 option(KITT_WERROR "Treat warnings as errors" OFF)
 set(KITT_SANITIZE "" CACHE STRING "Sanitizers to build with: '', 'address', 'thread'")
 option(KITT_FUZZ "Build the libFuzzer targets (fuzz/, drivers/fri/fuzz/); needs CMAKE_CXX_COMPILER=clang++" OFF)
+# Without KITT_FUZZ: build the FRI decoder's libFuzzer target on the side with clang and run it
+# for 10 s as the unit test fri_decode_fuzz. The ci preset turns it off: CI's asan stage runs the
+# same target with the same seed (fuzz_fri_decode), with the other libFuzzer targets.
+option(KITT_FRI_FUZZ_TEST "Build fri_decode_fuzz with clang in a non-fuzz tree and run it as a unit test" ON)
 
 list(APPEND CMAKE_MODULE_PATH ${CMAKE_CURRENT_SOURCE_DIR}/cmake)
 include(KittWarnings)
@@ -44,3 +48,5 @@ if(KITT_FUZZ)
   enable_testing()
   add_subdirectory(fuzz)
 endif()
+# The build targets of the sanitizer stages (stage_asan, stage_tsan), once every test exists.
+kitt_add_stage_targets()

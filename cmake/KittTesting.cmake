@@ -1,9 +1,12 @@
 # kitt_add_test(NAME <name> LABEL unit|replay|integration SOURCES <files> [LIBS <targets>]
-#               [TIMEOUT <s>] [ARGS <args>])
+#               [TIMEOUT <s>] [ARGS <args>] [STAGES asan|tsan ...])
 # One executable per test source (CTest-level granularity and parallel runs), linked with the
 # test support library and GoogleTest's main. Test binaries land in build/tests/.
+# The sanitizer stages of `./kitt test` (docs/testing.md) select their tests by label: every unit
+# and replay test gets the label `asan` here; STAGES adds `asan` and/or `tsan` to a test of any
+# layer (kitt_stage_test below).
 function(kitt_add_test)
-  cmake_parse_arguments(ARG "" "NAME;LABEL;TIMEOUT" "SOURCES;LIBS;ARGS" ${ARGN})
+  cmake_parse_arguments(ARG "" "NAME;LABEL;TIMEOUT" "SOURCES;LIBS;ARGS;STAGES" ${ARGN})
   if(NOT ARG_LABEL MATCHES "^(unit|replay|integration)$")
     message(FATAL_ERROR "kitt_add_test(${ARG_NAME}): LABEL must be unit, replay or integration, got '${ARG_LABEL}'")
   endif()
@@ -17,6 +20,44 @@ function(kitt_add_test)
   add_test(NAME ${ARG_NAME} COMMAND ${ARG_NAME} ${ARG_ARGS})
   set_tests_properties(${ARG_NAME} PROPERTIES LABELS ${ARG_LABEL} TIMEOUT ${ARG_TIMEOUT}
     ENVIRONMENT "KITT_SOURCE_DIR=${CMAKE_SOURCE_DIR};KITT_BINARY_DIR=${CMAKE_BINARY_DIR};LCM_DEFAULT_URL=memq://")
+  set(stages ${ARG_STAGES})
+  if(ARG_LABEL MATCHES "^(unit|replay)$")
+    list(APPEND stages asan)
+  endif()
+  kitt_stage_test(NAME ${ARG_NAME} TARGET ${ARG_NAME} STAGES ${stages})
+endfunction()
+
+# kitt_stage_test(NAME <test> [TARGET <build target>] STAGES asan|tsan ...)
+# Puts a test into sanitizer stages: adds each stage as a label of the test (ctest -L asan) and
+# its build target to the stage's build target stage_<stage> (kitt_add_stage_targets).
+function(kitt_stage_test)
+  cmake_parse_arguments(ARG "" "NAME;TARGET" "STAGES" ${ARGN})
+  list(REMOVE_DUPLICATES ARG_STAGES)
+  foreach(stage IN LISTS ARG_STAGES)
+    if(NOT stage MATCHES "^(asan|tsan)$")
+      message(FATAL_ERROR "kitt_stage_test(${ARG_NAME}): STAGES must be asan or tsan, got '${stage}'")
+    endif()
+    set_property(TEST ${ARG_NAME} APPEND PROPERTY LABELS ${stage})
+    if(ARG_TARGET)
+      set_property(GLOBAL APPEND PROPERTY KITT_STAGE_TARGETS_${stage} ${ARG_TARGET})
+    endif()
+  endforeach()
+endfunction()
+
+# kitt_add_stage_targets(): stage_asan and stage_tsan build exactly what the tests labelled
+# asan / tsan run (their executables and, through their dependencies, the processes they start;
+# stage_asan also the libFuzzer targets). Called once, after every test is added.
+function(kitt_add_stage_targets)
+  foreach(stage IN ITEMS asan tsan)
+    add_custom_target(stage_${stage})
+    get_property(targets GLOBAL PROPERTY KITT_STAGE_TARGETS_${stage})
+    if(targets)
+      add_dependencies(stage_${stage} ${targets})
+    endif()
+  endforeach()
+  if(TARGET fuzz_targets)
+    add_dependencies(stage_asan fuzz_targets)
+  endif()
 endfunction()
 
 # kitt_add_bench(NAME <name> SOURCES <files> [LIBS <targets>]): a Google Benchmark executable in

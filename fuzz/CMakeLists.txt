@@ -49,6 +49,8 @@ function(kitt_fuzz_test)
   math(EXPR timeout "${KITT_FUZZ_SECONDS} + 60")
   set_tests_properties(${ARG_NAME} PROPERTIES LABELS fuzz TIMEOUT ${timeout}
     ENVIRONMENT "ASAN_OPTIONS=detect_leaks=1;UBSAN_OPTIONS=print_stacktrace=1")
+  # Part of the asan stage (its targets are built by stage_asan through fuzz_targets).
+  kitt_stage_test(NAME ${ARG_NAME} STAGES asan)
 endfunction()
 
 # kitt_add_fuzz(NAME <target> SOURCES <files> LIBS <targets> CORPUS <seed folder name>)

@@ -42,9 +42,9 @@ target_link_libraries(kitt-krc-emulator PRIVATE kitt::fri_emulator CLI11::CLI11 
 
 # libFuzzer target for the datagram decoders.
 # - KITT_FUZZ=ON with CMAKE_CXX_COMPILER=clang++: built as a normal target of the clang tree.
-# - Otherwise, when a clang++ with libFuzzer is on the machine (Debian: clang +
-#   libclang-rt-14-dev), it is built on the side with that clang++ (protocol.cpp needs only the
-#   standard library), and tests run it for a bounded time.
+# - Otherwise, with KITT_FRI_FUZZ_TEST (on unless the ci preset) and a clang++ with libFuzzer on
+#   the machine (Debian: clang + libclang-rt-14-dev), it is built on the side with that clang++
+#   (protocol.cpp needs only the standard library), and tests run it for a bounded time.
 option(KITT_FUZZ "Build the libFuzzer target of the FRI decoder (needs CMAKE_CXX_COMPILER=clang++)" OFF)
 set(KITT_FRI_FUZZ_FLAGS -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=undefined -g -O1)
 set(KITT_FRI_FUZZ_SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/fuzz/fri_decode_fuzz.cpp
@@ -61,7 +61,7 @@ if(KITT_FUZZ)
   target_link_options(fri_decode_fuzz PRIVATE ${KITT_FRI_FUZZ_FLAGS})
   set_target_properties(fri_decode_fuzz PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/tests)
   set(KITT_FRI_FUZZ_BINARY ${CMAKE_BINARY_DIR}/tests/fri_decode_fuzz CACHE INTERNAL "")
-else()
+elseif(KITT_FRI_FUZZ_TEST)
   find_program(KITT_CLANGXX NAMES clang++ clang++-14)
   if(KITT_CLANGXX AND NOT DEFINED KITT_CLANG_HAS_LIBFUZZER)
     file(WRITE ${CMAKE_BINARY_DIR}/fri_fuzz_probe.cpp

@@ -1,7 +1,7 @@
 kitt_add_test(NAME controller_sim_test LABEL integration SOURCES controller_sim_test.cpp
   LIBS kitt::controller kitt::sim TIMEOUT 180)
 kitt_add_test(NAME controller_node_test LABEL integration SOURCES controller_node_test.cpp
-  LIBS kitt::controller)
+  LIBS kitt::controller STAGES asan)
 kitt_add_test(NAME controller_exe_test LABEL integration SOURCES controller_exe_test.cpp
   TIMEOUT 120)
 add_dependencies(controller_exe_test kitt-controller kitt-sim)

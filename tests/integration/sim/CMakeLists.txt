@@ -1,4 +1,6 @@
-kitt_add_test(NAME sim_node_test LABEL integration SOURCES sim_node_test.cpp LIBS kitt::sim)
+# In-process node tests run in the asan stage as well (the process tests below do not).
+kitt_add_test(NAME sim_node_test LABEL integration SOURCES sim_node_test.cpp LIBS kitt::sim
+  STAGES asan)
 
 # The executable tests run kitt-sim and a small commander process in private network namespaces.
 add_executable(sim_commander sim_commander_main.cpp)

@@ -7,5 +7,6 @@ kitt_add_test(NAME learner_hmm_test LABEL unit SOURCES hmm_test.cpp
   LIBS kitt::learner kitt_learner_synthetic)
 kitt_add_test(NAME learner_generation_test LABEL unit SOURCES generation_test.cpp
   LIBS kitt::learner kitt_learner_synthetic)
+# (tsan: the node's worker thread)
 kitt_add_test(NAME learner_node_test LABEL unit SOURCES node_test.cpp
-  LIBS kitt::learner kitt_learner_synthetic)
+  LIBS kitt::learner kitt_learner_synthetic STAGES tsan)

@@ -1,4 +1,6 @@
-kitt_add_test(NAME tools_session_test LABEL unit SOURCES session_test.cpp LIBS kitt::session)
+# (tsan: the session tool's process group, child processes and signals)
+kitt_add_test(NAME tools_session_test LABEL unit SOURCES session_test.cpp LIBS kitt::session
+  STAGES tsan)
 
 # kitt-report on synthetic logs written with the generated Python classes (claims, figures, CSV,
 # damaged and empty logs). /usr/bin/python3: Debian's, with matplotlib and numpy.
