@@ -1,8 +1,8 @@
 # libFuzzer targets of kitt's readers and decoders (fuzz/README.md). Built only in a clang tree
 # with KITT_FUZZ=ON (preset `asan`), where kitt::sanitizers compiles every kitt target with
 # -fsanitize=fuzzer-no-link,address,undefined; the targets here add libFuzzer's main.
-#   cmake --build build-asan --target fuzz_targets     # every target + the generated seeds
-#   ctest --test-dir build-asan -L fuzz                # each for KITT_FUZZ_SECONDS
+#   cmake --build --preset fuzz     # every target + the generated seeds (fuzz_targets)
+#   ctest --preset fuzz             # each for KITT_FUZZ_SECONDS (label fuzz; also labelled asan)
 if(NOT KITT_FUZZ)
   return()
 endif()
