@@ -1,8 +1,8 @@
 # libFuzzer targets of kitt's readers and decoders (fuzz/README.md). Built only in a clang tree
 # with KITT_FUZZ=ON (preset `asan`), where kitt::sanitizers compiles every kitt target with
 # -fsanitize=fuzzer-no-link,address,undefined; the targets here add libFuzzer's main.
-#   cmake --build build-asan --target fuzz_targets     # every target + the generated seeds
-#   ctest --test-dir build-asan -L fuzz                # each for KITT_FUZZ_SECONDS
+#   cmake --build --preset fuzz     # every target + the generated seeds (fuzz_targets)
+#   ctest --preset fuzz             # each for KITT_FUZZ_SECONDS (label fuzz; also labelled asan)
 if(NOT KITT_FUZZ)
   return()
 endif()
@@ -49,6 +49,8 @@ function(kitt_fuzz_test)
   math(EXPR timeout "${KITT_FUZZ_SECONDS} + 60")
   set_tests_properties(${ARG_NAME} PROPERTIES LABELS fuzz TIMEOUT ${timeout}
     ENVIRONMENT "ASAN_OPTIONS=detect_leaks=1;UBSAN_OPTIONS=print_stacktrace=1")
+  # Part of the asan stage (its targets are built by stage_asan through fuzz_targets).
+  kitt_stage_test(NAME ${ARG_NAME} STAGES asan)
 endfunction()
 
 # kitt_add_fuzz(NAME <target> SOURCES <files> LIBS <targets> CORPUS <seed folder name>)
