@@ -52,11 +52,8 @@ double secondsSince(Clock::time_point t0) {
   return std::chrono::duration<double>(Clock::now() - t0).count();
 }
 
-int64_t wallUs() {
-  timespec ts{};
-  clock_gettime(CLOCK_REALTIME, &ts);
-  return static_cast<int64_t>(ts.tv_sec) * 1'000'000 + ts.tv_nsec / 1000;
-}
+// The probes end by themselves at the end of the window; every other child runs until stopped.
+bool isProbe(const Child& c) { return c.name() == "probe" || c.name() == "timer-probe"; }
 
 std::vector<double> loadAverage() {
   std::ifstream in("/proc/loadavg");
@@ -165,7 +162,7 @@ class Driver {
 
   void checkChildren(const std::string& during) {
     for (auto& c : children_) {
-      if (c->name() == "probe") continue;
+      if (isProbe(*c)) continue;
       if (!c->running()) {
         throw std::runtime_error(c->name() + " ended (" + c->describeExit() + ") during " + during +
                                  "; its log: " + c->logPath());
@@ -189,7 +186,7 @@ class Driver {
 
   int32_t command(int8_t cmd, const std::vector<std::pair<std::string, double>>& params = {}) {
     kitt::teach_command_t m;
-    m.utime = wallUs();
+    m.utime = realtimeUs();
     m.sequence = ++sequence_;
     m.command = cmd;
     m.primitive = kPrimitive;
@@ -205,7 +202,7 @@ class Driver {
   void publishDemo(const std::vector<double>& t, const std::vector<std::array<double, 3>>& x,
                    int8_t kind, int32_t base_version, double correction_start) {
     kitt::demonstration_t d;
-    d.utime = wallUs();
+    d.utime = realtimeUs();
     d.id = "soak-" + std::to_string(++demo_count_);
     d.primitive = kPrimitive;
     d.kind = kind;
@@ -271,7 +268,7 @@ class Driver {
 
   void push() {
     kitt::sim_push_t m;
-    m.utime = wallUs();
+    m.utime = realtimeUs();
     m.link = "link_7";
     m.point[0] = m.point[1] = m.point[2] = 0.0;
     m.force[0] = 0.0;
@@ -344,6 +341,23 @@ class Driver {
   std::map<std::string, double> cpu_start_, cpu_end_;
 };
 
+// The loop's status->command latency minus the bare timer loop's wake-up latency of the same
+// window, per statistic, us: what kitt's processes and the bus add to the platform's floor (the
+// loop holds two wake-ups, so a value can be below the floor's own; it is a figure, not a
+// bound).
+nlohmann::json addedLatency(const nlohmann::json& probe, const nlohmann::json& platform) {
+  nlohmann::json j = nlohmann::json::object();
+  const nlohmann::json& soak = probe["status_to_command_us"];
+  const nlohmann::json& floor = platform["wakeup_latency_us"];
+  for (const char* k : {"median", "p99", "p999", "max"}) {
+    if (soak.contains(k) && floor.contains(k)) {
+      j[k] = soak[k].get<double>() - floor[k].get<double>();
+    }
+  }
+  j["what"] = "probe.status_to_command_us - platform.wakeup_latency_us, per statistic";
+  return j;
+}
+
 nlohmann::json Driver::memory() {
   nlohmann::json j;
   for (const auto& [name, samples] : rss_) {
@@ -381,6 +395,7 @@ nlohmann::json Driver::memory() {
 
 nlohmann::json Driver::run() {
   fs::create_directories(fs::path(o_.run_dir) / "store");
+  fs::remove(o_.out_path);  // a result there is this run's
   const std::string url = o_.lcm_url;
   const std::string src = o_.source_dir;
   const std::vector<double> load_start = loadAverage();
@@ -406,26 +421,39 @@ nlohmann::json Driver::run() {
   waitFor([&] { return bus_.version >= 1; }, 60.0, "the batch fit of 'ee'");
   const int version_before = bus_.version;
 
-  // The window: the probe measures from its first status for duration_s.
+  // The window: both probes measure the same duration_s from the same start (probe.hpp), far
+  // enough ahead for both processes to be up.
+  const int64_t window_start_us = realtimeUs() + 500'000;
   const std::string probe_out = (fs::path(o_.run_dir) / "probe.json").string();
-  Child& probe = start("probe", {o_.self_exe, "--probe", "--duration",
-                                 std::to_string(o_.duration_s), "--out", probe_out, "--lcm-url",
-                                 url});
+  const std::vector<std::string> window = {"--duration", std::to_string(o_.duration_s),
+                                           "--window-start", std::to_string(window_start_us)};
+  auto probeArgv = [&](const char* kind, const std::string& out) {
+    std::vector<std::string> argv = {o_.self_exe, kind, "--out", out, "--lcm-url", url};
+    argv.insert(argv.end(), window.begin(), window.end());
+    return argv;
+  };
+  Child& probe = start("probe", probeArgv("--probe", probe_out));
   // The platform's timer latency over the same window, at the same priority as sim and
   // controller (probe.hpp).
   const std::string timer_out = (fs::path(o_.run_dir) / "timer_probe.json").string();
-  Child& timer = start("timer-probe", rt({o_.self_exe, "--timer-probe", "--duration",
-                                          std::to_string(o_.duration_s), "--out", timer_out}));
+  Child& timer = start("timer-probe", rt(probeArgv("--timer-probe", timer_out)));
+  while (realtimeUs() < window_start_us) {
+    checkChildren("the start of the soak window");
+    lcm_.handleTimeout(5);
+  }
   t_window_ = Clock::now();
   double next_sample = 0.0, next_refine = 0.5;
   bool first_sample = true;
-  while (probe.running()) {
+  while (probe.running() || timer.running()) {
     checkChildren("the soak window");
     const double now = secondsSince(t_window_);
-    if (now > o_.duration_s + 20.0) throw std::runtime_error("the probe did not finish");
+    if (now > o_.duration_s + 20.0) {
+      throw std::runtime_error(std::string(probe.running() ? "the probe" : "the timer probe") +
+                               " did not finish 20 s after the window");
+    }
     if (now >= next_sample && now <= o_.duration_s + 0.2) {
       for (auto& c : children_) {
-        if (c->name() == "probe" || c->name() == "timer-probe") continue;
+        if (isProbe(*c)) continue;
         rss_[c->name()].push_back(c->rssKb());
         const double cpu = cpuSeconds(c->pid());
         if (first_sample) cpu_start_[c->name()] = cpu;
@@ -441,17 +469,13 @@ nlohmann::json Driver::run() {
     if (o_.execute && now < o_.duration_s) stepCycle();
     lcm_.handleTimeout(5);
   }
-  while (timer.running()) {
-    if (secondsSince(t_window_) > o_.duration_s + 20.0) {
-      throw std::runtime_error("the timer probe did not finish");
-    }
-    lcm_.handleTimeout(5);
-  }
   const double window_wall = secondsSince(t_window_);
   const std::vector<double> load_end = loadAverage();
-  if (!probe.endedCleanly()) {
-    throw std::runtime_error("the probe failed (" + probe.describeExit() + "); its log: " +
-                             probe.logPath());
+  for (const Child* p : {&probe, &timer}) {
+    if (!p->endedCleanly()) {
+      throw std::runtime_error(p->name() + " failed (" + p->describeExit() + "); its log: " +
+                               p->logPath());
+    }
   }
   // Let the last refinements land, then stop everything (the logger last).
   command(kitt::teach_command_t::STOP);
@@ -466,10 +490,6 @@ nlohmann::json Driver::run() {
   bool clean = true;
   for (auto& c : children_) clean = clean && c->endedCleanly();
 
-  if (!timer.endedCleanly()) {
-    throw std::runtime_error("the timer probe failed (" + timer.describeExit() + "); its log: " +
-                             timer.logPath());
-  }
   nlohmann::json probe_result, timer_result;
   {
     std::ifstream in(probe_out);
@@ -501,6 +521,7 @@ nlohmann::json Driver::run() {
   r["context"] = ctx;
   r["probe"] = probe_result;
   r["platform"] = timer_result;
+  r["added_latency_us"] = addedLatency(probe_result, timer_result);
   nlohmann::json w;
   w["executions"] = executions_;
   w["pushes"] = pushes_;
@@ -545,8 +566,23 @@ nlohmann::json Driver::run() {
 }  // namespace
 
 nlohmann::json runSoak(const SoakOptions& options) {
-  Driver d(options);
-  return d.run();
+  try {
+    Driver d(options);
+    return d.run();
+  } catch (const std::exception& e) {
+    // The result names what failed, so the merged results hold the soak either way (a result
+    // written before a later failure is kept).
+    nlohmann::json r;
+    {
+      std::ifstream in(options.out_path);
+      if (in) r = nlohmann::json::parse(in, nullptr, false);
+    }
+    if (!r.is_object()) r = nlohmann::json{{"name", options.name}};
+    r["error"] = e.what();
+    std::ofstream out(options.out_path);
+    out << r.dump(1) << "\n";
+    throw;
+  }
 }
 
 std::string summary(const nlohmann::json& r) {
@@ -596,6 +632,15 @@ std::string summary(const nlohmann::json& r) {
                   w.value("max", -1.0),
                   static_cast<long long>(r["platform"].value("over_250us", int64_t{-1})),
                   static_cast<long long>(r["platform"].value("over_1000us", int64_t{-1})));
+    s += buf;
+  }
+  if (r.contains("added_latency_us")) {
+    const auto& a = r["added_latency_us"];
+    std::snprintf(buf, sizeof buf,
+                  "  added to the platform's floor (soak - timer loop, us): median %.0f, p99 %.0f, "
+                  "p99.9 %.0f, max %.0f\n",
+                  a.value("median", -1.0), a.value("p99", -1.0), a.value("p999", -1.0),
+                  a.value("max", -1.0));
     s += buf;
   }
   s += "  memory (kB, start -> after warm-up -> end):";

@@ -68,6 +68,9 @@ int main(int argc, char** argv) {
   app.add_option("--lcm-url", o.lcm_url, "udpm:// bus")->capture_default_str();
   app.add_option("--name", o.name, "suite name in the result")->capture_default_str();
   app.add_flag("--probe", probe, "run as the passive probe (started by the soak itself)");
+  int64_t window_start_us = 0;
+  app.add_option("--window-start", window_start_us,
+                 "probes: start of the window, CLOCK_REALTIME us (0: at once)");
   bool timer_probe = false;
   app.add_flag("--timer-probe", timer_probe,
                "run as the platform's timer-latency probe (started by the soak itself)");
@@ -76,12 +79,12 @@ int main(int argc, char** argv) {
 
   try {
     if (probe) {
-      kitt::soak::ProbeOptions p{o.lcm_url, o.duration_s, o.out_path};
+      kitt::soak::ProbeOptions p{o.lcm_url, o.duration_s, o.out_path, window_start_us};
       kitt::soak::runProbe(p);
       return 0;
     }
     if (timer_probe) {
-      kitt::soak::ProbeOptions p{o.lcm_url, o.duration_s, o.out_path};
+      kitt::soak::ProbeOptions p{o.lcm_url, o.duration_s, o.out_path, window_start_us};
       kitt::soak::runTimerProbe(p);
       return 0;
     }

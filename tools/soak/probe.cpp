@@ -196,20 +196,38 @@ nlohmann::json distribution(std::vector<double>& v) {
   return j;
 }
 
+int64_t realtimeUs() {
+  timespec ts{};
+  ::clock_gettime(CLOCK_REALTIME, &ts);
+  return static_cast<int64_t>(ts.tv_sec) * 1'000'000 + ts.tv_nsec / 1000;
+}
+
 nlohmann::json runProbe(const ProbeOptions& options) {
   lcm::LCM lcm(options.lcm_url);
   if (!lcm.good()) throw std::runtime_error("probe: cannot open the LCM bus " + options.lcm_url);
   Probe probe(lcm);
   const auto start = std::chrono::steady_clock::now();
-  while (probe.status_count_all == 0) {
-    if (secondsSince(start) > 10.0) throw std::runtime_error("probe: no LWR_STATUS within 10 s");
-    lcm.handleTimeout(50);
+  if (options.window_start_us > 0) {
+    // The window the soak set for both probes.
+    for (int64_t left = options.window_start_us - realtimeUs(); left > 0;
+         left = options.window_start_us - realtimeUs()) {
+      lcm.handleTimeout(static_cast<int>(std::clamp<int64_t>(left / 1000, 1, 20)));
+    }
+  } else {
+    while (probe.status_count_all == 0) {
+      if (secondsSince(start) > 10.0) throw std::runtime_error("probe: no LWR_STATUS within 10 s");
+      lcm.handleTimeout(50);
+    }
   }
   probe.counting = true;
+  const int64_t counted_before = probe.status_count_all;
   const auto t0 = std::chrono::steady_clock::now();
   while (secondsSince(t0) < options.duration_s) lcm.handleTimeout(20);
   probe.counting = false;
   const double window = secondsSince(t0);
+  if (probe.status_count_all == counted_before) {
+    throw std::runtime_error("probe: no LWR_STATUS in the window");
+  }
   const auto grace = std::chrono::steady_clock::now();
   while (secondsSince(grace) < 0.1) lcm.handleTimeout(10);
   probe.listening = false;
@@ -220,11 +238,22 @@ nlohmann::json runProbe(const ProbeOptions& options) {
 
 nlohmann::json runTimerProbe(const ProbeOptions& options) {
   constexpr long kPeriodNs = 1'000'000;
-  const auto samples = static_cast<size_t>(options.duration_s * 1000.0);
   std::vector<double> latency;
-  latency.reserve(samples);
+  latency.reserve(static_cast<size_t>(options.duration_s * 1000.0) + 1);
+  if (options.window_start_us > 0) {
+    timespec at{};
+    at.tv_sec = options.window_start_us / 1'000'000;
+    at.tv_nsec = (options.window_start_us % 1'000'000) * 1000;
+    while (::clock_nanosleep(CLOCK_REALTIME, TIMER_ABSTIME, &at, nullptr) == EINTR) {
+    }
+  }
   timespec next{};
   ::clock_gettime(CLOCK_MONOTONIC, &next);
+  const timespec t0 = next;
+  const auto elapsed_s = [&t0](const timespec& t) {
+    return static_cast<double>(t.tv_sec - t0.tv_sec) +
+           static_cast<double>(t.tv_nsec - t0.tv_nsec) * 1e-9;
+  };
   int64_t resyncs = 0;
   auto advance = [](timespec& t, long ns) {
     t.tv_nsec += ns;
@@ -234,7 +263,8 @@ nlohmann::json runTimerProbe(const ProbeOptions& options) {
     }
   };
   advance(next, kPeriodNs);
-  while (latency.size() < samples) {
+  // Over the window (a resync drops cycles, as the loop would: fewer samples, same seconds).
+  while (elapsed_s(next) <= options.duration_s) {
     while (::clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &next, nullptr) == EINTR) {
     }
     timespec now{};
@@ -266,6 +296,7 @@ nlohmann::json runTimerProbe(const ProbeOptions& options) {
   j["over_500us"] = over_500;
   j["over_1000us"] = over_1000;
   j["resyncs"] = resyncs;
+  j["window_s"] = options.duration_s;
   writeResult(j, options.out_path, "timer probe");
   return j;
 }

@@ -16,6 +16,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include <cstdint>
 #include <string>
 #include <vector>
 
@@ -23,8 +24,12 @@ namespace kitt::soak {
 
 struct ProbeOptions {
   std::string lcm_url;
-  double duration_s = 10.0;  ///< measurement window, wall-clock seconds from the first status
+  double duration_s = 10.0;  ///< measurement window, wall-clock seconds
   std::string out_path;      ///< JSON result
+  /// Start of the window, CLOCK_REALTIME in us; the soak gives both probes the same one, so
+  /// that the loop's latency and the platform's timer floor are measured over the same seconds.
+  /// 0: the probe's window starts at its first status, the timer probe's at once.
+  int64_t window_start_us = 0;
 };
 
 /// Runs the probe; returns the result (also written to out_path). @throws std::runtime_error when
@@ -38,6 +43,9 @@ nlohmann::json runProbe(const ProbeOptions& options);
 /// design can reach on the machine. Returns (and writes to out_path) the distribution in us and
 /// the counts above 100, 250, 500 and 1000 us.
 nlohmann::json runTimerProbe(const ProbeOptions& options);
+
+/// CLOCK_REALTIME, us (the clock LCM stamps received datagrams with).
+int64_t realtimeUs();
 
 /// Median, p99, p99.9, max and count of a sample (sorted in place). Empty input: count 0 only.
 nlohmann::json distribution(std::vector<double>& values);
