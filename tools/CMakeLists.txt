@@ -3,6 +3,9 @@
 add_executable(kitt-info info_main.cpp)
 target_link_libraries(kitt-info PRIVATE kitt::core CLI11::CLI11 kitt::options)
 
+# kitt_harness: child processes, private network namespaces, bus monitors (tools/harness/).
+add_subdirectory(harness)
+
 # kitt-session: runs the teaching scenarios end to end (process supervision, phases, logs).
 add_library(kitt_session STATIC
   session/multicast.cpp

@@ -17,7 +17,7 @@ kitt_add_test(NAME faults_learner_disk_test LABEL integration
   SOURCES learner_disk_test.cpp LIBS kitt::fault_support kitt::learner TIMEOUT 120)
 add_dependencies(faults_learner_disk_test kitt-learner)
 kitt_add_test(NAME faults_malformed_lcm_test LABEL integration
-  SOURCES malformed_lcm_test.cpp LIBS kitt::fault_support TIMEOUT 180)
+  SOURCES malformed_lcm_test.cpp LIBS kitt::fault_support kitt::harness TIMEOUT 180)
 add_dependencies(faults_malformed_lcm_test kitt-sim kitt-controller kitt-learner)
 # In-process: Simulator + FriPlant + KRC emulator over 127.0.0.1 to kitt-fri's node, the real
 # controller on memq; bursts of FRI faults during an execution.

@@ -1,6 +1,8 @@
 // Malformed LCM traffic on every channel while a whole teaching loop runs (kitt-sim in
-// lockstep, kitt-controller, kitt-learner as processes over udpm in a private network
-// namespace; this test is the operator and the injector). Every 5 ms of wall time one message
+// lockstep, kitt-controller, kitt-learner as processes in a private network namespace; this
+// test is the operator and the injector). The bus is lossless (kitt::harness::BusRelay, LCM's
+// tcpq over loopback TCP): over udpm each receiver drops a datagram now and then under load, on
+// its own, so what a process counted could only be bounded from below by what was sent. Every 5 ms of wall time one message
 // goes to the next channel, cycling through the kinds of damage the channel's readers can
 // meet: random bytes, a valid fingerprint hash followed by random bytes, a valid message
 // cut short, a valid encoding with wrong sizes, and a valid encoding with NaN fields (the last two
@@ -17,6 +19,7 @@
 #include <chrono>
 #include <cmath>
 #include <filesystem>
+#include <functional>
 #include <limits>
 #include <map>
 #include <memory>
@@ -24,9 +27,11 @@
 #include <regex>
 #include <set>
 #include <string>
+#include <vector>
 
 #include "fault_support.hpp"
 #include "kitt/core/channels.hpp"
+#include "kitt/harness/bus_relay.hpp"
 #include "kitt/sim_push_t.hpp"
 #include "kitt/sim_world_t.hpp"
 #include "kitt/test/paths.hpp"
@@ -255,13 +260,10 @@ long long field(const std::string& text, const std::string& pattern) {
   return std::stoll(m[1].str());
 }
 
-// @p counted of @p sent malformed messages were counted: never more (real traffic is never
-// counted as bad), and all but the few that UDP multicast may drop under load (exact in the
-// runs measured; 10 % slack).
+// @p counted of @p sent malformed messages were counted: exactly (the bus is lossless, every
+// message sent arrived; real traffic is never counted as bad).
 void expectCounted(long long counted, int sent, const std::string& what) {
-  EXPECT_LE(counted, sent) << what;
-  EXPECT_GE(counted, sent - std::max(1, sent / 10)) << what;
-  if (counted != sent) std::printf("%s: %lld of %d counted\n", what.c_str(), counted, sent);
+  EXPECT_EQ(counted, sent) << what << ": " << counted << " of " << sent << " counted";
 }
 
 int countEvents(const BusMonitor& bus, const std::string& text) {
@@ -274,22 +276,24 @@ TEST(MalformedLcm, EveryChannelIsCountedAndIgnoredAndTheSessionCompletes) {
   std::string why;
   ASSERT_TRUE(enterPrivateNetwork(&why)) << why;
   const std::string dir = freshTempDir("kitt_faults_malformed");
-  lcm::LCM lcm(kLoopbackUrl);
+  const harness::BusRelay relay;
+  const std::string url = relay.url();
+  lcm::LCM lcm(url);
   ASSERT_TRUE(lcm.good());
   Garbage garbage(lcm, 2015);
   BusMonitor bus(lcm);
   bus.ignore = [&](const void* data, size_t size) { return garbage.injected(data, size); };
 
   Child sim, controller, learner;
-  ASSERT_TRUE(sim.start({test::binDir() + "/kitt-sim", "--lcm-url", kLoopbackUrl, "--lockstep",
+  ASSERT_TRUE(sim.start({test::binDir() + "/kitt-sim", "--lcm-url", url, "--lockstep",
                          "--config", test::sourcePath("scenarios/robot_task.yaml")},
-                        dir + "/sim.log", kLoopbackUrl));
-  ASSERT_TRUE(controller.start({test::binDir() + "/kitt-controller", "--lcm-url", kLoopbackUrl,
+                        dir + "/sim.log", url));
+  ASSERT_TRUE(controller.start({test::binDir() + "/kitt-controller", "--lcm-url", url,
                                 "--config", test::sourcePath("scenarios/controller_task.yaml")},
-                               dir + "/controller.log", kLoopbackUrl));
-  ASSERT_TRUE(learner.start({test::binDir() + "/kitt-learner", "--lcm-url", kLoopbackUrl,
+                               dir + "/controller.log", url));
+  ASSERT_TRUE(learner.start({test::binDir() + "/kitt-learner", "--lcm-url", url,
                              "--store", dir + "/store"},
-                            dir + "/learner.log", kLoopbackUrl));
+                            dir + "/learner.log", url));
   auto logs = [&] {
     return "--- kitt-sim\n" + sim.output() + "--- kitt-controller\n" + controller.output() +
            "--- kitt-learner\n" + learner.output();
@@ -314,25 +318,43 @@ TEST(MalformedLcm, EveryChannelIsCountedAndIgnoredAndTheSessionCompletes) {
   const int controller_expected = garbage.decodable(S) + garbage.undecodable(S) +
                                   garbage.undecodable(P) + garbage.decodable(P) +
                                   garbage.undecodable(T) + garbage.decodable(T);
+  // What the processes report on the bus: the controller's bad statuses, undecodable
+  // statuses/primitives/commands, rejected commands and primitives, all on
+  // TTC_STATUS.rejected_inputs; the learner keeps each undecodable or invalid DEMONSTRATION in
+  // rejected/ with its reason and reports the undecodable ones, the undecodable TEACH_COMMANDs
+  // and the NaN eta in LEARNER_STATUS events.
+  struct Counted {
+    const char* what;
+    std::function<long long()> counted;
+    int sent;
+  };
+  const std::vector<Counted> on_bus = {
+      {"controller, TTC_STATUS", [&] { return static_cast<long long>(bus.ttc.rejected_inputs); },
+       controller_expected},
+      {"learner, rejected/*.bin", [&] { return static_cast<long long>(countFiles(rejected, ".bin")); },
+       garbage.undecodable(D)},
+      {"learner, rejected/*.json", [&] { return static_cast<long long>(countFiles(rejected, ".json")); },
+       garbage.decodable(D)},
+      {"learner, undecodable TEACH_COMMAND events",
+       [&] { return static_cast<long long>(countEvents(bus, "rejected an undecodable TEACH_COMMAND")); },
+       garbage.undecodable(T)},
+      {"learner, SET_PARAMS events",
+       [&] { return static_cast<long long>(countEvents(bus, "SET_PARAMS eta = nan rejected")); },
+       garbage.decodable(T)},
+      {"learner, undecodable DEMONSTRATION events",
+       [&] { return static_cast<long long>(countEvents(bus, "rejected an undecodable DEMONSTRATION")); },
+       garbage.undecodable(D)},
+  };
+  // Lossless: every injected message reaches its readers, so each count reaches what was sent
+  // once the readers have handled the last ones (polled with a deadline); then it must be equal.
   waitFor(lcm, [&] {
-    return bus.ttc.rejected_inputs >= controller_expected &&
-           countFiles(rejected, ".bin") + countFiles(rejected, ".json") >=
-               garbage.undecodable(D) + garbage.decodable(D) &&
-           countEvents(bus, "TEACH_COMMAND") >= garbage.undecodable(T);
+    if (relay.backlog() != 0) return false;
+    for (const Counted& c : on_bus) {
+      if (c.counted() < c.sent) return false;
+    }
+    return true;
   }, 10.0);
-  // Controller: bad statuses, undecodable statuses/primitives/commands, rejected commands and
-  // primitives, all on TTC_STATUS.rejected_inputs.
-  expectCounted(bus.ttc.rejected_inputs, controller_expected, "controller, TTC_STATUS");
-  // Learner: each undecodable or invalid DEMONSTRATION is kept in rejected/ with its reason;
-  // undecodable TEACH_COMMANDs and the NaN eta are reported.
-  expectCounted(countFiles(rejected, ".bin"), garbage.undecodable(D), "learner, rejected/*.bin");
-  expectCounted(countFiles(rejected, ".json"), garbage.decodable(D), "learner, rejected/*.json");
-  expectCounted(countEvents(bus, "rejected an undecodable TEACH_COMMAND"), garbage.undecodable(T),
-                "learner, undecodable TEACH_COMMAND events");
-  expectCounted(countEvents(bus, "SET_PARAMS eta = nan rejected"), garbage.decodable(T),
-                "learner, SET_PARAMS events");
-  expectCounted(countEvents(bus, "rejected an undecodable DEMONSTRATION"), garbage.undecodable(D),
-                "learner, undecodable DEMONSTRATION events");
+  for (const Counted& c : on_bus) expectCounted(c.counted(), c.sent, c.what);
   EXPECT_EQ(bus.undecodable, 0) << "real traffic that this monitor could not decode";
 
   for (Child* c : {&learner, &controller, &sim}) {

@@ -1,0 +1,56 @@
+#pragma once
+/// @file
+/// A lossless LCM bus for tests: a relay of LCM's tcpq provider (`tcpq://127.0.0.1:PORT`, the
+/// protocol of lcm_tcpq.c and lcm-java's TCPService) on a thread of the calling process.
+///
+/// Over udpm every receiver may drop a datagram (its socket buffer overflows while it is busy,
+/// e.g. in an fsync), and each receiver drops on its own, so no monitor on the bus can say what
+/// another process received. Over this relay every client connection is a TCP stream and the
+/// relay queues what a client has not read yet without a bound: every message published reaches
+/// every subscriber of its channel, in the order of each publisher. A test that counts what a
+/// process saw can then compare with exactly what was sent.
+///
+/// Not real-time (a thread, std::regex, allocation per message); test and tool code only.
+
+#include <atomic>
+#include <cstdint>
+#include <map>
+#include <mutex>
+#include <string>
+#include <thread>
+
+namespace kitt::harness {
+
+class BusRelay {
+ public:
+  /// Listens on 127.0.0.1 (an ephemeral port) and starts the relay thread.
+  /// @throws std::runtime_error naming the call that failed.
+  BusRelay();
+  BusRelay(const BusRelay&) = delete;
+  BusRelay& operator=(const BusRelay&) = delete;
+  /// Stops the thread and closes every connection.
+  ~BusRelay();
+
+  /// The LCM URL of this bus ("tcpq://127.0.0.1:PORT").
+  const std::string& url() const { return url_; }
+  uint16_t port() const { return port_; }
+  /// Messages published on @p channel so far (each counted once, however many subscribers).
+  int64_t published(const std::string& channel) const;
+  /// Bytes accepted but not yet written to some client (0 once every client has read all).
+  int64_t backlog() const { return backlog_.load(); }
+
+ private:
+  void run();
+
+  int listen_fd_ = -1;
+  int wake_[2] = {-1, -1};
+  uint16_t port_ = 0;
+  std::string url_;
+  std::atomic<bool> stop_{false};
+  std::atomic<int64_t> backlog_{0};
+  mutable std::mutex mutex_;
+  std::map<std::string, int64_t> published_;
+  std::thread thread_;
+};
+
+}  // namespace kitt::harness
