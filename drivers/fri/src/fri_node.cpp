@@ -87,7 +87,7 @@ int FriNode::spinOnce(int timeout_ms) {
     Endpoint from;
     long n = 0;
     while ((n = socket_.receive(rx_, from)) >= 0) {
-      processDatagram(n, from, hostTimeMicros());
+      processDatagram(n, from, config_.host_clock ? config_.host_clock() : hostTimeMicros());
       ++processed;
     }
   }
@@ -98,6 +98,7 @@ int FriNode::spinOnce(int timeout_ms) {
 }
 
 void FriNode::processDatagram(long length, const Endpoint& from, int64_t host_us) {
+  const int64_t received_us = hostTimeMicros();
   Counters& c = state_.counters;
   ++c.datagrams_received;
   // An oversized datagram is handed over with the buffer's length, which exceeds 916 bytes, so
@@ -119,7 +120,7 @@ void FriNode::processDatagram(long length, const Endpoint& from, int64_t host_us
     ++c.send_errors;
   }
   answer_time_max_ =
-      std::max(answer_time_max_, static_cast<double>(hostTimeMicros() - host_us) * 1e-6);
+      std::max(answer_time_max_, static_cast<double>(hostTimeMicros() - received_us) * 1e-6);
   if (status != StepStatus::kAnswered) return;
   publishStatus();
   ++answered_since_fri_state_;

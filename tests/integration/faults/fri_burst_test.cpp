@@ -2,12 +2,14 @@
 // the simulated arm (Simulator behind FriPlant) is driven by the KRC emulator, which talks FRI
 // 1.x over 127.0.0.1 to kitt-fri's FriNode; the node publishes LWR_STATUS on memq to the
 // ControllerNode (TTC, EXECUTE of a straight-line primitive), whose LWR_COMMAND goes back to
-// the node. Lockstep on one thread (deterministic up to the loopback socket).
+// the node. Lockstep on one thread, with kitt-fri's host clock simulated (one FRI cycle per
+// datagram): the run does not depend on how the test process is scheduled.
 // During the execution the emulator injects a burst of faults (loss, reorder, duplicates,
 // delay, bit flips, truncation), then the link is clean again. Asserted, per the policy of
 // drivers/fri/README.md: the driver counts each fault kind; the KRC never sees an
 // interpolation error nor a set-point step above velocity_scale x the velocity limit; while
-// the driver holds, the arm stays where it is; bursts the link quality rides through leave the
+// the driver holds, the KRC's set-point stays where it is and the arm only settles onto it;
+// bursts the link quality rides through leave the
 // motion going (the execution ends at the primitive's end); a burst that drops the KRC to
 // monitor mode ends with the driver following again or holding (commands far from the hold),
 // never with a jump.
@@ -17,12 +19,11 @@
 
 #include <algorithm>
 #include <array>
-#include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <memory>
+#include <random>
 #include <string>
-#include <thread>
 
 #include "fault_support.hpp"
 #include "kitt/controller/controller.hpp"
@@ -43,11 +44,21 @@ namespace {
 constexpr std::array<double, 7> kTaskHome = {0.4531, 1.0969, -0.0444, -1.6874,
                                              0.1124, 0.3598, 0.3276};
 
+/// Host-clock stalls: with probability @p p per cycle kitt-fri's host clock jumps by up to
+/// @p max_ms more than the cycle (seeded), as when the process is descheduled on a loaded
+/// machine while the KRC keeps its 1 ms schedule.
+struct Stalls {
+  double p = 0.0;
+  double max_ms = 0.0;
+  unsigned seed = 0;
+};
+
 struct BurstCase {
   const char* name;
   fri::FaultConfig faults;
   int cycles;           ///< burst length, FRI cycles (1 ms)
   bool rides_through;   ///< expected: no fallback to monitor mode, the motion continues
+  Stalls stalls = {};
 };
 void PrintTo(const BurstCase& c, std::ostream* os) { *os << c.name; }
 
@@ -74,6 +85,9 @@ class FriBurst : public ::testing::TestWithParam<BurstCase> {
     fri::NodeConfig nc;
     nc.bind_address = "127.0.0.1";
     nc.port = 0;
+    host_us_ = fri::hostTimeMicros();
+    nc.host_clock = [this] { return host_us_; };
+    stall_rng_.seed(GetParam().stalls.seed);
     node_ = std::make_unique<fri::FriNode>(lcm_, params_, nc);
     controller_ = std::make_unique<controller::Controller>(
         model_, controller::loadParams(test::sourcePath("scenarios/controller_task.yaml"), 7));
@@ -85,26 +99,46 @@ class FriBurst : public ::testing::TestWithParam<BurstCase> {
     krc_ = std::make_unique<fri::KrcEmulator>(ec, *plant_);
   }
 
-  // One FRI cycle, in lockstep, paced to 1 ms of wall time like the KRC: kitt-fri's utime
-  // follows the host clock, so unpaced cycles would give the controller less than 1 ms each.
+  // One FRI cycle, in lockstep: kitt-fri's host clock advances by the cycle (1 ms), as if
+  // the datagram arrived on the KRC's schedule (plus the case's stalls).
   void cycle() {
-    const auto now = std::chrono::steady_clock::now();
-    if (next_cycle_ > now) std::this_thread::sleep_until(next_cycle_);
-    next_cycle_ = std::max(next_cycle_, now) + std::chrono::milliseconds(1);
+    host_us_ += 1000;
+    const Stalls& stalls = GetParam().stalls;
+    if (stalls.p > 0.0 && unit_(stall_rng_) < stalls.p) {
+      host_us_ += std::llround(unit_(stall_rng_) * stalls.max_ms * 1e3);
+    }
     krc_->tick();
     const bool expect = krc_->answerExpected();
     node_->spinOnce(expect ? 500 : 1);
     krc_->awaitAnswer(expect ? 500 : 1);
-    // Motion while the driver holds: displacement from where the arm was two cycles after the
-    // hold began (the set-point of the cycle that started it may still be reached).
+    watchHold();
+  }
+
+  // While the driver holds: the KRC's set-point stays where the hold found it (from the hold's
+  // second cycle: the answer of the cycle that started it may still move it one step), and the
+  // arm only settles onto it (its distance from the held set-point never grows). Also the arm's
+  // motion from the hold's third cycle on.
+  void watchHold() {
     const core::JointVector& q = sim_->output().status.q;
-    if (node_->state().hold_reason != fri::HoldReason::kNone) {
-      if (++hold_cycles_ == 3) q_hold_start_ = q;
-      if (hold_cycles_ > 3) {
-        max_hold_motion_ = std::max(max_hold_motion_, (q - q_hold_start_).cwiseAbs().maxCoeff());
-      }
-    } else {
+    core::JointVector sp(7);
+    for (int j = 0; j < 7; ++j) sp(j) = krc_->setpoint()[static_cast<size_t>(j)];
+    if (node_->state().hold_reason == fri::HoldReason::kNone) {
       hold_cycles_ = 0;
+      return;
+    }
+    ++hold_cycles_;
+    if (hold_cycles_ == 2) {
+      sp_hold_ = sp;
+      lag_hold_ = (q - sp).cwiseAbs().maxCoeff();
+    }
+    if (hold_cycles_ > 2) {
+      max_setpoint_motion_ = std::max(max_setpoint_motion_, (sp - sp_hold_).cwiseAbs().maxCoeff());
+      max_lag_growth_ = std::max(max_lag_growth_, (q - sp_hold_).cwiseAbs().maxCoeff() - lag_hold_);
+      max_lag_at_hold_ = std::max(max_lag_at_hold_, lag_hold_);
+    }
+    if (hold_cycles_ == 3) q_hold_start_ = q;
+    if (hold_cycles_ > 3) {
+      max_hold_motion_ = std::max(max_hold_motion_, (q - q_hold_start_).cwiseAbs().maxCoeff());
     }
   }
   template <typename Pred>
@@ -127,7 +161,14 @@ class FriBurst : public ::testing::TestWithParam<BurstCase> {
   std::unique_ptr<controller::ControllerNode> controller_node_;
   TtcWatch ttc_;
   std::unique_ptr<fri::KrcEmulator> krc_;
-  std::chrono::steady_clock::time_point next_cycle_{};
+  int64_t host_us_ = 0;  ///< kitt-fri's simulated host clock, µs
+  std::mt19937 stall_rng_;
+  std::uniform_real_distribution<double> unit_{0.0, 1.0};
+  core::JointVector sp_hold_ = core::JointVector::Zero(7);
+  double lag_hold_ = 0.0;
+  double max_setpoint_motion_ = 0.0;
+  double max_lag_growth_ = -1.0;
+  double max_lag_at_hold_ = 0.0;
   core::JointVector q_hold_start_ = core::JointVector::Zero(7);
   int hold_cycles_ = 0;
   double max_hold_motion_ = 0.0;
@@ -187,11 +228,26 @@ TEST_P(FriBurst, DriverCountsAndTheMotionContinuesOrHoldsSafely) {
               k.max_step_ratio, static_cast<long long>(c.hold_events),
               static_cast<long long>(c.commands_far), fri::toString(node_->state().hold_reason),
               max_hold_motion_, end_error * 1e3);
+  std::printf("%s: while holding: set-point motion %.3g rad, arm lag at the hold's second cycle "
+              "up to %.3g rad, its growth %.3g rad\n",
+              burst.name, max_setpoint_motion_, max_lag_at_hold_, max_lag_growth_);
 
   // Safety, whatever happened.
   EXPECT_EQ(k.interpolation_errors, 0);
   EXPECT_LE(k.max_step_ratio, params_.velocity_scale + 1e-6);
-  EXPECT_LT(max_hold_motion_, 2e-4);
+  // While the driver holds it answers the KRC's own set-point (float32 both ways): the set-point
+  // does not move, bit for bit.
+  EXPECT_EQ(max_setpoint_motion_, 0.0);
+  // The arm only settles onto the held set-point (the simulator's position servo): its distance
+  // from it never grows (1e-12 rad: rounding of the simulator's state), and its motion from the
+  // hold's third cycle stays within twice its lag then (each joint at most crosses it).
+  EXPECT_LE(max_lag_growth_, 1e-12);
+  EXPECT_LE(max_hold_motion_, 2.0 * max_lag_at_hold_ + 1e-12);
+  if (burst.stalls.p == 0.0) {
+    // On the KRC's schedule the arm keeps the primitive's pace, lags its set-point by rounding
+    // only, and stands still once held (measured 8.9e-16 rad; 1e-12: rounding, not motion).
+    EXPECT_LT(max_hold_motion_, 1e-12);
+  }
   // Counted.
   const fri::FaultConfig& f = burst.faults;
   if (f.loss > 0) {
@@ -237,7 +293,9 @@ INSTANTIATE_TEST_SUITE_P(
                   {.loss = 0.02, .delay = 0.02, .reorder = 0.03, .duplicate = 0.03,
                    .corrupt = 0.02, .truncate = 0.02, .seed = 25},
                   300, true},
-        BurstCase{"loss40_fallback", {.loss = 0.4, .seed = 26}, 400, false}),
+        BurstCase{"loss40_fallback", {.loss = 0.4, .seed = 26}, 400, false},
+        BurstCase{"loss40_fallback_stalls", {.loss = 0.4, .seed = 26}, 400, false,
+                  {.p = 0.1, .max_ms = 30.0, .seed = 3}}),
     [](const ::testing::TestParamInfo<BurstCase>& p) { return std::string(p.param.name); });
 
 }  // namespace

@@ -22,6 +22,7 @@
 #include <array>
 #include <atomic>
 #include <cstdint>
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -38,6 +39,12 @@ struct NodeConfig {
   uint16_t port = kDefaultPort;          ///< FRI port (0: ephemeral, for tests)
   double fri_state_rate = 50.0;          ///< Hz of LWR_FRI_STATE (also sent on changes)
   std::string wrench_frame = "TASKFRAME";  ///< name of $STIFFNESS.TASKFRAME for the wrench
+  /// The host clock of the driver (µs; the time base of the published utime and of the link
+  /// timeout). Empty: hostTimeMicros(). A test that steps the KRC emulator in lockstep gives a
+  /// simulated clock that advances one FRI cycle per datagram, so that the controller's time
+  /// does not depend on how the test process is scheduled. Set before construction; calling it
+  /// must not allocate (RT contract 6).
+  std::function<int64_t()> host_clock;
 
   /// @throws core::ConfigError naming the field.
   void validate() const;
