@@ -42,6 +42,6 @@ else()
 endif()
 
 # The real-time loop soak (tools/soak/, executable kitt-soak in bin/).
-if(TARGET kitt::session)
+if(TARGET kitt::harness)
   add_subdirectory(${CMAKE_SOURCE_DIR}/tools/soak ${CMAKE_BINARY_DIR}/tools/soak)
 endif()

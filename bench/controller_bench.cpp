@@ -12,7 +12,7 @@
 #include <string>
 #include <vector>
 
-#include "fake_plant.hpp"
+#include "kitt/test/fake_plant.hpp"
 #include "kitt/controller/controller.hpp"
 #include "kitt/controller/force_estimation.hpp"
 #include "kitt/controller/prioritized_ik.hpp"

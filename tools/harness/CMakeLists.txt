@@ -2,7 +2,17 @@
 # processes (tools/harness/README.md).
 find_package(Threads REQUIRED)
 add_library(kitt_harness STATIC
-  src/bus_relay.cpp)
+  src/bus_monitor.cpp
+  src/bus_relay.cpp
+  src/child.cpp
+  src/netns.cpp)
 add_library(kitt::harness ALIAS kitt_harness)
 target_include_directories(kitt_harness PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-target_link_libraries(kitt_harness PUBLIC Threads::Threads PRIVATE kitt::options)
+target_link_libraries(kitt_harness PUBLIC kitt::core kitt::lcmtypes PkgConfig::LCM Threads::Threads
+  PRIVATE kitt::options)
+
+# kitt-netns: runs a command in a private network namespace with udpm on loopback (root), for
+# the shell-driven tests.
+add_executable(kitt-netns src/netns_main.cpp)
+target_link_libraries(kitt-netns PRIVATE kitt::harness kitt::options)
+set_target_properties(kitt-netns PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)

@@ -12,7 +12,7 @@
 #include <string>
 #include <vector>
 
-#include "multicast.hpp"
+#include "kitt/harness/netns.hpp"
 #include "session.hpp"
 
 namespace fs = std::filesystem;
@@ -63,15 +63,15 @@ int main(int argc, char** argv) {
       return 2;
     }
     const std::vector<std::string> self(argv, argv + argc);
-    if (!kitt::tools::inPrivateNetns()) {
-      if (netns || !kitt::tools::multicastWorks(url, 500)) {
+    if (!kitt::harness::inPrivateNetns()) {
+      if (netns || !kitt::harness::multicastWorks(url, 500)) {
         if (!netns) std::printf("kitt-session: multicast does not work here; using a private network namespace\n");
-        const std::string why = kitt::tools::reexecInPrivateNetns(self);
+        const std::string why = kitt::harness::reexecInPrivateNetns(self);
         std::fprintf(stderr, "kitt-session: %s\n%s\n", why.c_str(),
-                     kitt::tools::multicastHelp().c_str());
+                     kitt::harness::multicastHelp("kitt-session").c_str());
         return 2;
       }
-    } else if (!kitt::tools::multicastWorks(url, 1000)) {
+    } else if (!kitt::harness::multicastWorks(url, 1000)) {
       std::fprintf(stderr, "kitt-session: multicast fails even in the private namespace\n");
       return 2;
     }

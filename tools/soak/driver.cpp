@@ -19,8 +19,9 @@
 #include <stdexcept>
 #include <vector>
 
-#include "child.hpp"
 #include "kitt/core/channels.hpp"
+#include "kitt/harness/bus_monitor.hpp"
+#include "kitt/harness/child.hpp"
 #include "kitt/demonstration_t.hpp"
 #include "kitt/learner_status_t.hpp"
 #include "kitt/primitive_t.hpp"
@@ -33,6 +34,7 @@ namespace kitt::soak {
 
 namespace fs = std::filesystem;
 using Clock = std::chrono::steady_clock;
+using harness::Child;
 
 namespace {
 
@@ -84,65 +86,47 @@ double smoothstep(double u) {
   return u * u * u * (10.0 - 15.0 * u + 6.0 * u * u);
 }
 
-// What the driver sees on the bus.
+// What the driver sees on the bus (the harness's monitor, without the 1 kHz channels) and what
+// the result needs from it.
 class Bus {
  public:
-  explicit Bus(lcm::LCM& lcm) : lcm_(lcm) {
-    lcm_.subscribe(channels::kTtcStatus, &Bus::onTtc, this);
-    lcm_.subscribe(channels::kPrimitive, &Bus::onPrimitive, this);
-    lcm_.subscribe(channels::kLearnerStatus, &Bus::onLearner, this);
-    lcm_.subscribe(channels::kDemonstration, &Bus::onDemonstration, this);
+  explicit Bus(lcm::LCM& lcm)
+      : monitor_(lcm, harness::BusMonitor::kTtc | harness::BusMonitor::kPrimitives |
+                          harness::BusMonitor::kLearner | harness::BusMonitor::kDemonstrations) {
+    monitor_.on_primitive = [this](const kitt::primitive_t& p) {
+      if (p.name != kPrimitive || p.version <= version) return;
+      version = p.version;
+      primitive = p;
+    };
+    monitor_.on_learner = [this](const kitt::learner_status_t& m) {
+      for (const auto& p : m.primitives) {
+        if (p.name != kPrimitive) continue;
+        if (p.errors > learner_errors) last_learner_error = p.last_error;
+        learner_errors = p.errors;
+        if (m.event.find(" -> v") != std::string::npos) {  // "fitted ... -> vN", "refined ... -> vN"
+          update_seconds.push_back(p.last_update_duration);
+        }
+      }
+    };
+    monitor_.on_demonstration = [this](const kitt::demonstration_t& d) {
+      if (d.source != "soak") ++controller_demos;
+    };
   }
 
-  bool saw_controller = false, saw_learner = false;
-  int8_t mode = -1;
-  double execution_time = 0.0;
-  int32_t controller_sequence = -1;
+  bool sawController() const { return monitor_.ttcs > 0; }
+  bool sawLearner() const { return monitor_.learner_statuses > 0; }
+  /// The last TTC_STATUS.
+  const kitt::ttc_status_t& ttc() const { return monitor_.ttc; }
+
   int version = 0;
   kitt::primitive_t primitive;  // newest "ee"
-  std::vector<int> versions_seen;
   int learner_errors = 0;
   std::string last_learner_error;
   std::vector<double> update_seconds;
   int controller_demos = 0;
 
  private:
-  void onTtc(const lcm::ReceiveBuffer* rbuf, const std::string&) {
-    if (m_.decode(rbuf->data, 0, static_cast<int>(rbuf->data_size)) < 0) return;
-    saw_controller = true;
-    mode = m_.mode;
-    execution_time = m_.execution_time;
-    controller_sequence = m_.last_command_sequence;
-  }
-  void onPrimitive(const lcm::ReceiveBuffer* rbuf, const std::string&) {
-    kitt::primitive_t p;
-    if (p.decode(rbuf->data, 0, static_cast<int>(rbuf->data_size)) < 0) return;
-    if (p.name != kPrimitive || p.version <= version) return;
-    version = p.version;
-    versions_seen.push_back(p.version);
-    primitive = std::move(p);
-  }
-  void onLearner(const lcm::ReceiveBuffer* rbuf, const std::string&) {
-    kitt::learner_status_t m;
-    if (m.decode(rbuf->data, 0, static_cast<int>(rbuf->data_size)) < 0) return;
-    saw_learner = true;
-    for (const auto& p : m.primitives) {
-      if (p.name != kPrimitive) continue;
-      if (p.errors > learner_errors) last_learner_error = p.last_error;
-      learner_errors = p.errors;
-      if (m.event.find(" -> v") != std::string::npos) {  // "fitted ... -> vN", "refined ... -> vN"
-        update_seconds.push_back(p.last_update_duration);
-      }
-    }
-  }
-  void onDemonstration(const lcm::ReceiveBuffer* rbuf, const std::string&) {
-    kitt::demonstration_t d;
-    if (d.decode(rbuf->data, 0, static_cast<int>(rbuf->data_size)) < 0) return;
-    if (d.source != "soak") ++controller_demos;
-  }
-
-  lcm::LCM& lcm_;
-  kitt::ttc_status_t m_;
+  harness::BusMonitor monitor_;
 };
 
 class Driver {
@@ -155,8 +139,11 @@ class Driver {
 
  private:
   Child& start(const std::string& name, std::vector<std::string> argv) {
-    children_.push_back(std::make_unique<Child>(
-        name, argv, (fs::path(o_.run_dir) / (name + ".log")).string()));
+    auto child = std::make_unique<Child>();
+    harness::ChildOptions options;
+    options.append_log = true;
+    child->start(name, argv, (fs::path(o_.run_dir) / (name + ".log")).string(), options);
+    children_.push_back(std::move(child));
     return *children_.back();
   }
 
@@ -290,29 +277,29 @@ class Driver {
         pushed_ = false;
         break;
       case Cycle::kWaitExecute:
-        if (bus_.mode == kitt::ttc_status_t::MODE_EXECUTE) {
+        if (bus_.ttc().mode == kitt::ttc_status_t::MODE_EXECUTE) {
           cycle_ = Cycle::kRunning;
           ++executions_;
-        } else if (bus_.controller_sequence >= exec_seq_ || now - cycle_t_ > 2.0) {
+        } else if (bus_.ttc().last_command_sequence >= exec_seq_ || now - cycle_t_ > 2.0) {
           if (now - cycle_t_ > 0.5) cycle_ = Cycle::kSendExecute;  // rejected or lost: again
         }
         break;
       case Cycle::kRunning:
-        if (!pushed_ && bus_.execution_time >= kPushStart) {
+        if (!pushed_ && bus_.ttc().execution_time >= kPushStart) {
           push();
           pushed_ = true;
         }
-        if (bus_.mode != kitt::ttc_status_t::MODE_EXECUTE) {
+        if (bus_.ttc().mode != kitt::ttc_status_t::MODE_EXECUTE) {
           home_seq_ = command(kitt::teach_command_t::HOME);
           cycle_ = Cycle::kWaitHome;
           cycle_t_ = now;
         }
         break;
       case Cycle::kWaitHome:
-        if (bus_.controller_sequence >= home_seq_ && bus_.mode == kitt::ttc_status_t::MODE_IDLE &&
+        if (bus_.ttc().last_command_sequence >= home_seq_ && bus_.ttc().mode == kitt::ttc_status_t::MODE_IDLE &&
             now - cycle_t_ > 0.1) {
           cycle_ = Cycle::kSendExecute;
-        } else if (now - cycle_t_ > 1.0 && bus_.controller_sequence < home_seq_) {
+        } else if (now - cycle_t_ > 1.0 && bus_.ttc().last_command_sequence < home_seq_) {
           home_seq_ = command(kitt::teach_command_t::HOME);
           cycle_t_ = now;
         }
@@ -411,11 +398,11 @@ nlohmann::json Driver::run() {
                                src + "/scenarios/controller_task.yaml"}));
   start("kitt-sim", rt({o_.bin_dir + "/kitt-sim", "--lcm-url", url, "--rate", "1", "--config",
                         src + "/scenarios/robot_task.yaml"}));
-  waitFor([&] { return bus_.saw_controller; }, 30.0, "start-up: controller answering the sim");
+  waitFor([&] { return bus_.sawController(); }, 30.0, "start-up: controller answering the sim");
   // The learner after the controller listens (it republishes stored primitives at start).
   start("kitt-learner", {o_.bin_dir + "/kitt-learner", "--store",
                          (fs::path(o_.run_dir) / "store").string(), "--lcm-url", url});
-  waitFor([&] { return bus_.saw_learner; }, 30.0, "start-up: learner on the bus");
+  waitFor([&] { return bus_.sawLearner(); }, 30.0, "start-up: learner on the bus");
   command(kitt::teach_command_t::SET_PARAMS, {{"fi", 5.0}, {"fs", 15.0}, {"touch_targets", 0.0}});
   teach();
   waitFor([&] { return bus_.version >= 1; }, 60.0, "the batch fit of 'ee'");
@@ -484,7 +471,10 @@ nlohmann::json Driver::run() {
   nlohmann::json exits;
   for (const char* name : {"kitt-learner", "kitt-controller", "kitt-sim", "kitt-logger"}) {
     for (auto& c : children_) {
-      if (c->name() == name) exits[name] = c->stop(5.0);
+      if (c->name() == name) {
+        c->stop(5.0);
+        exits[name] = c->describeExit();
+      }
     }
   }
   bool clean = true;

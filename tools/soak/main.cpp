@@ -12,7 +12,7 @@
 #include <vector>
 
 #include "driver.hpp"
-#include "multicast.hpp"
+#include "kitt/harness/netns.hpp"
 #include "probe.hpp"
 
 namespace fs = std::filesystem;
@@ -93,20 +93,20 @@ int main(int argc, char** argv) {
                    o.lcm_url.c_str());
       return 2;
     }
-    if (!kitt::tools::inPrivateNetns()) {
+    if (!kitt::harness::inPrivateNetns()) {
       if (::geteuid() == 0) {
         const std::vector<std::string> self(argv, argv + argc);
-        const std::string why = kitt::tools::reexecInPrivateNetns(self);
+        const std::string why = kitt::harness::reexecInPrivateNetns(self);
         std::fprintf(stderr, "kitt-soak: %s\n", why.c_str());
         return 2;
       }
-      if (!kitt::tools::multicastWorks(o.lcm_url, 500)) {
+      if (!kitt::harness::multicastWorks(o.lcm_url, 500)) {
         std::fprintf(stderr, "kitt-soak: not root (no private network namespace) and %s\n",
-                     kitt::tools::multicastHelp().c_str());
+                     kitt::harness::multicastHelp("kitt-soak").c_str());
         return 2;
       }
       std::fprintf(stderr, "kitt-soak: not root: running on the host's loopback multicast\n");
-    } else if (!kitt::tools::multicastWorks(o.lcm_url, 1000)) {
+    } else if (!kitt::harness::multicastWorks(o.lcm_url, 1000)) {
       std::fprintf(stderr, "kitt-soak: multicast fails even in the private namespace\n");
       return 2;
     }

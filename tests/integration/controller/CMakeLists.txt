@@ -3,5 +3,5 @@ kitt_add_test(NAME controller_sim_test LABEL integration SOURCES controller_sim_
 kitt_add_test(NAME controller_node_test LABEL integration SOURCES controller_node_test.cpp
   LIBS kitt::controller)
 kitt_add_test(NAME controller_exe_test LABEL integration SOURCES controller_exe_test.cpp
-  TIMEOUT 120)
+  LIBS kitt::harness TIMEOUT 120)
 add_dependencies(controller_exe_test kitt-controller kitt-sim)

@@ -1,38 +1,24 @@
-// The kitt-controller and kitt-sim executables as two processes over udpm inside a private
-// network namespace (loopback only), the sim in lockstep: every status is answered (no lockstep
-// miss, no rejected command), and the controller exits cleanly on SIGTERM with its summary.
-// Also the command line: --help, and a bad config file is reported with the key named.
+// The kitt-controller and kitt-sim executables as two processes in a private network namespace
+// (loopback only) on a lossless bus (kitt::harness::BusRelay), the sim in lockstep: every status
+// is answered (no lockstep miss, no rejected command), and the controller exits cleanly on
+// SIGTERM with its summary. Also the command line: --help, and a bad config file is reported
+// with the key named.
 
 #include <gtest/gtest.h>
 
-#include <sys/wait.h>
-
-#include <array>
-#include <cstdio>
 #include <regex>
 #include <string>
 
+#include "kitt/harness/bus_relay.hpp"
+#include "kitt/harness/child.hpp"
+#include "kitt/harness/netns.hpp"
 #include "kitt/test/paths.hpp"
 
 namespace {
 
-constexpr const char* kUrl = "udpm://239.255.76.67:7667?ttl=0";
+using ProcessResult = kitt::harness::CommandResult;
 
-struct ProcessResult {
-  int exit_code = -1;
-  std::string output;
-};
-
-ProcessResult shell(const std::string& cmd) {
-  ProcessResult r;
-  FILE* p = popen((cmd + " 2>&1").c_str(), "r");
-  if (p == nullptr) return r;
-  std::array<char, 512> buf{};
-  while (fgets(buf.data(), static_cast<int>(buf.size()), p) != nullptr) r.output += buf.data();
-  const int st = pclose(p);
-  r.exit_code = WIFEXITED(st) ? WEXITSTATUS(st) : -1;
-  return r;
-}
+ProcessResult shell(const std::string& cmd) { return kitt::harness::runCommand(cmd); }
 
 long long field(const std::string& text, const std::string& pattern) {
   std::smatch m;
@@ -40,23 +26,33 @@ long long field(const std::string& text, const std::string& pattern) {
   return std::stoll(m[1].str());
 }
 
-TEST(ControllerExecutable, AnswersEveryStatusOfTheSimOverUdpInLockstep) {
+TEST(ControllerExecutable, AnswersEveryStatusOfTheSimInLockstep) {
+  std::string why;
+  ASSERT_TRUE(kitt::harness::enterPrivateNetwork(&why)) << why;
+  // Lossless, and a lockstep timeout far above any scheduling stall (0.5 s, the default, was
+  // reached once at a load average of 19): a miss is then an unanswered status.
+  const kitt::harness::BusRelay relay;
   const std::string bin = kitt::test::binDir();
-  const std::string url = std::string("\"") + kUrl + "\"";
-  const std::string script =
-      "ip link set lo up || exit 90; ip link set lo multicast on || exit 91; "
-      "ip route add 224.0.0.0/4 dev lo || exit 92; cd /tmp || exit 93; " +
-      bin + "/kitt-controller --lcm-url " + url + " & cpid=$!; " + bin +
-      "/kitt-sim --lcm-url " + url + " --lockstep --duration 2 ; code=$?; kill -TERM $cpid; "
-      "wait $cpid; echo controller_exit=$?; exit $code";
-  const ProcessResult r = shell("unshare -n sh -c '" + script + "'");
+  const std::string url = "\"" + relay.url() + "\"";
+  const std::string script = "cd /tmp || exit 93; " + bin + "/kitt-controller --lcm-url " + url +
+                             " & cpid=$!; " + bin + "/kitt-sim --lcm-url " + url +
+                             " --lockstep --lockstep-timeout 10 --duration 2 ; code=$?; "
+                             "kill -TERM $cpid; "
+                             "wait $cpid; echo controller_exit=$?; exit $code";
+  const ProcessResult r = shell(script);
   ASSERT_EQ(r.exit_code, 0) << r.output;
   EXPECT_EQ(field(r.output, "controller_exit=(\\d+)"), 0) << r.output;
   EXPECT_EQ(field(r.output, "lockstep misses (\\d+)"), 0) << r.output;
   EXPECT_EQ(field(r.output, "rejected (\\d+), stale"), 0) << r.output;
-  // 2000 steps, the first 250 ms inside the sim's start-up guard.
-  EXPECT_GE(field(r.output, "commands accepted (\\d+)"), 1700) << r.output;
-  EXPECT_GE(field(r.output, "kitt-controller: (\\d+) statuses"), 2000) << r.output;
+  // 2000 steps and the status at 0, every one answered; the first 250 ms inside the sim's
+  // start-up guard (exact: the bus is lossless).
+  EXPECT_EQ(field(r.output, "commands accepted (\\d+)"), 1750) << r.output;
+  EXPECT_EQ(field(r.output, "guarded (\\d+)"), 250) << r.output;
+  // Every status it received answered (the sim repeats its first status until it is answered;
+  // the last one may come after the controller was stopped).
+  const long long statuses = field(r.output, "kitt-controller: (\\d+) statuses");
+  EXPECT_GE(statuses, 2000) << r.output;
+  EXPECT_EQ(field(r.output, "statuses, (\\d+) commands"), statuses) << r.output;
   EXPECT_EQ(field(r.output, "(\\d+) rejected inputs"), 0) << r.output;
 }
 

@@ -8,7 +8,7 @@
 #include <limits>
 #include <vector>
 
-#include "../../unit/controller/fake_plant.hpp"
+#include "kitt/test/fake_plant.hpp"
 #include "kitt/codec/codec.hpp"
 #include "kitt/controller/controller.hpp"
 #include "kitt/controller/controller_node.hpp"

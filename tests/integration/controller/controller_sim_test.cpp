@@ -10,7 +10,7 @@
 #include <memory>
 #include <vector>
 
-#include "../../unit/controller/fake_plant.hpp"
+#include "kitt/test/fake_plant.hpp"
 #include "kitt/controller/controller.hpp"
 #include "kitt/controller/controller_node.hpp"
 #include "kitt/core/channels.hpp"

@@ -1,10 +1,10 @@
 # Fault injection: the kitt processes killed, starved of disk, fed malformed LCM traffic and
-# FRI link faults. The process tests run the real executables over udpm inside private network
-# (and mount) namespaces: they need root, as in CI.
+# FRI link faults. The process tests run the real executables inside private network (and
+# mount) namespaces on a lossless bus (kitt::harness::BusRelay): they need root, as in CI.
 add_library(kitt_fault_support STATIC fault_support.cpp)
 add_library(kitt::fault_support ALIAS kitt_fault_support)
 target_include_directories(kitt_fault_support PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(kitt_fault_support PUBLIC kitt::core kitt::lcmtypes PkgConfig::LCM
+target_link_libraries(kitt_fault_support PUBLIC kitt::harness kitt::core kitt::lcmtypes PkgConfig::LCM
   PRIVATE kitt::options)
 
 kitt_add_test(NAME faults_controller_kill_test LABEL integration
@@ -17,7 +17,7 @@ kitt_add_test(NAME faults_learner_disk_test LABEL integration
   SOURCES learner_disk_test.cpp LIBS kitt::fault_support kitt::learner TIMEOUT 120)
 add_dependencies(faults_learner_disk_test kitt-learner)
 kitt_add_test(NAME faults_malformed_lcm_test LABEL integration
-  SOURCES malformed_lcm_test.cpp LIBS kitt::fault_support kitt::harness TIMEOUT 180)
+  SOURCES malformed_lcm_test.cpp LIBS kitt::fault_support TIMEOUT 180)
 add_dependencies(faults_malformed_lcm_test kitt-sim kitt-controller kitt-learner)
 # In-process: Simulator + FriPlant + KRC emulator over 127.0.0.1 to kitt-fri's node, the real
 # controller on memq; bursts of FRI faults during an execution.

@@ -21,6 +21,7 @@
 #include <string>
 
 #include "fault_support.hpp"
+#include "kitt/harness/bus_relay.hpp"
 #include "kitt/core/channels.hpp"
 #include "kitt/test/paths.hpp"
 
@@ -58,7 +59,9 @@ class ControllerKill : public ::testing::Test {
     std::string why;
     ASSERT_TRUE(enterPrivateNetwork(&why)) << why;
     dir_ = freshTempDir("kitt_faults_controller_kill");
-    lcm_ = std::make_unique<lcm::LCM>(kLoopbackUrl);
+    // A lossless bus: the sim misses a lockstep answer only when none was sent.
+    relay_ = std::make_unique<harness::BusRelay>();
+    lcm_ = std::make_unique<lcm::LCM>(relay_->url());
     ASSERT_TRUE(lcm_->good());
     bus_ = std::make_unique<BusMonitor>(*lcm_);
     bus_->on_status = [this](const kitt::lwr_status_t& s) {
@@ -121,17 +124,19 @@ class ControllerKill : public ::testing::Test {
 
   void startSim() {
     sim_ = std::make_unique<Child>();
-    ASSERT_TRUE(sim_->start({test::binDir() + "/kitt-sim", "--lcm-url", kLoopbackUrl,
-                             "--lockstep", "--lockstep-timeout", "0.002", "--config",
-                             test::sourcePath("scenarios/robot_task.yaml")},
-                            dir_ + "/sim.log", kLoopbackUrl));
+    sim_->start("kitt-sim",
+                {test::binDir() + "/kitt-sim", "--lcm-url", relay_->url(), "--lockstep",
+                 "--lockstep-timeout", "0.002", "--config",
+                 test::sourcePath("scenarios/robot_task.yaml")},
+                dir_ + "/sim.log", {.lcm_url = relay_->url()});
   }
 
   void startController() {
     controller_ = std::make_unique<Child>();
-    ASSERT_TRUE(controller_->start(
-        {test::binDir() + "/kitt-controller", "--lcm-url", kLoopbackUrl}, dir_ + "/controller." +
-        std::to_string(++controller_starts_) + ".log", kLoopbackUrl));
+    controller_->start("kitt-controller",
+                       {test::binDir() + "/kitt-controller", "--lcm-url", relay_->url()},
+                       dir_ + "/controller." + std::to_string(++controller_starts_) + ".log",
+                       {.lcm_url = relay_->url()});
     const int64_t ttcs = bus_->ttcs;
     ASSERT_TRUE(waitFor([&] { return bus_->ttcs > ttcs; }, 20.0))
         << "no TTC_STATUS from kitt-controller\n" << controller_->output() << sim_->output();
@@ -201,6 +206,7 @@ class ControllerKill : public ::testing::Test {
   }
 
   std::string dir_;
+  std::unique_ptr<harness::BusRelay> relay_;
   std::unique_ptr<lcm::LCM> lcm_;
   std::unique_ptr<BusMonitor> bus_;
   std::unique_ptr<Child> sim_;

@@ -19,6 +19,7 @@
 #include <string>
 
 #include "fault_support.hpp"
+#include "kitt/harness/bus_relay.hpp"
 #include "kitt/core/channels.hpp"
 #include "kitt/learner/demonstration.hpp"
 #include "kitt/learner/learner_node.hpp"
@@ -66,7 +67,9 @@ class LearnerDisk : public ::testing::Test {
     ASSERT_EQ(::mount("tmpfs", disk_.c_str(), "tmpfs", 0, "size=2m"), 0) << std::strerror(errno);
     mounted_ = true;
     store_ = disk_ / "store";
-    lcm_ = std::make_unique<lcm::LCM>(kLoopbackUrl);
+    // A lossless bus: a message sent once is a message received (no resend in these tests).
+    relay_ = std::make_unique<harness::BusRelay>();
+    lcm_ = std::make_unique<lcm::LCM>(relay_->url());
     ASSERT_TRUE(lcm_->good());
     bus_ = std::make_unique<BusMonitor>(*lcm_);
   }
@@ -77,16 +80,19 @@ class LearnerDisk : public ::testing::Test {
   }
 
   void start() {
+    // Only this test's connection left on the relay and all written to it, then read.
+    ASSERT_TRUE(waitFor(*lcm_, [&] { return relay_->settled(1); }, 10.0));
     while (lcm_->handleTimeout(0) > 0) {
     }
     bus_->primitives.clear();
     bus_->learner_events.clear();
     bus_->learner_statuses = 0;
     learner_ = std::make_unique<Child>();
-    ASSERT_TRUE(learner_->start({test::binDir() + "/kitt-learner", "--store", store_.string(),
-                                 "--lcm-url", kLoopbackUrl},
-                                dir_ + "/learner." + std::to_string(++starts_) + ".log",
-                                kLoopbackUrl));
+    learner_->start("kitt-learner",
+                    {test::binDir() + "/kitt-learner", "--store", store_.string(), "--lcm-url",
+                     relay_->url()},
+                    dir_ + "/learner." + std::to_string(++starts_) + ".log",
+                    {.lcm_url = relay_->url()});
     ASSERT_TRUE(wait([&] { return bus_->learner_statuses > 0; }, 30.0))
         << "kitt-learner did not start\n" << learner_->output();
   }
@@ -143,6 +149,7 @@ class LearnerDisk : public ::testing::Test {
   fs::path disk_;
   fs::path store_;
   bool mounted_ = false;
+  std::unique_ptr<harness::BusRelay> relay_;
   std::unique_ptr<lcm::LCM> lcm_;
   std::unique_ptr<BusMonitor> bus_;
   std::unique_ptr<Child> learner_;

@@ -16,6 +16,7 @@
 #include <string>
 
 #include "fault_support.hpp"
+#include "kitt/harness/bus_relay.hpp"
 #include "kitt/core/channels.hpp"
 #include "kitt/learner/model_file.hpp"
 #include "kitt/learner/demonstration.hpp"
@@ -35,7 +36,9 @@ class LearnerKill : public ::testing::Test {
     ASSERT_TRUE(enterPrivateNetwork(&why)) << why;
     dir_ = freshTempDir("kitt_faults_learner_kill");
     store_ = fs::path(dir_) / "store";
-    lcm_ = std::make_unique<lcm::LCM>(kLoopbackUrl);
+    // A lossless bus: a message sent once is a message received (no resend in these tests).
+    relay_ = std::make_unique<harness::BusRelay>();
+    lcm_ = std::make_unique<lcm::LCM>(relay_->url());
     ASSERT_TRUE(lcm_->good());
     bus_ = std::make_unique<BusMonitor>(*lcm_);
   }
@@ -48,6 +51,8 @@ class LearnerKill : public ::testing::Test {
   void start(const std::string& crash_at = "") {
     // What this run of the learner publishes (a previous run is dead: its messages are all
     // in the socket already).
+    // Only this test's connection left on the relay and all written to it, then read.
+    ASSERT_TRUE(waitFor(*lcm_, [&] { return relay_->settled(1); }, 10.0));
     while (lcm_->handleTimeout(0) > 0) {
     }
     bus_->primitives.clear();
@@ -55,13 +60,13 @@ class LearnerKill : public ::testing::Test {
     bus_->learner_statuses = 0;
     learner_ = std::make_unique<Child>();
     std::vector<std::string> argv = {test::binDir() + "/kitt-learner", "--store",
-                                     store_.string(), "--lcm-url", kLoopbackUrl};
+                                     store_.string(), "--lcm-url", relay_->url()};
     if (!crash_at.empty()) {
       argv.push_back("--crash-at");
       argv.push_back(crash_at);
     }
-    ASSERT_TRUE(learner_->start(argv, dir_ + "/learner." + std::to_string(++starts_) + ".log",
-                                kLoopbackUrl));
+    learner_->start("kitt-learner", argv, dir_ + "/learner." + std::to_string(++starts_) + ".log",
+                    {.lcm_url = relay_->url()});
     ASSERT_TRUE(wait([&] { return bus_->learner_statuses > 0; }, 30.0))
         << "kitt-learner did not start\n" << learner_->output();
   }
@@ -74,7 +79,7 @@ class LearnerKill : public ::testing::Test {
   void expectSelfKill() {
     ASSERT_TRUE(waitFor(*lcm_, [&] { return !learner_->running(); }, 30.0))
         << "the crash hook did not fire\n" << learner_->output();
-    ASSERT_TRUE(learner_->killedBy(SIGKILL)) << learner_->status();
+    ASSERT_TRUE(learner_->killedBy(SIGKILL)) << learner_->describeExit();
   }
 
   void publishBatch(int first, int count) {
@@ -157,6 +162,7 @@ class LearnerKill : public ::testing::Test {
 
   std::string dir_;
   fs::path store_;
+  std::unique_ptr<harness::BusRelay> relay_;
   std::unique_ptr<lcm::LCM> lcm_;
   std::unique_ptr<BusMonitor> bus_;
   std::unique_ptr<Child> learner_;

@@ -285,15 +285,15 @@ TEST(MalformedLcm, EveryChannelIsCountedAndIgnoredAndTheSessionCompletes) {
   bus.ignore = [&](const void* data, size_t size) { return garbage.injected(data, size); };
 
   Child sim, controller, learner;
-  ASSERT_TRUE(sim.start({test::binDir() + "/kitt-sim", "--lcm-url", url, "--lockstep",
+  sim.start("kitt-sim", {test::binDir() + "/kitt-sim", "--lcm-url", url, "--lockstep",
                          "--config", test::sourcePath("scenarios/robot_task.yaml")},
-                        dir + "/sim.log", url));
-  ASSERT_TRUE(controller.start({test::binDir() + "/kitt-controller", "--lcm-url", url,
+                        dir + "/sim.log", {.lcm_url = url});
+  controller.start("kitt-controller", {test::binDir() + "/kitt-controller", "--lcm-url", url,
                                 "--config", test::sourcePath("scenarios/controller_task.yaml")},
-                               dir + "/controller.log", url));
-  ASSERT_TRUE(learner.start({test::binDir() + "/kitt-learner", "--lcm-url", url,
+                               dir + "/controller.log", {.lcm_url = url});
+  learner.start("kitt-learner", {test::binDir() + "/kitt-learner", "--lcm-url", url,
                              "--store", dir + "/store"},
-                            dir + "/learner.log", url));
+                            dir + "/learner.log", {.lcm_url = url});
   auto logs = [&] {
     return "--- kitt-sim\n" + sim.output() + "--- kitt-controller\n" + controller.output() +
            "--- kitt-learner\n" + learner.output();

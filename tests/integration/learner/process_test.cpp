@@ -1,6 +1,6 @@
-// The real kitt-learner process over udpm inside a private network namespace: kill -9 at
-// every stage of an update loses nothing, the restart finishes the update from the store, and
-// nothing is learned twice. Waits are on observable messages, files and process exits, each
+// The real kitt-learner process inside a private network namespace, on a lossless bus
+// (kitt::harness::BusRelay: every message is sent once): kill -9 at every stage of an update
+// loses nothing, the restart finishes the update from the store, and nothing is learned twice. Waits are on observable messages, files and process exits, each
 // with a deadline.
 
 #include <gtest/gtest.h>
@@ -18,6 +18,9 @@
 #include <vector>
 
 #include "kitt/core/channels.hpp"
+#include "kitt/harness/bus_relay.hpp"
+#include "kitt/harness/child.hpp"
+#include "kitt/harness/netns.hpp"
 #include "kitt/learner/learner_node.hpp"
 #include "kitt/learner/refinement.hpp"
 #include "kitt/test/paths.hpp"
@@ -28,7 +31,6 @@ namespace {
 namespace fs = std::filesystem;
 using Clock = std::chrono::steady_clock;
 
-constexpr const char* kUrl = "udpm://239.255.76.67:7667?ttl=0";
 
 struct Collector {
   std::vector<kitt::primitive_t> primitives;
@@ -47,33 +49,15 @@ struct Collector {
   }
 };
 
-// Moves this process into a new network namespace with a multicast route on lo (we are root),
-// so that udpm traffic stays private to the test.
-bool enterPrivateNetwork() {
-  static const bool ok = [] {
-    if (::unshare(CLONE_NEWNET) != 0) return false;
-    return std::system("ip link set lo up && ip link set lo multicast on && "
-                       "ip route add 224.0.0.0/4 dev lo") == 0;
-  }();
-  return ok;
-}
-
-pid_t spawnLearner(const fs::path& store, const std::string& crash_at = "") {
-  const std::string exe = test::binDir() + "/kitt-learner";
-  std::vector<std::string> args = {exe, "--store", store.string(), "--url", kUrl};
+std::vector<std::string> learnerArgv(const fs::path& store, const std::string& url,
+                                     const std::string& crash_at) {
+  std::vector<std::string> args = {test::binDir() + "/kitt-learner", "--store", store.string(),
+                                   "--url", url};
   if (!crash_at.empty()) {
     args.push_back("--crash-at");
     args.push_back(crash_at);
   }
-  const pid_t pid = ::fork();
-  if (pid == 0) {
-    std::vector<char*> argv;
-    for (auto& a : args) argv.push_back(a.data());
-    argv.push_back(nullptr);
-    ::execv(exe.c_str(), argv.data());
-    ::_exit(127);
-  }
-  return pid;
+  return args;
 }
 
 kitt::demonstration_t message(const Matrix& x, const std::string& id, int8_t kind,
@@ -101,20 +85,20 @@ kitt::demonstration_t message(const Matrix& x, const std::string& id, int8_t kin
 class Process : public ::testing::Test {
  protected:
   void SetUp() override {
-    ASSERT_TRUE(enterPrivateNetwork()) << "needs root: unshare(CLONE_NEWNET) and ip route";
+    std::string why;
+    ASSERT_TRUE(harness::enterPrivateNetwork(&why)) << why;
     store_ = fs::temp_directory_path() / ("kitt_learner_process_" + std::to_string(::getpid()));
     fs::remove_all(store_);
-    lcm_ = std::make_unique<lcm::LCM>(kUrl);
+    relay_ = std::make_unique<harness::BusRelay>();
+    lcm_ = std::make_unique<lcm::LCM>(relay_->url());
     ASSERT_TRUE(lcm_->good());
     lcm_->subscribe(channels::kPrimitive, &Collector::onPrimitive, &seen_);
     lcm_->subscribe(channels::kLearnerStatus, &Collector::onStatus, &seen_);
   }
   void TearDown() override {
-    if (pid_ > 0) {
-      ::kill(pid_, SIGKILL);
-      ::waitpid(pid_, nullptr, 0);
-    }
+    learner_.kill9();
     fs::remove_all(store_);
+    fs::remove(log_);
   }
 
   // Handles LCM traffic until done() or the deadline.
@@ -128,27 +112,22 @@ class Process : public ::testing::Test {
   }
 
   void start(const std::string& crash_at = "") {
+    // What a previous run published is with this test's LCM once only its connection is left
+    // on the relay and all was written to it; read it before counting afresh.
+    ASSERT_TRUE(waitFor([&] { return relay_->settled(1); }, 10));
+    while (lcm_->handleTimeout(0) > 0) {
+    }
     seen_ = Collector{};
-    pid_ = spawnLearner(store_, crash_at);
-    ASSERT_GT(pid_, 0);
+    learner_.start("kitt-learner", learnerArgv(store_, relay_->url(), crash_at), log_.string(),
+                   {.append_log = true});
     // Ready when its first LEARNER_STATUS arrives.
     ASSERT_TRUE(waitFor([&] { return seen_.statuses > 0; })) << "kitt-learner did not start";
   }
 
-  // Waits for the learner's exit; returns the wait status.
-  int waitExit() {
-    int status = 0;
-    const bool exited = waitFor([&] { return ::waitpid(pid_, &status, WNOHANG) == pid_; });
-    EXPECT_TRUE(exited);
-    pid_ = -1;
-    return status;
-  }
+  // Waits for the learner's exit.
+  void waitExit() { EXPECT_TRUE(waitFor([&] { return !learner_.running(); })); }
 
-  void killNow() {
-    ::kill(pid_, SIGKILL);
-    ::waitpid(pid_, nullptr, 0);
-    pid_ = -1;
-  }
+  void killNow() { learner_.kill9(); }
 
   int files(const fs::path& dir, const std::string& ext) const {
     int n = 0;
@@ -169,9 +148,12 @@ class Process : public ::testing::Test {
   const kitt::primitive_t& latest() const { return seen_.primitives.back(); }
 
   fs::path store_;
+  fs::path log_ = fs::temp_directory_path() /
+                 ("kitt_learner_process_" + std::to_string(::getpid()) + ".log");
+  std::unique_ptr<harness::BusRelay> relay_;
   std::unique_ptr<lcm::LCM> lcm_;
   Collector seen_;
-  pid_t pid_ = -1;
+  harness::Child learner_;
 };
 
 TEST_F(Process, KillNineDuringUpdatesLosesNothing) {
@@ -203,8 +185,8 @@ TEST_F(Process, KillNineDuringUpdatesLosesNothing) {
   ASSERT_TRUE(waitFor([&] { return seen_.has(1); }));  // republished on start
   const auto c1 = correction(v1, "corr-1", 0.05);
   lcm_->publish(channels::kDemonstration, &c1);
-  const int status = waitExit();
-  ASSERT_TRUE(WIFSIGNALED(status) && WTERMSIG(status) == SIGKILL) << status;
+  waitExit();
+  ASSERT_TRUE(learner_.killedBy(SIGKILL)) << learner_.describeExit();
   EXPECT_EQ(files(store_ / "demos", ".json"), 6);
   EXPECT_FALSE(fs::exists(store_ / "models" / "ee" / "v000002.json"));
 
@@ -237,8 +219,8 @@ TEST_F(Process, KillNineDuringUpdatesLosesNothing) {
   ASSERT_TRUE(waitFor([&] { return seen_.has(3); }));
   const auto c3 = correction(v3, "corr-3", 0.02);
   lcm_->publish(channels::kDemonstration, &c3);
-  const int status2 = waitExit();
-  ASSERT_TRUE(WIFSIGNALED(status2) && WTERMSIG(status2) == SIGKILL) << status2;
+  waitExit();
+  ASSERT_TRUE(learner_.killedBy(SIGKILL)) << learner_.describeExit();
   start();
   ASSERT_TRUE(waitFor([&] { return seen_.has(4); }));
   // Another message round trip, so that a wrongly repeated update would have had time to show.
@@ -250,9 +232,9 @@ TEST_F(Process, KillNineDuringUpdatesLosesNothing) {
   EXPECT_EQ(files(store_ / "models" / "ee", ".json"), 4);
 
   // A clean stop exits with 0.
-  ::kill(pid_, SIGTERM);
-  const int status3 = waitExit();
-  EXPECT_TRUE(WIFEXITED(status3) && WEXITSTATUS(status3) == 0) << status3;
+  learner_.signal(SIGTERM);
+  waitExit();
+  EXPECT_TRUE(learner_.exitedWith(0)) << learner_.describeExit();
 }
 
 }  // namespace

@@ -36,18 +36,8 @@ constexpr const char* kLearningAddress = "10.76.67.2";
 // The robot PC: this process, in a new network namespace; the learning PC: a holder process.
 // veth kitt-robot <-> kitt-learning, a /24, multicast routed over the veth on both sides.
 bool setUpTwoHosts(NetnsHolder& learning_pc, std::string& error) {
-  static bool robot_ns = false;
-  if (!robot_ns) {
-    if (::unshare(CLONE_NEWNET) != 0) {
-      error = std::string("unshare(CLONE_NEWNET): ") + std::strerror(errno) + " (needs root)";
-      return false;
-    }
-    robot_ns = true;
-    if (shell("ip link set lo up") != 0) {
-      error = "cannot bring lo up";
-      return false;
-    }
-  }
+  // A private namespace (udpm on lo, replaced by the veth's route below).
+  if (!enterPrivateNetwork(&error)) return false;
   // A fresh pair per test: a veth goes away with the namespace of either end.
   if (shell("ip link del kitt-robot 2>/dev/null; "
             "ip link add kitt-robot type veth peer name kitt-learning && "
@@ -101,16 +91,20 @@ class MultiHost : public ::testing::Test {
 
 TEST_F(MultiHost, RefinementRoundTripAcrossTwoHosts) {
   // Robot PC: the arm and its controller.
-  ASSERT_TRUE(sim_.start({test::binDir() + "/kitt-sim", "--lcm-url", kLanUrl, "--lockstep",
-                          "--config", test::sourcePath("scenarios/robot_task.yaml")},
-                         dir_ + "/sim.log", kLanUrl));
-  ASSERT_TRUE(controller_.start({test::binDir() + "/kitt-controller", "--lcm-url", kLanUrl,
-                                 "--config", test::sourcePath("scenarios/controller_task.yaml")},
-                                dir_ + "/controller.log", kLanUrl));
+  sim_.start("kitt-sim",
+             {test::binDir() + "/kitt-sim", "--lcm-url", kLanUrl, "--lockstep", "--config",
+              test::sourcePath("scenarios/robot_task.yaml")},
+             dir_ + "/sim.log", {.lcm_url = kLanUrl});
+  controller_.start("kitt-controller",
+                    {test::binDir() + "/kitt-controller", "--lcm-url", kLanUrl, "--config",
+                     test::sourcePath("scenarios/controller_task.yaml")},
+                    dir_ + "/controller.log", {.lcm_url = kLanUrl});
   // Learning PC: the learner, in the other namespace.
-  ASSERT_TRUE(learner_.start({test::binDir() + "/kitt-learner", "--lcm-url", kLanUrl, "--store",
-                              dir_ + "/store"},
-                             dir_ + "/learner.log", kLanUrl, learning_pc_.netnsFd()));
+  learner_.start("kitt-learner",
+                 {test::binDir() + "/kitt-learner", "--lcm-url", kLanUrl, "--store",
+                  dir_ + "/store"},
+                 dir_ + "/learner.log",
+                 {.lcm_url = kLanUrl, .netns_fd = learning_pc_.netnsFd()});
   const auto abort = [&] {
     return !sim_.running() || !controller_.running() || !learner_.running();
   };
@@ -152,9 +146,10 @@ TEST_F(MultiHost, Ttl0StaysOnOneHostTtl1CrossesTheLink) {
   // A logger on the learning PC; the robot PC publishes the same probe with ttl=0, then ttl=1.
   Child logger;
   const std::string log = dir_ + "/probe.lcmlog";
-  ASSERT_TRUE(logger.start({"/usr/bin/lcm-logger", "-f", "-q", std::string("--lcm-url=") + kLanUrl,
-                            "--channel=KITT_PROBE.*", log},
-                           dir_ + "/logger.log", kLanUrl, learning_pc_.netnsFd()));
+  logger.start("lcm-logger",
+               {"/usr/bin/lcm-logger", "-f", "-q", std::string("--lcm-url=") + kLanUrl,
+                "--channel=KITT_PROBE.*", log},
+               dir_ + "/logger.log", {.lcm_url = kLanUrl, .netns_fd = learning_pc_.netnsFd()});
   lcm::LCM ttl0("udpm://239.255.76.67:7667?ttl=0");
   ASSERT_TRUE(ttl0.good());
   // The logger is listening once a ttl=1 warm-up probe shows in its file.

@@ -1,23 +1,22 @@
-// The kitt-sim executable with a separate commander process over UDP multicast, each run inside
-// a private network namespace (unshare -n, loopback only): lockstep trajectory following from a
-// foreign working directory (default files found through the source tree), holding after the
-// commander dies, identical status streams for identical inputs, SIGTERM shutdown, bad options.
+// The kitt-sim executable with a separate commander process, in a private network namespace
+// (loopback only) on a lossless bus (kitt::harness::BusRelay: a lockstep miss is then the sim's
+// or the commander's, never a dropped datagram): lockstep trajectory following from a foreign
+// working directory (default files found through the source tree), holding after the commander
+// dies, identical status streams for identical inputs, SIGTERM shutdown, bad options.
 
 #include <gtest/gtest.h>
 
-#include <sys/wait.h>
-
-#include <array>
-#include <cstdio>
 #include <map>
+#include <memory>
 #include <sstream>
 #include <string>
 
+#include "kitt/harness/bus_relay.hpp"
+#include "kitt/harness/child.hpp"
+#include "kitt/harness/netns.hpp"
 #include "kitt/test/paths.hpp"
 
 namespace {
-
-const char* kUrl = "udpm://239.255.76.67:7667?ttl=0";
 
 struct ProcessRun {
   int exit_code = -1;
@@ -29,18 +28,24 @@ struct ProcessRun {
   }
 };
 
-// Runs @p script with sh inside a fresh network namespace with multicast on loopback.
+// The bus of this test process's private namespace (entered on first use).
+const std::string& busUrl() {
+  static const std::string url = [] {
+    std::string why;
+    if (!kitt::harness::enterPrivateNetwork(&why)) return std::string("no-private-namespace: ") + why;
+    static const auto relay = std::make_unique<kitt::harness::BusRelay>();
+    return relay->url();
+  }();
+  return url;
+}
+
+// Runs @p script with sh from /tmp inside this process's private namespace.
 ProcessRun inNetns(const std::string& script) {
-  const std::string cmd =
-      "unshare -n sh -c 'ip link set lo up || exit 90; ip link set lo multicast on || exit 91; "
-      "ip route add 224.0.0.0/4 dev lo || exit 92; cd /tmp || exit 93; " + script + "' 2>&1";
+  busUrl();
+  const kitt::harness::CommandResult c = kitt::harness::runCommand("cd /tmp && " + script);
   ProcessRun r;
-  FILE* p = popen(cmd.c_str(), "r");
-  if (p == nullptr) return r;
-  std::array<char, 512> buf{};
-  while (fgets(buf.data(), static_cast<int>(buf.size()), p) != nullptr) r.output += buf.data();
-  const int st = pclose(p);
-  r.exit_code = WIFEXITED(st) ? WEXITSTATUS(st) : -1;
+  r.exit_code = c.exit_code;
+  r.output = c.output;
   std::istringstream lines(r.output);
   std::string line;
   while (std::getline(lines, line)) {
@@ -52,9 +57,9 @@ ProcessRun inNetns(const std::string& script) {
   return r;
 }
 
-std::string sim() { return kitt::test::binDir() + "/kitt-sim --lcm-url \"" + std::string(kUrl) + "\""; }
+std::string sim() { return kitt::test::binDir() + "/kitt-sim --lcm-url \"" + busUrl() + "\""; }
 std::string commander() {
-  return kitt::test::binaryDir() + "/tests/sim_commander --url \"" + std::string(kUrl) + "\"";
+  return kitt::test::binaryDir() + "/tests/sim_commander --url \"" + busUrl() + "\"";
 }
 
 // The simulator in lockstep for @p duration s and the commander; the shell's exit code is the
@@ -67,8 +72,9 @@ ProcessRun lockstepRun(double duration, const std::string& sim_args, const std::
   return inNetns(s.str());
 }
 
-TEST(SimExecutable, LockstepOverUdpFollowsTheTrajectory) {
-  const ProcessRun r = lockstepRun(1.0, "", "");
+TEST(SimExecutable, LockstepFollowsTheTrajectory) {
+  // A lockstep timeout far above any scheduling stall: a miss is an unanswered status.
+  const ProcessRun r = lockstepRun(1.0, "--lockstep-timeout 10", "");
   ASSERT_EQ(r.exit_code, 0) << r.output;
   EXPECT_EQ(r.number("last_utime"), 1000000) << r.output;
   EXPECT_LE(r.number("max_error"), 1e-4) << r.output;

@@ -7,7 +7,7 @@
 #include <cmath>
 #include <memory>
 
-#include "../../unit/sim/sim_test_util.hpp"
+#include "kitt/test/sim_test_util.hpp"
 #include "commander.hpp"
 #include "kitt/core/dynamics.hpp"
 #include "kitt/lwr_fri_state_t.hpp"

@@ -1,18 +1,15 @@
 #!/usr/bin/env bash
 # docs/replay.md, checked: lcm-logplayer plays a session log's DEMONSTRATION and TEACH_COMMAND
 # events over UDP multicast into a running kitt-learner, which learns and publishes PRIMITIVE
-# (seen by lcm-logger). Runs itself inside a private network namespace (root), loopback with
-# multicast, so that it cannot disturb or be disturbed by other tests.
+# (seen by lcm-logger). Runs itself inside a private network namespace (root, kitt-netns),
+# loopback with multicast, so that it cannot disturb or be disturbed by other tests.
 # Usage: logplayer_learner.sh BIN_DIR LOG
 set -euo pipefail
 bin="${1:?usage: logplayer_learner.sh BIN_DIR LOG}"
 log="${2:?usage: logplayer_learner.sh BIN_DIR LOG}"
-if [[ -z "${KITT_IN_NETNS:-}" ]]; then
-  exec unshare -n env KITT_IN_NETNS=1 bash "$0" "$@"
+if [[ -z "${KITT_PRIVATE_NETNS:-}" ]]; then
+  exec "$bin/kitt-netns" bash "$0" "$@"  # tools/harness: the namespace with udpm on loopback
 fi
-ip link set lo up
-ip link set lo multicast on
-ip route add 224.0.0.0/4 dev lo
 url='udpm://239.255.76.67:7667?ttl=0'
 tmp="$(mktemp -d)"
 pids=()

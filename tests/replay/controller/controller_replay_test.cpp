@@ -12,7 +12,7 @@
 #include <string>
 #include <vector>
 
-#include "../../unit/controller/fake_plant.hpp"
+#include "kitt/test/fake_plant.hpp"
 #include "kitt/controller/controller.hpp"
 #include "kitt/controller/controller_node.hpp"
 #include "kitt/core/channels.hpp"

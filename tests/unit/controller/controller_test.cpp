@@ -9,7 +9,7 @@
 #include <cstdio>
 #include <vector>
 
-#include "fake_plant.hpp"
+#include "kitt/test/fake_plant.hpp"
 #include "kitt/controller/controller.hpp"
 #include "kitt/core/check.hpp"
 #include "kitt/test/allocation_counter.hpp"

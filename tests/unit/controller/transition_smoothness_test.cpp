@@ -9,7 +9,7 @@
 #include <cmath>
 #include <cstdio>
 
-#include "fake_plant.hpp"
+#include "kitt/test/fake_plant.hpp"
 #include "kitt/controller/controller.hpp"
 #include "kitt/test/paths.hpp"
 

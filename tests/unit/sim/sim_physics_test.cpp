@@ -14,7 +14,7 @@
 #include "kitt/sim/ode_arm.hpp"
 #include "kitt/sim/simulator.hpp"
 #include "kitt/test/allocation_counter.hpp"
-#include "sim_test_util.hpp"
+#include "kitt/test/sim_test_util.hpp"
 
 namespace kitt::sim {
 namespace {

@@ -8,7 +8,7 @@
 #include <limits>
 
 #include "kitt/sim/simulator.hpp"
-#include "sim_test_util.hpp"
+#include "kitt/test/sim_test_util.hpp"
 
 namespace kitt::sim {
 namespace {

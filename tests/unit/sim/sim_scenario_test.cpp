@@ -9,7 +9,7 @@
 
 #include "kitt/sim/scenario.hpp"
 #include "kitt/sim/simulator.hpp"
-#include "sim_test_util.hpp"
+#include "kitt/test/sim_test_util.hpp"
 
 namespace kitt::sim {
 namespace {

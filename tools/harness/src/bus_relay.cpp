@@ -177,6 +177,7 @@ void BusRelay::run() {
       polled.push_back(&c);
     }
     backlog_ = backlog;
+    clients_ = static_cast<int>(clients.size());
     if (::poll(fds.data(), fds.size(), -1) < 0) {
       if (errno == EINTR) continue;
       return;

@@ -38,6 +38,11 @@ class BusRelay {
   int64_t published(const std::string& channel) const;
   /// Bytes accepted but not yet written to some client (0 once every client has read all).
   int64_t backlog() const { return backlog_.load(); }
+  /// Connected clients (a process that ended is gone once the relay has read all it sent).
+  int clients() const { return clients_.load(); }
+  /// True when @p clients are connected and everything they sent has been written to every
+  /// reader: after a process ended, what it published is with its readers' LCM.
+  bool settled(int clients) const { return clients_.load() == clients && backlog_.load() == 0; }
 
  private:
   void run();
@@ -48,6 +53,7 @@ class BusRelay {
   std::string url_;
   std::atomic<bool> stop_{false};
   std::atomic<int64_t> backlog_{0};
+  std::atomic<int> clients_{0};
   mutable std::mutex mutex_;
   std::map<std::string, int64_t> published_;
   std::thread thread_;
