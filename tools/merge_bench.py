@@ -12,8 +12,12 @@ def main(argv):
     out, inputs = argv[1], argv[2:]
     merged = {"suites": {}}
     for path in inputs:
+        name = os.path.splitext(os.path.basename(path))[0]
         with open(path, encoding="utf-8") as f:
-            merged["suites"][os.path.splitext(os.path.basename(path))[0]] = json.load(f)
+            text = f.read()
+        # Google Benchmark writes nothing when its filter matches no benchmark: the suite ran.
+        merged["suites"][name] = json.loads(text) if text.strip() else {
+            "benchmarks": [], "note": "no benchmark matched the filter"}
     tmp = out + ".tmp"
     with open(tmp, "w", encoding="utf-8") as f:
         json.dump(merged, f, indent=1)
