@@ -16,3 +16,12 @@ target_link_libraries(kitt_harness PUBLIC kitt::core kitt::lcmtypes PkgConfig::L
 add_executable(kitt-netns src/netns_main.cpp)
 target_link_libraries(kitt-netns PRIVATE kitt::harness kitt::options)
 set_target_properties(kitt-netns PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
+
+# kitt_harness_fri: kitt-fri's node and the KRC emulator in lockstep (tests only: it links the
+# driver and the emulator).
+if(TARGET kitt::fri_driver AND TARGET kitt::fri_emulator)
+  add_library(kitt_harness_fri STATIC src/fri_lockstep.cpp)
+  add_library(kitt::harness_fri ALIAS kitt_harness_fri)
+  target_link_libraries(kitt_harness_fri PUBLIC kitt::harness kitt::fri_driver kitt::fri_emulator
+    PRIVATE kitt::options)
+endif()

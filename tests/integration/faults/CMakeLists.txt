@@ -22,5 +22,5 @@ add_dependencies(faults_malformed_lcm_test kitt-sim kitt-controller kitt-learner
 # In-process: Simulator + FriPlant + KRC emulator over 127.0.0.1 to kitt-fri's node, the real
 # controller on memq; bursts of FRI faults during an execution.
 kitt_add_test(NAME faults_fri_burst_test LABEL integration SOURCES fri_burst_test.cpp
-  LIBS kitt::fault_support kitt::controller kitt::sim kitt::fri_driver kitt::fri_emulator
+  LIBS kitt::fault_support kitt::controller kitt::sim kitt::harness_fri
   TIMEOUT 120)

@@ -33,6 +33,7 @@
 #include "kitt/core/kinematics.hpp"
 #include "kitt/fri/emulator.hpp"
 #include "kitt/fri/fri_node.hpp"
+#include "kitt/harness/fri_lockstep.hpp"
 #include "kitt/sim/fri_plant.hpp"
 #include "kitt/sim/simulator.hpp"
 #include "kitt/test/paths.hpp"
@@ -82,35 +83,25 @@ class FriBurst : public ::testing::TestWithParam<BurstCase> {
     plant_ = std::make_unique<sim::FriPlant>(*sim_);
     params_ = fri::DriverParams::fromModel(model_);
     params_.start_guard = 0.3;
-    fri::NodeConfig nc;
-    nc.bind_address = "127.0.0.1";
-    nc.port = 0;
-    host_us_ = fri::hostTimeMicros();
-    nc.host_clock = [this] { return host_us_; };
     stall_rng_.seed(GetParam().stalls.seed);
-    node_ = std::make_unique<fri::FriNode>(lcm_, params_, nc);
+    fri_ = std::make_unique<harness::FriLockstep>(
+        lcm_, *plant_, harness::FriLockstepConfig{.params = params_, .simulated_clock = true});
+    node_ = &fri_->node();
+    krc_ = &fri_->krc();
     controller_ = std::make_unique<controller::Controller>(
         model_, controller::loadParams(test::sourcePath("scenarios/controller_task.yaml"), 7));
     controller_node_ = std::make_unique<controller::ControllerNode>(lcm_, *controller_);
     lcm_.subscribe(channels::kTtcStatus, &TtcWatch::onTtc, &ttc_);
-    fri::EmulatorConfig ec;
-    ec.remote = "127.0.0.1:" + std::to_string(node_->port());
-    ec.lockstep = true;
-    krc_ = std::make_unique<fri::KrcEmulator>(ec, *plant_);
   }
 
   // One FRI cycle, in lockstep: kitt-fri's host clock advances by the cycle (1 ms), as if
   // the datagram arrived on the KRC's schedule (plus the case's stalls).
   void cycle() {
-    host_us_ += 1000;
     const Stalls& stalls = GetParam().stalls;
     if (stalls.p > 0.0 && unit_(stall_rng_) < stalls.p) {
-      host_us_ += std::llround(unit_(stall_rng_) * stalls.max_ms * 1e3);
+      fri_->hostClock() += std::llround(unit_(stall_rng_) * stalls.max_ms * 1e3);
     }
-    krc_->tick();
-    const bool expect = krc_->answerExpected();
-    node_->spinOnce(expect ? 500 : 1);
-    krc_->awaitAnswer(expect ? 500 : 1);
+    fri_->cycle();
     watchHold();
   }
 
@@ -156,12 +147,12 @@ class FriBurst : public ::testing::TestWithParam<BurstCase> {
   std::unique_ptr<sim::Simulator> sim_;
   std::unique_ptr<sim::FriPlant> plant_;
   fri::DriverParams params_;
-  std::unique_ptr<fri::FriNode> node_;
+  std::unique_ptr<harness::FriLockstep> fri_;
+  fri::FriNode* node_ = nullptr;
   std::unique_ptr<controller::Controller> controller_;
   std::unique_ptr<controller::ControllerNode> controller_node_;
   TtcWatch ttc_;
-  std::unique_ptr<fri::KrcEmulator> krc_;
-  int64_t host_us_ = 0;  ///< kitt-fri's simulated host clock, µs
+  fri::KrcEmulator* krc_ = nullptr;
   std::mt19937 stall_rng_;
   std::uniform_real_distribution<double> unit_{0.0, 1.0};
   core::JointVector sp_hold_ = core::JointVector::Zero(7);

@@ -1,2 +1,2 @@
 kitt_add_test(NAME fri_driver_emulator_test LABEL integration SOURCES driver_emulator_test.cpp
-  LIBS kitt::fri_driver kitt::fri_emulator TIMEOUT 120)
+  LIBS kitt::harness_fri TIMEOUT 120)

@@ -18,6 +18,7 @@
 #include "kitt/lwr_command_t.hpp"
 #include "kitt/lwr_fri_state_t.hpp"
 #include "kitt/lwr_status_t.hpp"
+#include "kitt/harness/fri_lockstep.hpp"
 #include "kitt/test/paths.hpp"
 
 namespace kitt::fri {
@@ -102,34 +103,20 @@ class DriverEmulatorTest : public ::testing::Test {
         core::KinematicModel::fromUrdfFile(test::lwrUrdfPath(), "link_0", "link_7"));
     params_ = DriverParams::fromModel(*model_);
     params_.start_guard = guard;
-    NodeConfig config;
-    config.bind_address = "127.0.0.1";
-    config.port = 0;
-    node_ = std::make_unique<FriNode>(lcm_, params_, config);
-    controller_ = std::make_unique<TestController>(lcm_);
     plant_ = std::make_unique<SimplePlant>(q0, 0.0);
-    EmulatorConfig ec;
-    ec.remote = "127.0.0.1:" + std::to_string(node_->port());
-    ec.lockstep = true;
-    ec.faults = faults;
-    krc_ = std::make_unique<KrcEmulator>(ec, *plant_);
+    fri_ = std::make_unique<harness::FriLockstep>(
+        lcm_, *plant_, harness::FriLockstepConfig{.params = params_, .faults = faults});
+    node_ = &fri_->node();
+    krc_ = &fri_->krc();
+    controller_ = std::make_unique<TestController>(lcm_);
   }
 
-  void cycle() {
-    krc_->tick();
-    const bool expect = krc_->answerExpected();
-    node_->spinOnce(expect ? 500 : 1);
-    krc_->awaitAnswer(expect ? 500 : 1);
-  }
+  void cycle() { fri_->cycle(); }
 
   // Cycles until @p done or @p max_cycles; returns whether done.
   template <typename Pred>
   bool runUntil(Pred done, int max_cycles) {
-    for (int i = 0; i < max_cycles; ++i) {
-      cycle();
-      if (done()) return true;
-    }
-    return false;
+    return fri_->runUntil(done, max_cycles);
   }
 
   bool commanding() const { return krc_->state() == State::kCmd && krc_->drivesOn(); }
@@ -147,10 +134,11 @@ class DriverEmulatorTest : public ::testing::Test {
   lcm::LCM lcm_{"memq://"};
   std::unique_ptr<core::KinematicModel> model_;
   DriverParams params_;
-  std::unique_ptr<FriNode> node_;
-  std::unique_ptr<TestController> controller_;
   std::unique_ptr<SimplePlant> plant_;
-  std::unique_ptr<KrcEmulator> krc_;
+  std::unique_ptr<harness::FriLockstep> fri_;
+  FriNode* node_ = nullptr;
+  KrcEmulator* krc_ = nullptr;
+  std::unique_ptr<TestController> controller_;
 };
 
 TEST_F(DriverEmulatorTest, HandshakeReachesCommandMode) {

@@ -9,5 +9,5 @@ add_dependencies(sim_exe_test kitt-sim sim_commander)
 
 # kitt-sim's FRI plant + the KRC emulator against kitt-fri's node over loopback UDP.
 kitt_add_test(NAME sim_fri_test LABEL integration SOURCES sim_fri_test.cpp
-  LIBS kitt::sim kitt::fri_driver kitt::fri_emulator TIMEOUT 60)
+  LIBS kitt::sim kitt::harness_fri TIMEOUT 60)
 add_dependencies(sim_fri_test kitt-sim)

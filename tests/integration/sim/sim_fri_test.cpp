@@ -32,6 +32,7 @@
 #include "kitt/lwr_status_t.hpp"
 #include "kitt/sim/fri_plant.hpp"
 #include "kitt/sim/simulator.hpp"
+#include "kitt/harness/fri_lockstep.hpp"
 #include "kitt/test/paths.hpp"
 
 namespace kitt::sim {
@@ -84,30 +85,17 @@ class SimFriTest : public ::testing::Test {
     plant_ = std::make_unique<FriPlant>(*sim_);
     params_ = fri::DriverParams::fromModel(model_);
     params_.start_guard = 0.3;
-    fri::NodeConfig nc;
-    nc.bind_address = "127.0.0.1";
-    nc.port = 0;
-    node_ = std::make_unique<fri::FriNode>(lcm_, params_, nc);
+    fri_ = std::make_unique<harness::FriLockstep>(lcm_, *plant_,
+                                                  harness::FriLockstepConfig{.params = params_});
+    node_ = &fri_->node();
+    krc_ = &fri_->krc();
     controller_ = std::make_unique<Controller>(lcm_);
-    fri::EmulatorConfig ec;
-    ec.remote = "127.0.0.1:" + std::to_string(node_->port());
-    ec.lockstep = true;
-    krc_ = std::make_unique<fri::KrcEmulator>(ec, *plant_);
   }
 
-  void cycle() {
-    krc_->tick();
-    const bool expect = krc_->answerExpected();
-    node_->spinOnce(expect ? 500 : 1);
-    krc_->awaitAnswer(expect ? 500 : 1);
-  }
+  void cycle() { fri_->cycle(); }
   template <typename Pred>
   bool runUntil(Pred done, int max_cycles) {
-    for (int i = 0; i < max_cycles; ++i) {
-      cycle();
-      if (done()) return true;
-    }
-    return false;
+    return fri_->runUntil(done, max_cycles);
   }
   bool commanding() const { return krc_->state() == fri::State::kCmd && krc_->drivesOn(); }
   double simQ(int j) const { return sim_->output().status.q(j); }
@@ -117,9 +105,10 @@ class SimFriTest : public ::testing::Test {
   std::unique_ptr<Simulator> sim_;
   std::unique_ptr<FriPlant> plant_;
   fri::DriverParams params_;
-  std::unique_ptr<fri::FriNode> node_;
+  std::unique_ptr<harness::FriLockstep> fri_;
+  fri::FriNode* node_ = nullptr;
+  fri::KrcEmulator* krc_ = nullptr;
   std::unique_ptr<Controller> controller_;
-  std::unique_ptr<fri::KrcEmulator> krc_;
 };
 
 TEST_F(SimFriTest, SimulatedJointFollowsCommandsThroughKittFri) {
