@@ -88,6 +88,14 @@ class FriBurst : public ::testing::TestWithParam<BurstCase> {
         lcm_, *plant_, harness::FriLockstepConfig{.params = params_, .simulated_clock = true});
     node_ = &fri_->node();
     krc_ = &fri_->krc();
+    // The case's host-clock stalls before a cycle, the hold watch after it.
+    fri_->before_cycle = [this] {
+      const Stalls& stalls = GetParam().stalls;
+      if (stalls.p > 0.0 && unit_(stall_rng_) < stalls.p) {
+        fri_->hostClock() += std::llround(unit_(stall_rng_) * stalls.max_ms * 1e3);
+      }
+    };
+    fri_->after_cycle = [this] { watchHold(); };
     controller_ = std::make_unique<controller::Controller>(
         model_, controller::loadParams(test::sourcePath("scenarios/controller_task.yaml"), 7));
     controller_node_ = std::make_unique<controller::ControllerNode>(lcm_, *controller_);
@@ -96,14 +104,7 @@ class FriBurst : public ::testing::TestWithParam<BurstCase> {
 
   // One FRI cycle, in lockstep: kitt-fri's host clock advances by the cycle (1 ms), as if
   // the datagram arrived on the KRC's schedule (plus the case's stalls).
-  void cycle() {
-    const Stalls& stalls = GetParam().stalls;
-    if (stalls.p > 0.0 && unit_(stall_rng_) < stalls.p) {
-      fri_->hostClock() += std::llround(unit_(stall_rng_) * stalls.max_ms * 1e3);
-    }
-    fri_->cycle();
-    watchHold();
-  }
+  void cycle() { fri_->cycle(); }
 
   // While the driver holds: the KRC's set-point stays where the hold found it (from the hold's
   // second cycle: the answer of the cycle that started it may still move it one step), and the
@@ -134,11 +135,7 @@ class FriBurst : public ::testing::TestWithParam<BurstCase> {
   }
   template <typename Pred>
   bool runUntil(Pred done, int max_cycles) {
-    for (int i = 0; i < max_cycles; ++i) {
-      cycle();
-      if (done()) return true;
-    }
-    return false;
+    return fri_->runUntil(done, max_cycles);
   }
   bool commanding() const { return krc_->state() == fri::State::kCmd && krc_->drivesOn(); }
 

@@ -19,11 +19,13 @@ FriLockstep::FriLockstep(lcm::LCM& lcm, fri::Plant& plant, const FriLockstepConf
 }
 
 void FriLockstep::cycle() {
+  if (before_cycle) before_cycle();
   if (simulated_clock_) host_us_ += 1000;
   krc_->tick();
   const bool expect = krc_->answerExpected();
   node_->spinOnce(expect ? 500 : 1);
   krc_->awaitAnswer(expect ? 500 : 1);
+  if (after_cycle) after_cycle();
 }
 
 }  // namespace kitt::harness

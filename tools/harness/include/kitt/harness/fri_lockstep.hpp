@@ -8,6 +8,7 @@
 #include <lcm/lcm-cpp.hpp>
 
 #include <cstdint>
+#include <functional>
 #include <memory>
 
 #include "kitt/fri/emulator.hpp"
@@ -30,7 +31,7 @@ class FriLockstep {
   /// emulator, which drives @p plant, at it. @throws core::ConfigError from either.
   FriLockstep(lcm::LCM& lcm, fri::Plant& plant, const FriLockstepConfig& config);
 
-  /// One FRI cycle.
+  /// One FRI cycle: before_cycle, the tick, the answer, after_cycle.
   void cycle();
   /// Cycles until @p done holds (checked after each cycle) or @p max_cycles; returns done.
   template <typename Pred>
@@ -46,6 +47,10 @@ class FriLockstep {
   fri::KrcEmulator& krc() { return *krc_; }
   /// The simulated host clock, µs (meaningful with simulated_clock).
   int64_t& hostClock() { return host_us_; }
+
+  /// Called at the start and at the end of every cycle when set (e.g. a clock stall, a check).
+  std::function<void()> before_cycle;
+  std::function<void()> after_cycle;
 
  private:
   bool simulated_clock_;
