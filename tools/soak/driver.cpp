@@ -19,8 +19,9 @@
 #include <stdexcept>
 #include <vector>
 
-#include "child.hpp"
 #include "kitt/core/channels.hpp"
+#include "kitt/harness/bus_monitor.hpp"
+#include "kitt/harness/child.hpp"
 #include "kitt/demonstration_t.hpp"
 #include "kitt/learner_status_t.hpp"
 #include "kitt/primitive_t.hpp"
@@ -33,6 +34,7 @@ namespace kitt::soak {
 
 namespace fs = std::filesystem;
 using Clock = std::chrono::steady_clock;
+using harness::Child;
 
 namespace {
 
@@ -52,11 +54,8 @@ double secondsSince(Clock::time_point t0) {
   return std::chrono::duration<double>(Clock::now() - t0).count();
 }
 
-int64_t wallUs() {
-  timespec ts{};
-  clock_gettime(CLOCK_REALTIME, &ts);
-  return static_cast<int64_t>(ts.tv_sec) * 1'000'000 + ts.tv_nsec / 1000;
-}
+// The probes end by themselves at the end of the window; every other child runs until stopped.
+bool isProbe(const Child& c) { return c.name() == "probe" || c.name() == "timer-probe"; }
 
 std::vector<double> loadAverage() {
   std::ifstream in("/proc/loadavg");
@@ -87,65 +86,47 @@ double smoothstep(double u) {
   return u * u * u * (10.0 - 15.0 * u + 6.0 * u * u);
 }
 
-// What the driver sees on the bus.
+// What the driver sees on the bus (the harness's monitor, without the 1 kHz channels) and what
+// the result needs from it.
 class Bus {
  public:
-  explicit Bus(lcm::LCM& lcm) : lcm_(lcm) {
-    lcm_.subscribe(channels::kTtcStatus, &Bus::onTtc, this);
-    lcm_.subscribe(channels::kPrimitive, &Bus::onPrimitive, this);
-    lcm_.subscribe(channels::kLearnerStatus, &Bus::onLearner, this);
-    lcm_.subscribe(channels::kDemonstration, &Bus::onDemonstration, this);
+  explicit Bus(lcm::LCM& lcm)
+      : monitor_(lcm, harness::BusMonitor::kTtc | harness::BusMonitor::kPrimitives |
+                          harness::BusMonitor::kLearner | harness::BusMonitor::kDemonstrations) {
+    monitor_.on_primitive = [this](const kitt::primitive_t& p) {
+      if (p.name != kPrimitive || p.version <= version) return;
+      version = p.version;
+      primitive = p;
+    };
+    monitor_.on_learner = [this](const kitt::learner_status_t& m) {
+      for (const auto& p : m.primitives) {
+        if (p.name != kPrimitive) continue;
+        if (p.errors > learner_errors) last_learner_error = p.last_error;
+        learner_errors = p.errors;
+        if (m.event.find(" -> v") != std::string::npos) {  // "fitted ... -> vN", "refined ... -> vN"
+          update_seconds.push_back(p.last_update_duration);
+        }
+      }
+    };
+    monitor_.on_demonstration = [this](const kitt::demonstration_t& d) {
+      if (d.source != "soak") ++controller_demos;
+    };
   }
 
-  bool saw_controller = false, saw_learner = false;
-  int8_t mode = -1;
-  double execution_time = 0.0;
-  int32_t controller_sequence = -1;
+  bool sawController() const { return monitor_.ttcs > 0; }
+  bool sawLearner() const { return monitor_.learner_statuses > 0; }
+  /// The last TTC_STATUS.
+  const kitt::ttc_status_t& ttc() const { return monitor_.ttc; }
+
   int version = 0;
   kitt::primitive_t primitive;  // newest "ee"
-  std::vector<int> versions_seen;
   int learner_errors = 0;
   std::string last_learner_error;
   std::vector<double> update_seconds;
   int controller_demos = 0;
 
  private:
-  void onTtc(const lcm::ReceiveBuffer* rbuf, const std::string&) {
-    if (m_.decode(rbuf->data, 0, static_cast<int>(rbuf->data_size)) < 0) return;
-    saw_controller = true;
-    mode = m_.mode;
-    execution_time = m_.execution_time;
-    controller_sequence = m_.last_command_sequence;
-  }
-  void onPrimitive(const lcm::ReceiveBuffer* rbuf, const std::string&) {
-    kitt::primitive_t p;
-    if (p.decode(rbuf->data, 0, static_cast<int>(rbuf->data_size)) < 0) return;
-    if (p.name != kPrimitive || p.version <= version) return;
-    version = p.version;
-    versions_seen.push_back(p.version);
-    primitive = std::move(p);
-  }
-  void onLearner(const lcm::ReceiveBuffer* rbuf, const std::string&) {
-    kitt::learner_status_t m;
-    if (m.decode(rbuf->data, 0, static_cast<int>(rbuf->data_size)) < 0) return;
-    saw_learner = true;
-    for (const auto& p : m.primitives) {
-      if (p.name != kPrimitive) continue;
-      if (p.errors > learner_errors) last_learner_error = p.last_error;
-      learner_errors = p.errors;
-      if (m.event.find(" -> v") != std::string::npos) {  // "fitted ... -> vN", "refined ... -> vN"
-        update_seconds.push_back(p.last_update_duration);
-      }
-    }
-  }
-  void onDemonstration(const lcm::ReceiveBuffer* rbuf, const std::string&) {
-    kitt::demonstration_t d;
-    if (d.decode(rbuf->data, 0, static_cast<int>(rbuf->data_size)) < 0) return;
-    if (d.source != "soak") ++controller_demos;
-  }
-
-  lcm::LCM& lcm_;
-  kitt::ttc_status_t m_;
+  harness::BusMonitor monitor_;
 };
 
 class Driver {
@@ -158,14 +139,17 @@ class Driver {
 
  private:
   Child& start(const std::string& name, std::vector<std::string> argv) {
-    children_.push_back(std::make_unique<Child>(
-        name, argv, (fs::path(o_.run_dir) / (name + ".log")).string()));
+    auto child = std::make_unique<Child>();
+    harness::ChildOptions options;
+    options.append_log = true;
+    child->start(name, argv, (fs::path(o_.run_dir) / (name + ".log")).string(), options);
+    children_.push_back(std::move(child));
     return *children_.back();
   }
 
   void checkChildren(const std::string& during) {
     for (auto& c : children_) {
-      if (c->name() == "probe") continue;
+      if (isProbe(*c)) continue;
       if (!c->running()) {
         throw std::runtime_error(c->name() + " ended (" + c->describeExit() + ") during " + during +
                                  "; its log: " + c->logPath());
@@ -189,7 +173,7 @@ class Driver {
 
   int32_t command(int8_t cmd, const std::vector<std::pair<std::string, double>>& params = {}) {
     kitt::teach_command_t m;
-    m.utime = wallUs();
+    m.utime = realtimeUs();
     m.sequence = ++sequence_;
     m.command = cmd;
     m.primitive = kPrimitive;
@@ -205,7 +189,7 @@ class Driver {
   void publishDemo(const std::vector<double>& t, const std::vector<std::array<double, 3>>& x,
                    int8_t kind, int32_t base_version, double correction_start) {
     kitt::demonstration_t d;
-    d.utime = wallUs();
+    d.utime = realtimeUs();
     d.id = "soak-" + std::to_string(++demo_count_);
     d.primitive = kPrimitive;
     d.kind = kind;
@@ -271,7 +255,7 @@ class Driver {
 
   void push() {
     kitt::sim_push_t m;
-    m.utime = wallUs();
+    m.utime = realtimeUs();
     m.link = "link_7";
     m.point[0] = m.point[1] = m.point[2] = 0.0;
     m.force[0] = 0.0;
@@ -293,29 +277,29 @@ class Driver {
         pushed_ = false;
         break;
       case Cycle::kWaitExecute:
-        if (bus_.mode == kitt::ttc_status_t::MODE_EXECUTE) {
+        if (bus_.ttc().mode == kitt::ttc_status_t::MODE_EXECUTE) {
           cycle_ = Cycle::kRunning;
           ++executions_;
-        } else if (bus_.controller_sequence >= exec_seq_ || now - cycle_t_ > 2.0) {
+        } else if (bus_.ttc().last_command_sequence >= exec_seq_ || now - cycle_t_ > 2.0) {
           if (now - cycle_t_ > 0.5) cycle_ = Cycle::kSendExecute;  // rejected or lost: again
         }
         break;
       case Cycle::kRunning:
-        if (!pushed_ && bus_.execution_time >= kPushStart) {
+        if (!pushed_ && bus_.ttc().execution_time >= kPushStart) {
           push();
           pushed_ = true;
         }
-        if (bus_.mode != kitt::ttc_status_t::MODE_EXECUTE) {
+        if (bus_.ttc().mode != kitt::ttc_status_t::MODE_EXECUTE) {
           home_seq_ = command(kitt::teach_command_t::HOME);
           cycle_ = Cycle::kWaitHome;
           cycle_t_ = now;
         }
         break;
       case Cycle::kWaitHome:
-        if (bus_.controller_sequence >= home_seq_ && bus_.mode == kitt::ttc_status_t::MODE_IDLE &&
+        if (bus_.ttc().last_command_sequence >= home_seq_ && bus_.ttc().mode == kitt::ttc_status_t::MODE_IDLE &&
             now - cycle_t_ > 0.1) {
           cycle_ = Cycle::kSendExecute;
-        } else if (now - cycle_t_ > 1.0 && bus_.controller_sequence < home_seq_) {
+        } else if (now - cycle_t_ > 1.0 && bus_.ttc().last_command_sequence < home_seq_) {
           home_seq_ = command(kitt::teach_command_t::HOME);
           cycle_t_ = now;
         }
@@ -343,6 +327,23 @@ class Driver {
   std::map<std::string, std::vector<long>> rss_;
   std::map<std::string, double> cpu_start_, cpu_end_;
 };
+
+// The loop's status->command latency minus the bare timer loop's wake-up latency of the same
+// window, per statistic, us: what kitt's processes and the bus add to the platform's floor (the
+// loop holds two wake-ups, so a value can be below the floor's own; it is a figure, not a
+// bound).
+nlohmann::json addedLatency(const nlohmann::json& probe, const nlohmann::json& platform) {
+  nlohmann::json j = nlohmann::json::object();
+  const nlohmann::json& soak = probe["status_to_command_us"];
+  const nlohmann::json& floor = platform["wakeup_latency_us"];
+  for (const char* k : {"median", "p99", "p999", "max"}) {
+    if (soak.contains(k) && floor.contains(k)) {
+      j[k] = soak[k].get<double>() - floor[k].get<double>();
+    }
+  }
+  j["what"] = "probe.status_to_command_us - platform.wakeup_latency_us, per statistic";
+  return j;
+}
 
 nlohmann::json Driver::memory() {
   nlohmann::json j;
@@ -381,6 +382,7 @@ nlohmann::json Driver::memory() {
 
 nlohmann::json Driver::run() {
   fs::create_directories(fs::path(o_.run_dir) / "store");
+  fs::remove(o_.out_path);  // a result there is this run's
   const std::string url = o_.lcm_url;
   const std::string src = o_.source_dir;
   const std::vector<double> load_start = loadAverage();
@@ -396,36 +398,49 @@ nlohmann::json Driver::run() {
                                src + "/scenarios/controller_task.yaml"}));
   start("kitt-sim", rt({o_.bin_dir + "/kitt-sim", "--lcm-url", url, "--rate", "1", "--config",
                         src + "/scenarios/robot_task.yaml"}));
-  waitFor([&] { return bus_.saw_controller; }, 30.0, "start-up: controller answering the sim");
+  waitFor([&] { return bus_.sawController(); }, 30.0, "start-up: controller answering the sim");
   // The learner after the controller listens (it republishes stored primitives at start).
   start("kitt-learner", {o_.bin_dir + "/kitt-learner", "--store",
                          (fs::path(o_.run_dir) / "store").string(), "--lcm-url", url});
-  waitFor([&] { return bus_.saw_learner; }, 30.0, "start-up: learner on the bus");
+  waitFor([&] { return bus_.sawLearner(); }, 30.0, "start-up: learner on the bus");
   command(kitt::teach_command_t::SET_PARAMS, {{"fi", 5.0}, {"fs", 15.0}, {"touch_targets", 0.0}});
   teach();
   waitFor([&] { return bus_.version >= 1; }, 60.0, "the batch fit of 'ee'");
   const int version_before = bus_.version;
 
-  // The window: the probe measures from its first status for duration_s.
+  // The window: both probes measure the same duration_s from the same start (probe.hpp), far
+  // enough ahead for both processes to be up.
+  const int64_t window_start_us = realtimeUs() + 500'000;
   const std::string probe_out = (fs::path(o_.run_dir) / "probe.json").string();
-  Child& probe = start("probe", {o_.self_exe, "--probe", "--duration",
-                                 std::to_string(o_.duration_s), "--out", probe_out, "--lcm-url",
-                                 url});
+  const std::vector<std::string> window = {"--duration", std::to_string(o_.duration_s),
+                                           "--window-start", std::to_string(window_start_us)};
+  auto probeArgv = [&](const char* kind, const std::string& out) {
+    std::vector<std::string> argv = {o_.self_exe, kind, "--out", out, "--lcm-url", url};
+    argv.insert(argv.end(), window.begin(), window.end());
+    return argv;
+  };
+  Child& probe = start("probe", probeArgv("--probe", probe_out));
   // The platform's timer latency over the same window, at the same priority as sim and
   // controller (probe.hpp).
   const std::string timer_out = (fs::path(o_.run_dir) / "timer_probe.json").string();
-  Child& timer = start("timer-probe", rt({o_.self_exe, "--timer-probe", "--duration",
-                                          std::to_string(o_.duration_s), "--out", timer_out}));
+  Child& timer = start("timer-probe", rt(probeArgv("--timer-probe", timer_out)));
+  while (realtimeUs() < window_start_us) {
+    checkChildren("the start of the soak window");
+    lcm_.handleTimeout(5);
+  }
   t_window_ = Clock::now();
   double next_sample = 0.0, next_refine = 0.5;
   bool first_sample = true;
-  while (probe.running()) {
+  while (probe.running() || timer.running()) {
     checkChildren("the soak window");
     const double now = secondsSince(t_window_);
-    if (now > o_.duration_s + 20.0) throw std::runtime_error("the probe did not finish");
+    if (now > o_.duration_s + 20.0) {
+      throw std::runtime_error(std::string(probe.running() ? "the probe" : "the timer probe") +
+                               " did not finish 20 s after the window");
+    }
     if (now >= next_sample && now <= o_.duration_s + 0.2) {
       for (auto& c : children_) {
-        if (c->name() == "probe" || c->name() == "timer-probe") continue;
+        if (isProbe(*c)) continue;
         rss_[c->name()].push_back(c->rssKb());
         const double cpu = cpuSeconds(c->pid());
         if (first_sample) cpu_start_[c->name()] = cpu;
@@ -441,17 +456,13 @@ nlohmann::json Driver::run() {
     if (o_.execute && now < o_.duration_s) stepCycle();
     lcm_.handleTimeout(5);
   }
-  while (timer.running()) {
-    if (secondsSince(t_window_) > o_.duration_s + 20.0) {
-      throw std::runtime_error("the timer probe did not finish");
-    }
-    lcm_.handleTimeout(5);
-  }
   const double window_wall = secondsSince(t_window_);
   const std::vector<double> load_end = loadAverage();
-  if (!probe.endedCleanly()) {
-    throw std::runtime_error("the probe failed (" + probe.describeExit() + "); its log: " +
-                             probe.logPath());
+  for (const Child* p : {&probe, &timer}) {
+    if (!p->endedCleanly()) {
+      throw std::runtime_error(p->name() + " failed (" + p->describeExit() + "); its log: " +
+                               p->logPath());
+    }
   }
   // Let the last refinements land, then stop everything (the logger last).
   command(kitt::teach_command_t::STOP);
@@ -460,16 +471,15 @@ nlohmann::json Driver::run() {
   nlohmann::json exits;
   for (const char* name : {"kitt-learner", "kitt-controller", "kitt-sim", "kitt-logger"}) {
     for (auto& c : children_) {
-      if (c->name() == name) exits[name] = c->stop(5.0);
+      if (c->name() == name) {
+        c->stop(5.0);
+        exits[name] = c->describeExit();
+      }
     }
   }
   bool clean = true;
   for (auto& c : children_) clean = clean && c->endedCleanly();
 
-  if (!timer.endedCleanly()) {
-    throw std::runtime_error("the timer probe failed (" + timer.describeExit() + "); its log: " +
-                             timer.logPath());
-  }
   nlohmann::json probe_result, timer_result;
   {
     std::ifstream in(probe_out);
@@ -501,6 +511,7 @@ nlohmann::json Driver::run() {
   r["context"] = ctx;
   r["probe"] = probe_result;
   r["platform"] = timer_result;
+  r["added_latency_us"] = addedLatency(probe_result, timer_result);
   nlohmann::json w;
   w["executions"] = executions_;
   w["pushes"] = pushes_;
@@ -545,8 +556,23 @@ nlohmann::json Driver::run() {
 }  // namespace
 
 nlohmann::json runSoak(const SoakOptions& options) {
-  Driver d(options);
-  return d.run();
+  try {
+    Driver d(options);
+    return d.run();
+  } catch (const std::exception& e) {
+    // The result names what failed, so the merged results hold the soak either way (a result
+    // written before a later failure is kept).
+    nlohmann::json r;
+    {
+      std::ifstream in(options.out_path);
+      if (in) r = nlohmann::json::parse(in, nullptr, false);
+    }
+    if (!r.is_object()) r = nlohmann::json{{"name", options.name}};
+    r["error"] = e.what();
+    std::ofstream out(options.out_path);
+    out << r.dump(1) << "\n";
+    throw;
+  }
 }
 
 std::string summary(const nlohmann::json& r) {
@@ -596,6 +622,15 @@ std::string summary(const nlohmann::json& r) {
                   w.value("max", -1.0),
                   static_cast<long long>(r["platform"].value("over_250us", int64_t{-1})),
                   static_cast<long long>(r["platform"].value("over_1000us", int64_t{-1})));
+    s += buf;
+  }
+  if (r.contains("added_latency_us")) {
+    const auto& a = r["added_latency_us"];
+    std::snprintf(buf, sizeof buf,
+                  "  added to the platform's floor (soak - timer loop, us): median %.0f, p99 %.0f, "
+                  "p99.9 %.0f, max %.0f\n",
+                  a.value("median", -1.0), a.value("p99", -1.0), a.value("p999", -1.0),
+                  a.value("max", -1.0));
     s += buf;
   }
   s += "  memory (kB, start -> after warm-up -> end):";

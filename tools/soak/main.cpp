@@ -12,7 +12,7 @@
 #include <vector>
 
 #include "driver.hpp"
-#include "multicast.hpp"
+#include "kitt/harness/netns.hpp"
 #include "probe.hpp"
 
 namespace fs = std::filesystem;
@@ -68,6 +68,9 @@ int main(int argc, char** argv) {
   app.add_option("--lcm-url", o.lcm_url, "udpm:// bus")->capture_default_str();
   app.add_option("--name", o.name, "suite name in the result")->capture_default_str();
   app.add_flag("--probe", probe, "run as the passive probe (started by the soak itself)");
+  int64_t window_start_us = 0;
+  app.add_option("--window-start", window_start_us,
+                 "probes: start of the window, CLOCK_REALTIME us (0: at once)");
   bool timer_probe = false;
   app.add_flag("--timer-probe", timer_probe,
                "run as the platform's timer-latency probe (started by the soak itself)");
@@ -76,12 +79,12 @@ int main(int argc, char** argv) {
 
   try {
     if (probe) {
-      kitt::soak::ProbeOptions p{o.lcm_url, o.duration_s, o.out_path};
+      kitt::soak::ProbeOptions p{o.lcm_url, o.duration_s, o.out_path, window_start_us};
       kitt::soak::runProbe(p);
       return 0;
     }
     if (timer_probe) {
-      kitt::soak::ProbeOptions p{o.lcm_url, o.duration_s, o.out_path};
+      kitt::soak::ProbeOptions p{o.lcm_url, o.duration_s, o.out_path, window_start_us};
       kitt::soak::runTimerProbe(p);
       return 0;
     }
@@ -90,20 +93,20 @@ int main(int argc, char** argv) {
                    o.lcm_url.c_str());
       return 2;
     }
-    if (!kitt::tools::inPrivateNetns()) {
+    if (!kitt::harness::inPrivateNetns()) {
       if (::geteuid() == 0) {
         const std::vector<std::string> self(argv, argv + argc);
-        const std::string why = kitt::tools::reexecInPrivateNetns(self);
+        const std::string why = kitt::harness::reexecInPrivateNetns(self);
         std::fprintf(stderr, "kitt-soak: %s\n", why.c_str());
         return 2;
       }
-      if (!kitt::tools::multicastWorks(o.lcm_url, 500)) {
+      if (!kitt::harness::multicastWorks(o.lcm_url, 500)) {
         std::fprintf(stderr, "kitt-soak: not root (no private network namespace) and %s\n",
-                     kitt::tools::multicastHelp().c_str());
+                     kitt::harness::multicastHelp("kitt-soak").c_str());
         return 2;
       }
       std::fprintf(stderr, "kitt-soak: not root: running on the host's loopback multicast\n");
-    } else if (!kitt::tools::multicastWorks(o.lcm_url, 1000)) {
+    } else if (!kitt::harness::multicastWorks(o.lcm_url, 1000)) {
       std::fprintf(stderr, "kitt-soak: multicast fails even in the private namespace\n");
       return 2;
     }
