@@ -329,12 +329,13 @@ bool SimNode::spinOnce(int max_wait_ms) {
   // When is the next thing due without traffic?
   Clock::time_point due = entry + std::chrono::milliseconds(std::max(0, max_wait_ms));
   if (config_.lockstep) {
-    const Clock::time_point t_event =
-        answered_ever_ ? status_time_ + toDuration(config_.lockstep_timeout)
-                       : last_publish_ + toDuration(config_.republish_period);
-    due = std::min(due, t_event);
-    // Gated: no miss ever, so no deadline but the caller's.
-    if (config_.gate && answered_ever_) due = entry + std::chrono::milliseconds(max_wait_ms);
+    // Before the first answer: the next re-publication; after it, the miss deadline (a gated
+    // sim has none: no deadline but the caller's).
+    if (!answered_ever_) {
+      due = std::min(due, last_publish_ + toDuration(config_.republish_period));
+    } else if (!config_.gate) {
+      due = std::min(due, status_time_ + toDuration(config_.lockstep_timeout));
+    }
   } else {
     due = config_.rate > 0.0 ? std::min(due, next_step_) : entry;
   }
@@ -343,13 +344,7 @@ bool SimNode::spinOnce(int max_wait_ms) {
 
   const Clock::time_point now = Clock::now();
   if (config_.lockstep) {
-    if (!gateOpen()) {
-      // Closed gate: wait.
-      if (!answered_ever_ && now - last_publish_ >= toDuration(config_.republish_period)) {
-        publishStatus();
-        ++stats_.republished;
-      }
-    } else if (matched_) {
+    if (matched_ && gateOpen()) {
       doStep(now);
     } else if (!answered_ever_) {
       if (now - last_publish_ >= toDuration(config_.republish_period)) {

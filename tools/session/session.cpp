@@ -269,7 +269,6 @@ class BusWatcher {
   bool sawStatus() const { return utime_ >= 0; }
   bool sawController() const { return saw_ttc_; }
   bool sawLearner() const { return saw_learner_; }
-  int primitiveVersion(const std::string& name) const { return version(versions_, name); }
 
  private:
   // The newest version of a primitive whose PRIMITIVE this process has received. The controller
@@ -277,13 +276,7 @@ class BusWatcher {
   // so anything this process sends afterwards (an EXECUTE, or the gate that lets the next
   // status out) reaches the controller after it. (The learner's status lists a version before
   // the PRIMITIVE is on the bus: not enough.)
-  int deliveredVersion(const std::string& name) const {
-    int v = 0;
-    for (const auto& [n, ver] : delivered_) {
-      if (matches(name, n)) v = std::max(v, ver);
-    }
-    return v;
-  }
+  int deliveredVersion(const std::string& name) const { return version(delivered_, name); }
 
   // A primitive named n answers a query for name; kAnyNullSpace stands for any null-space
   // primitive: which link the controller attributes a push near the elbow to depends on the
