@@ -326,10 +326,13 @@ void LearnerNode::handleTeachCommand(const lcm::ReceiveBuffer* rbuf) {
           p.states = static_cast<int>(v);
         } else if (name == "mixtures" && integral && v >= 1.0 && v <= 10.0) {
           p.mixtures = static_cast<int>(v);
-        } else if (name == "eta" || name == "states" || name == "mixtures") {
+        } else if (name == "splice" && (v == 0.0 || v == 1.0)) {
+          p.splice = v == 1.0;
+        } else if (name == "eta" || name == "states" || name == "mixtures" ||
+                   name == "splice") {
           ++rejected_messages_;
           event("", "SET_PARAMS " + name + " = " + std::to_string(v) +
-                        " rejected (eta 0..1, states 1..100, mixtures 1..10)",
+                        " rejected (eta 0..1, states 1..100, mixtures 1..10, splice 0 or 1)",
                 true);
           continue;
         } else {
@@ -341,7 +344,8 @@ void LearnerNode::handleTeachCommand(const lcm::ReceiveBuffer* rbuf) {
         params_ = p;
         store_.saveParams(params_);
         event("", "params: eta " + std::to_string(p.eta) + ", states " +
-                      std::to_string(p.states) + ", mixtures " + std::to_string(p.mixtures),
+                      std::to_string(p.states) + ", mixtures " + std::to_string(p.mixtures) +
+                      ", splice " + (p.splice ? "on" : "off"),
               false);
       }
       return;
@@ -572,6 +576,7 @@ LearnerNode::Result LearnerNode::learnDemonstration(const Job& job) {
   }
   RefinementConfig rc;
   rc.eta = job.params.eta;
+  rc.splice_reference = job.params.splice;
   rc.method = current.method;
   const RefinementResult r =
       refine(current.hmm, toSequence(d), d.correction_start, rc,

@@ -148,7 +148,7 @@ RefinementResult refine(const HmmModel& current, const Sequence& corrected,
   }
   Trajectory generated_new = generate(model, request);
   generated_new.t = t;
-  result.reference = correction_start >= 0.0
+  result.reference = config.splice_reference && correction_start >= 0.0
                          ? spliceReference(gen, generated_new, correction_start,
                                            kReferenceBlendTime)
                          : generated_new;

@@ -149,7 +149,8 @@ void Store::saveJob(const Job& job) {
                    {"primitive", job.primitive},
                    {"eta", job.params.eta},
                    {"states", job.params.states},
-                   {"mixtures", job.params.mixtures}};
+                   {"mixtures", job.params.mixtures},
+                   {"splice", job.params.splice}};
   writeFileAtomically(root_ / "jobs" /
                           (seqText(job.sequence) + "-" + kindName(job.kind) + "-" +
                            safeName(job.primitive) + ".json"),
@@ -183,6 +184,7 @@ std::vector<Job> Store::jobs(std::vector<std::string>* problems) {
       job.params.eta = j.at("eta").get<double>();
       job.params.states = j.at("states").get<int>();
       job.params.mixtures = j.at("mixtures").get<int>();
+      job.params.splice = j.value("splice", true);  // absent in older stores
       out.push_back(job);
     } catch (const std::exception& e) {
       if (problems != nullptr) problems->push_back(f.string() + ": " + e.what());
@@ -249,7 +251,10 @@ void Store::resetPrimitive(const std::string& primitive, uint64_t sequence) {
 }
 
 void Store::saveParams(const LearnerParams& params) {
-  nlohmann::json j{{"eta", params.eta}, {"states", params.states}, {"mixtures", params.mixtures}};
+  nlohmann::json j{{"eta", params.eta},
+                   {"states", params.states},
+                   {"mixtures", params.mixtures},
+                   {"splice", params.splice}};
   writeFileAtomically(root_ / "params.json", j.dump() + "\n");
 }
 
@@ -262,6 +267,7 @@ LearnerParams Store::loadParams() const {
     p.eta = j.at("eta").get<double>();
     p.states = j.at("states").get<int>();
     p.mixtures = j.at("mixtures").get<int>();
+    p.splice = j.value("splice", true);  // absent in older stores
   } catch (const std::exception& e) {
     throw ConfigError(f.string() + ": " + e.what());
   }

@@ -377,5 +377,42 @@ TEST_F(Node, DuplicateIdsAreLearnedOnceAndParamsAreChecked) {
   EXPECT_FALSE(fs::is_empty(store_ / "reset"));
 }
 
+// SET_PARAMS splice 0: the refined version's reference is the new model's own generation (the
+// paper's mechanism without the splice), and the setting is stored; a value other than 0 or 1
+// is refused.
+TEST_F(Node, WithoutTheSpliceTheReferenceIsTheModelsGeneration) {
+  auto node = start();
+  fitBatch(*node);
+  kitt::teach_command_t set = command(kitt::teach_command_t::SET_PARAMS, "", 20);
+  set.param_names = {"splice"};
+  set.param_values = {0.0};
+  set.num_params = 1;
+  lcm_.publish(channels::kTeachCommand, &set);
+  kitt::teach_command_t bad = set;
+  bad.sequence = 21;
+  bad.param_values = {0.5};
+  lcm_.publish(channels::kTeachCommand, &bad);
+  ASSERT_TRUE(pump(*node, [&] { return seen_.sawEvent("splice = 0.5") && node->idle(); }));
+  EXPECT_TRUE(seen_.sawEvent("splice off"));
+  EXPECT_FALSE(Store(store_).loadParams().splice);
+  const kitt::primitive_t v1 = *seen_.version("ee", 1);
+  const auto msg = correction(v1, "ee-corr-raw");
+  lcm_.publish(channels::kDemonstration, &msg);
+  ASSERT_TRUE(pump(*node, [&] { return seen_.version("ee", 2) != nullptr && node->idle(); }));
+  const Demonstration d = fromMessage(msg);
+  const PrimitiveModel m1 = readModelFile(store_ / "models" / "ee" / "v000001.json");
+  const PrimitiveModel m2 = readModelFile(store_ / "models" / "ee" / "v000002.json");
+  RefinementConfig raw;
+  raw.eta = Store(store_).loadParams().eta;
+  raw.splice_reference = false;
+  const RefinementResult expected = refine(m1.hmm, toSequence(d), d.correction_start, raw);
+  ASSERT_TRUE(m2.reference.has_value());
+  EXPECT_EQ((m2.reference->position - expected.reference.position).cwiseAbs().maxCoeff(), 0.0);
+  RefinementConfig spliced = raw;
+  spliced.splice_reference = true;
+  const RefinementResult with = refine(m1.hmm, toSequence(d), d.correction_start, spliced);
+  EXPECT_GT((with.reference.position - expected.reference.position).cwiseAbs().maxCoeff(), 1e-4);
+}
+
 }  // namespace
 }  // namespace kitt::learner

@@ -39,6 +39,9 @@ struct RefinementConfig {
   /// correction started (they are only re-estimated on data that both sequences share), so
   /// that the motion before the correction stays unchanged.
   bool freeze_before_correction = false;
+  /// Take the new reference from the current one before the correction start (spliceReference,
+  /// RefinementResult::reference). false: the new model's generation alone.
+  bool splice_reference = true;
 };
 
 /// Blend window after the correction start in which the reference passes from the previous

@@ -12,7 +12,7 @@
 ///   rejected/<seq>-<id>.json (+ .bin for undecodable messages)
 ///                                  demonstrations that failed validation, with the reason
 ///   reset/<seq>-<primitive>/       what RESET put aside (models and demonstrations)
-///   params.json                    eta, states, mixtures set by SET_PARAMS
+///   params.json                    eta, states, mixtures, splice set by SET_PARAMS
 ///
 /// Every file is written atomically (temporary file, fsync, rename, fsync of the folder). On
 /// start, the work still to do is: every job file, and every REFINEMENT demonstration whose
@@ -39,6 +39,11 @@ struct LearnerParams {
   double eta = 0.5;
   int states = 7;
   int mixtures = 1;
+  /// Refined versions keep the previous reference before the correction's start (the reference
+  /// splice, RefinementConfig::splice_reference). false: the reference is the refined model's
+  /// own generation (the paper's mechanism without kitt's safeguard), to measure what the
+  /// splice adds.
+  bool splice = true;
 };
 
 /// A request for the worker.
