@@ -9,9 +9,11 @@
 #include <ctime>
 #include <exception>
 #include <filesystem>
+#include <memory>
 #include <string>
 #include <vector>
 
+#include "kitt/harness/bus_relay.hpp"
 #include "kitt/harness/netns.hpp"
 #include "session.hpp"
 
@@ -45,6 +47,7 @@ int main(int argc, char** argv) {
   std::string source_dir = KITT_SOURCE_DIR;
   bool netns = false;
   bool no_logger = false;
+  bool relay = false;
   app.add_option("scenarios", scenarios, "scenario files, run in order")->required();
   app.add_option("--lcm-url", url, "LCM bus (default: $LCM_DEFAULT_URL, else udpm ttl=0)");
   app.add_option("--run-dir", run_dir, "where logs go (default: logs/<timestamp>)");
@@ -54,16 +57,28 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   app.add_flag("--netns", netns, "always run inside a private network namespace (root)");
   app.add_flag("--no-logger", no_logger, "do not record LCM logs");
+  app.add_flag("--relay", relay,
+               "run the bus on a lossless relay in this process (LCM tcpq on 127.0.0.1) instead "
+               "of --lcm-url: every process receives every message, so the logs are complete "
+               "(lcm-spy on udpm cannot watch such a session)");
   CLI11_PARSE(app, argc, argv);
 
   try {
-    if (url.rfind("udpm://", 0) != 0) {
+    const std::vector<std::string> self(argv, argv + argc);
+    std::unique_ptr<kitt::harness::BusRelay> bus_relay;
+    if (relay) {
+      if (netns && !kitt::harness::inPrivateNetns()) {
+        const std::string why = kitt::harness::reexecInPrivateNetns(self);
+        std::fprintf(stderr, "kitt-session: %s\n", why.c_str());
+        return 2;
+      }
+      bus_relay = std::make_unique<kitt::harness::BusRelay>();
+      url = bus_relay->url();
+    } else if (url.rfind("udpm://", 0) != 0) {
       std::fprintf(stderr, "kitt-session: the processes need a shared bus; '%s' is not udpm://\n",
                    url.c_str());
       return 2;
-    }
-    const std::vector<std::string> self(argv, argv + argc);
-    if (!kitt::harness::inPrivateNetns()) {
+    } else if (!kitt::harness::inPrivateNetns()) {
       if (netns || !kitt::harness::multicastWorks(url, 500)) {
         if (!netns) std::printf("kitt-session: multicast does not work here; using a private network namespace\n");
         const std::string why = kitt::harness::reexecInPrivateNetns(self);

@@ -4,6 +4,7 @@
 #include <yaml-cpp/yaml.h>
 
 #include <algorithm>
+#include <cctype>
 #include <chrono>
 #include <cmath>
 #include <csignal>
@@ -267,14 +268,17 @@ class BusWatcher {
 
   int64_t utime() const { return utime_; }
   bool sawStatus() const { return utime_ >= 0; }
+  // Refinement demonstrations the learner has not answered yet.
+  size_t learnerPending() const { return pending_refinements_.size(); }
   bool sawController() const { return saw_ttc_; }
   bool sawLearner() const { return saw_learner_; }
 
  private:
   // The newest version of a primitive whose PRIMITIVE this process has received. The controller
   // has it then too: a multicast datagram reaches every socket on loopback in the same send,
-  // so anything this process sends afterwards (an EXECUTE, or the gate that lets the next
-  // status out) reaches the controller after it. (The learner's status lists a version before
+  // and the relay (--relay) queues it for every client before anything it reads later, so
+  // anything this process sends afterwards (an EXECUTE, or the gate that lets the next status
+  // out) reaches the controller after it. (The learner's status lists a version before
   // the PRIMITIVE is on the bus: not enough.)
   int deliveredVersion(const std::string& name) const { return version(delivered_, name); }
 
@@ -325,6 +329,7 @@ class BusWatcher {
     if (m.decode(rbuf->data, 0, static_cast<int>(rbuf->data_size)) < 0) return;
     saw_learner_ = true;
     learner_sequence_ = m.last_command_sequence;
+    answerRefinements(m.event);
     for (const auto& p : m.primitives) {
       versions_[p.name] = std::max(version(versions_, p.name), static_cast<int>(p.version));
     }
@@ -345,6 +350,30 @@ class BusWatcher {
     // it belongs to the step of the last command seen (its own utime is the recording's last
     // status, which for RECORD_STOP is the phase's start).
     if (command_utime_ > phase_start_utime_) ++demos_in_phase_[m.primitive];
+    if (m.kind == kitt::demonstration_t::KIND_REFINEMENT) pending_refinements_[m.id] = m.primitive;
+  }
+
+  // The learner's answer to a refinement names its demonstration ("refined ee v1 with ID",
+  // "fit link_4 from refinement ID", "rejected demonstration ID", "ignored demonstration ID");
+  // a failed update names its primitive ("update of P failed"). Its PRIMITIVE is on the bus
+  // before that status (LearnerNode::poll).
+  void answerRefinements(const std::string& event) {
+    if (event.empty() || pending_refinements_.empty() ||
+        event.rfind("stored refinement ", 0) == 0) {
+      return;
+    }
+    for (auto it = pending_refinements_.begin(); it != pending_refinements_.end(); ++it) {
+      const size_t at = event.find(it->first);
+      const size_t end = at + it->first.size();
+      const bool whole = at != std::string::npos &&
+                         (end == event.size() || !(std::isalnum(static_cast<unsigned char>(
+                                                       event[end])) ||
+                                                   event[end] == '-' || event[end] == '_'));
+      if (whole || event.rfind("update of " + it->second + " failed", 0) == 0) {
+        pending_refinements_.erase(it);
+        return;
+      }
+    }
   }
 
   void onWorld(const lcm::ReceiveBuffer* rbuf, const std::string& /*channel*/) {
@@ -378,6 +407,7 @@ class BusWatcher {
   bool sync_point_ = false;
   std::map<std::string, int> versions_at_phase_start_;
   std::map<std::string, int> demos_in_phase_;
+  std::map<std::string, std::string> pending_refinements_;  // demonstration id -> primitive
 };
 
 std::string resolve(const std::string& source_dir, const std::string& arg) {
@@ -548,8 +578,16 @@ ScenarioResult runScenario(const ScenarioSpec& scenario, const SessionOptions& o
       const int64_t t_end =
           time_only ? sim_t0 + static_cast<int64_t>(std::llround(*u.sim_time * 1e6)) : 0;
       bool sync_ok = false;
+      bool at_sync = false;
+      // At a sync point after a refinement demonstration the sim stays held until the learner
+      // has answered it: the new version then reaches the controller at the same simulated time
+      // in every run, whether or not the phase waits for it. (The demonstration follows the
+      // command of its step, so it has arrived by the next sync point: the hold starts at a
+      // fixed simulated time too.)
       const auto done = [&] {
-        if (!sync_ok && bus.takeSyncPoint()) {
+        if (!sync_ok && !at_sync) at_sync = bus.takeSyncPoint();
+        if (at_sync && bus.learnerPending() == 0) {
+          at_sync = false;
           sync_ok = bus.syncHolds(u, sequence);
           if (!sync_ok) grant(std::max(bus.commandUtime() + kJudgePeriodUs, t_end));
         }

@@ -11,6 +11,7 @@
 #include <cerrno>
 #include <cstring>
 #include <list>
+#include <map>
 #include <regex>
 #include <stdexcept>
 #include <utility>
@@ -55,12 +56,22 @@ struct Client {
   size_t out_pos = 0;
   // LCM subscribes with a regular expression matched against the whole channel name.
   std::vector<std::pair<std::string, std::regex>> subscriptions;
+  // The answer of wants() per channel name, until the subscriptions change (a regex match per
+  // message and client was most of the relay's user time).
+  std::map<std::string, bool, std::less<>> wanted;
 
-  bool wants(const std::string& channel) const {
+  bool wants(const std::string& channel) {
+    const auto it = wanted.find(channel);
+    if (it != wanted.end()) return it->second;
+    bool yes = false;
     for (const auto& [text, re] : subscriptions) {
-      if (std::regex_match(channel, re)) return true;
+      if (std::regex_match(channel, re)) {
+        yes = true;
+        break;
+      }
     }
-    return false;
+    wanted.emplace(channel, yes);
+    return yes;
   }
   size_t pending() const { return out.size() - out_pos; }
 };
@@ -139,6 +150,7 @@ void BusRelay::run() {
       if (left < 8 + channel_len) break;
       const std::string channel = c.in.substr(at + 8, channel_len);
       if (type == kSubscribe || type == kUnsubscribe) {
+        c.wanted.clear();
         if (type == kSubscribe) {
           c.subscriptions.emplace_back(channel, std::regex(channel));
         } else {
