@@ -1,7 +1,8 @@
 #!/usr/bin/env python3
 """kitt-report: figures (PNG), series (CSV) and a Markdown summary of teaching-session logs.
 
-Usage: kitt-report [--out DIR] [--target X Y Z] [--ttc-period S] [--contact-force N] LOG.lcmlog...
+Usage: kitt-report [--out DIR] [--target X Y Z] [--ttc-period S] [--contact-force N]
+                   [--claims-json FILE] [--no-figures] LOG.lcmlog...
 
 Each log is read with the pure-Python message classes lcm-gen wrote into the build tree
 (KITT_PYTHON_TYPES, set by the build/bin/kitt-report wrapper). What is drawn depends on what a
@@ -15,22 +16,19 @@ log holds, in the paper's numbering:
           without contact
   Fig. 7  barycentric weights and end-effector error of each execution, labelled (fi, fs)
 
-and a table of the measured numbers against the paper's claims with PASS / FAIL / n.a.
+and a table of the measured numbers against the paper's claims with PASS / FAIL / n.a., judged by
+claims.py (the same oracle the session test asserts on).
 Every figure's series are also written as CSV. A log that lacks what a figure needs gets a line
 saying so; the report never stops on a log with missing or damaged parts.
 
-Speed: the log is memory-mapped and only the channels used are read. TTC_STATUS (1 kHz) is
-parsed at full rate only for the statistics (weights, desired stack, force, EE error; a partial
-parse, ~5 µs a message); full messages are decoded every --ttc-period seconds (default 5 ms)
-inside executions for the plots and CSV files, and the last message of every execution always.
+Reading the log: sessionlog.py.
 """
 import argparse
 import csv
+import json
 import math
 import os
-import struct
 import sys
-import time
 
 sys.path.insert(0, os.environ.get("KITT_PYTHON_TYPES", ""))
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
@@ -41,323 +39,12 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 from matplotlib.patches import Ellipse  # noqa: E402
 
-import lcmlog  # noqa: E402
+import claims as oracle  # noqa: E402
+from sessionlog import (MODE_EXECUTE, P_BAR, POSITION_CONTROL_FI, ErrStats,  # noqa: E402
+                        LogData, demonstration_t, dist, world_link_distances)
 
-try:
-    from kitt import (demonstration_t, learner_status_t, primitive_t, sim_world_t,  # noqa: E402
-                      teach_command_t, ttc_status_t)
-except ImportError as e:  # pragma: no cover - a build problem, said clearly
-    sys.exit("kitt-report: cannot import the generated message classes (%s); run it as "
-             "build/bin/kitt-report or set KITT_PYTHON_TYPES=build/lcmtypes/python" % e)
-
-MODE_EXECUTE = ttc_status_t.MODE_EXECUTE
-MODE_IMPEDANCE = ttc_status_t.MODE_IMPEDANCE
-RUN_MODES = (MODE_EXECUTE, MODE_IMPEDANCE)
-
-# The paper's experiment 2 (Fig. 3): the release position is moved to p̄.
-P_BAR = (-0.5, 0.006, 0.027)
-# A run whose fi is at least this is position control: the interaction can never be inserted,
-# the arm only follows T_ee (no human push in the scenarios exceeds 30 N).
-POSITION_CONTROL_FI = 100.0
-# Acceptance limits (paper.md "Experiments and their reported results").
-LIMIT_REACH = 0.005          # m, release position to p̄ after <= 3 refinements
-LIMIT_REFINEMENTS = 3
-LIMIT_FIRST_3S = 0.001       # m, change of the first 3 s
-LIMIT_Z = 0.002              # m, z change
-LIMIT_ELBOW_CLEARANCE = 0.05  # m, elbow to obstacle
-LIMIT_ELBOW_EE_ERROR = 0.003  # m
-LIMIT_THRESHOLD_EE_ERROR = 0.003  # m, fi = fs = 5 N
-LIMIT_IMPEDANCE_RATIO = 5.0  # impedance EE error / TTC EE error, no contact
-FIRST_WINDOW = 3.0           # s
 FIG7_MAX_RUNS = 12
-
 NOT_IN_LOG = "not in this log"
-
-_TTC_HEAD = struct.Struct(">qbii")
-_U32 = struct.Struct(">I")
-_B = struct.Struct(">b")
-_D = struct.Struct(">d")
-_ID = struct.Struct(">id")
-_TTC_FP = ttc_status_t._get_packed_fingerprint()
-
-
-def ttc_peek(data):
-    """The fields of an encoded ttc_status_t (fingerprint included) that the statistics need,
-    without building the message: (utime, mode, sequence, weights, desired_stack, force_norm,
-    has_contact_link, ee_position_error, has_ns_link, ns_error, primitive_version,
-    execution_time). Follows the field order of lcmtypes/ttc_status_t.lcm; the unit test checks
-    it against the generated decoder."""
-    utime, mode, seq, n = _TTC_HEAD.unpack_from(data, 8)
-    off = 25
-    for _ in range(n):
-        off += 4 + _U32.unpack_from(data, off)[0]
-    weights = struct.unpack_from(">%dd" % n, data, off)
-    off += 8 * n
-    desired = _B.unpack_from(data, off)[0]
-    force_norm = _D.unpack_from(data, off + 25)[0]
-    off += 33
-    clen = _U32.unpack_from(data, off)[0]
-    off += 4 + clen
-    ee_err = _D.unpack_from(data, off + 72)[0]
-    off += 104
-    nlen = _U32.unpack_from(data, off)[0]
-    off += 4 + nlen
-    ns_err = _D.unpack_from(data, off + 48)[0]
-    off += 56
-    off += 4 + _U32.unpack_from(data, off)[0]
-    version, exec_time = _ID.unpack_from(data, off)
-    return (utime, mode, seq, weights, desired, force_norm, clen > 1, ee_err, nlen > 1, ns_err,
-            version, exec_time)
-
-
-class ErrStats:
-    """Count, sum of squares and maximum of an error series."""
-    __slots__ = ("n", "ss", "max")
-
-    def __init__(self):
-        self.n, self.ss, self.max = 0, 0.0, 0.0
-
-    def add(self, e):
-        self.n += 1
-        self.ss += e * e
-        if e > self.max:
-            self.max = e
-
-    def merge(self, o):
-        self.n += o.n
-        self.ss += o.ss
-        self.max = max(self.max, o.max)
-
-    def rms(self):
-        return math.sqrt(self.ss / self.n) if self.n else float("nan")
-
-
-class Run:
-    """One execution: a maximal stretch of TTC_STATUS in EXECUTE or IMPEDANCE mode."""
-
-    def __init__(self, index, mode, fi, fs):
-        self.index = index
-        self.mode = mode
-        self.fi, self.fs = fi, fs
-        self.params_changed = False
-        self.samples = []          # decoded ttc_status_t, decimated
-        self.last = None           # the last message, decoded
-        self.first_utime = None
-        self.last_utime = None
-        self.last_exec_time = 0.0
-        self.version = 0
-        self.n = 0
-        self.n_run = 0             # samples of the primitive's run (execution_time > 0)
-        self.free = ErrStats()     # EE error without contact, m
-        self.contact = ErrStats()  # EE error in contact, m
-        self.ns = ErrStats()       # null-space error while a null-space primitive runs, m
-        self.desired = []          # steps per desired stack
-        self.weight_max = []
-        self.transitions = 0
-        self.max_force = 0.0
-        self.first_contact = None  # execution time of the first contact, s
-        self.has_ns = False
-        self._prev_desired = None
-        self._last_decoded = None
-        self._pending = None
-
-    @property
-    def label(self):
-        if self.mode == MODE_IMPEDANCE:
-            return "impedance"
-        if self.fi is not None and self.fi >= POSITION_CONTROL_FI:
-            return "position"
-        return "TTC"
-
-    @property
-    def stack_names(self):
-        m = self.last or (self.samples[0] if self.samples else None)
-        return list(m.stack_names) if m else []
-
-    @property
-    def primitive(self):
-        m = self.last or (self.samples[0] if self.samples else None)
-        return m.primitive if m else ""
-
-    @property
-    def ns_link(self):
-        for m in reversed(self.samples):
-            if m.ns_link:
-                return m.ns_link
-        return self.last.ns_link if self.last else ""
-
-    @property
-    def had_contact(self):
-        return self.contact.n > 0
-
-    def duration(self):
-        return (self.last_utime - self.first_utime) * 1e-6 if self.n else 0.0
-
-    def run_samples(self):
-        """Decoded samples of the primitive's run (execution_time > 0), else all."""
-        s = [m for m in self.samples if m.execution_time > 0.0]
-        return s or self.samples
-
-
-def stack_index(names, lead, second=None):
-    """Index of the stack whose first task is `lead` (and second `second`), or None."""
-    for i, name in enumerate(names):
-        tasks = [t.strip().lower() for t in name.strip("[] ").split(",") if t.strip()]
-        if tasks and tasks[0] == lead and (second is None or (len(tasks) > 1 and
-                                                              tasks[1] == second)):
-            return i
-    return None
-
-
-class LogData:
-    """Everything the report uses from one log, read in one pass."""
-
-    def __init__(self, path, ttc_period=0.005, contact_force=2.0):
-        self.path = path
-        self.name = os.path.splitext(os.path.basename(path))[0]
-        self.counts = {}
-        self.rejected = {}
-        self.demos, self.prims, self.world, self.learner = [], [], [], []
-        self.commands = []        # (log timestamp, teach_command_t)
-        self.param_sets = []      # (log timestamp, name, value) of fi / fs
-        self.runs = []
-        self.ttc_total = 0
-        self.ttc_decoded = 0
-        self.contact_force = contact_force
-        self.seconds = 0.0
-        t0 = time.time()
-        self._read(int(round(ttc_period * 1e6)))
-        self.seconds = time.time() - t0
-
-    def _reject(self, channel):
-        self.rejected[channel] = self.rejected.get(channel, 0) + 1
-
-    def _read(self, period_us):
-        types = {"DEMONSTRATION": (demonstration_t, self.demos),
-                 "PRIMITIVE": (primitive_t, self.prims),
-                 "SIM_WORLD": (sim_world_t, self.world),
-                 "LEARNER_STATUS": (learner_status_t, self.learner)}
-        fps = {c: t._get_packed_fingerprint() for c, (t, _) in types.items()}
-        cmd_fp = teach_command_t._get_packed_fingerprint()
-        fi = fs = None
-        run = None
-        contact_force = self.contact_force
-        for channel, timestamp, data in lcmlog.scan(
-                self.path, set(types) | {"TTC_STATUS", "TEACH_COMMAND"}, self.counts):
-            if channel == "TTC_STATUS":
-                self.ttc_total += 1
-                if data[:8] != _TTC_FP:
-                    self._reject(channel)
-                    continue
-                try:
-                    p = ttc_peek(data)
-                except struct.error:
-                    self._reject(channel)
-                    continue
-                mode = p[1]
-                if mode not in RUN_MODES:
-                    if run is not None:
-                        self._close(run)
-                        run = None
-                    continue
-                if run is not None and (run.mode != mode or p[11] < run.last_exec_time - 1e-9
-                                        or p[10] != run.version):
-                    self._close(run)
-                    run = None
-                if run is None:
-                    run = Run(len(self.runs) + 1, mode, fi, fs)
-                    run.version = p[10]
-                    run.first_utime = p[0]
-                    self.runs.append(run)
-                elif (fi, fs) != (run.fi, run.fs):
-                    run.params_changed = True
-                self._sample(run, p, data, period_us, contact_force)
-            elif channel == "TEACH_COMMAND":
-                if data[:8] != cmd_fp:
-                    self._reject(channel)
-                    continue
-                try:
-                    c = teach_command_t.decode(data)
-                except (ValueError, struct.error, UnicodeDecodeError):
-                    self._reject(channel)
-                    continue
-                self.commands.append((timestamp, c))
-                if c.command == teach_command_t.SET_PARAMS:
-                    for name, value in zip(c.param_names, c.param_values):
-                        if name in ("fi", "fs") and math.isfinite(value):
-                            self.param_sets.append((timestamp, name, value))
-                            if name == "fi":
-                                fi = value
-                            else:
-                                fs = value
-            else:
-                cls, out = types[channel]
-                if data[:8] != fps[channel]:
-                    self._reject(channel)
-                    continue
-                try:
-                    out.append(cls.decode(data))
-                except (ValueError, struct.error, UnicodeDecodeError):
-                    self._reject(channel)
-        if run is not None:
-            self._close(run)
-
-    def _sample(self, run, p, data, period_us, contact_force):
-        (utime, _, _, weights, desired, force_norm, has_contact, ee_err, has_ns, ns_err, _,
-         exec_time) = p
-        run.n += 1
-        run.last_utime = utime
-        run.last_exec_time = exec_time
-        if run._last_decoded is None or utime - run._last_decoded >= period_us:
-            try:
-                run.samples.append(ttc_status_t.decode(data))
-                run._last_decoded = utime
-                run._pending = None
-                self.ttc_decoded += 1
-            except (ValueError, struct.error, UnicodeDecodeError):
-                self._reject("TTC_STATUS")
-        else:
-            run._pending = data
-        if exec_time <= 0.0:
-            return
-        run.n_run += 1
-        contact = has_contact or force_norm >= contact_force
-        if contact:
-            run.contact.add(ee_err)
-            if run.first_contact is None:
-                run.first_contact = exec_time
-        else:
-            run.free.add(ee_err)
-        if has_ns:
-            run.has_ns = True
-            run.ns.add(ns_err)
-        if force_norm > run.max_force:
-            run.max_force = force_norm
-        n = len(weights)
-        if len(run.desired) < n:
-            run.desired += [0] * (n - len(run.desired))
-            run.weight_max += [0.0] * (n - len(run.weight_max))
-        if 0 <= desired < n:
-            run.desired[desired] += 1
-        for i, w in enumerate(weights):
-            if w > run.weight_max[i]:
-                run.weight_max[i] = w
-        if run._prev_desired is not None and desired != run._prev_desired:
-            run.transitions += 1
-        run._prev_desired = desired
-
-    def _close(self, run):
-        if run._pending is not None:
-            try:
-                run.samples.append(ttc_status_t.decode(run._pending))
-                self.ttc_decoded += 1
-            except (ValueError, struct.error, UnicodeDecodeError):
-                self._reject("TTC_STATUS")
-            run._pending = None
-        run.last = run.samples[-1] if run.samples else None
-
-    def count(self, channel):
-        return self.counts.get(channel, 0)
 
 
 # ---------------------------------------------------------------------------------- helpers
@@ -369,26 +56,6 @@ def write_csv(path, header, rows):
         w.writerow(header)
         w.writerows(rows)
 
-
-def dist(a, b):
-    return math.sqrt(sum((x - y) ** 2 for x, y in zip(a, b)))
-
-
-def interp(ts, vs, t):
-    """Linear interpolation of the series vs (tuples) at t; None outside [ts[0], ts[-1]]."""
-    if not ts or t < ts[0] or t > ts[-1]:
-        return None
-    lo, hi = 0, len(ts) - 1
-    while hi - lo > 1:
-        mid = (lo + hi) // 2
-        if ts[mid] <= t:
-            lo = mid
-        else:
-            hi = mid
-    if ts[hi] == ts[lo]:
-        return vs[lo]
-    u = (t - ts[lo]) / (ts[hi] - ts[lo])
-    return tuple(a + u * (b - a) for a, b in zip(vs[lo], vs[hi]))
 
 
 def mm(x):
@@ -409,45 +76,6 @@ def save(fig, out, name, summary):
     summary.append("")
 
 
-class Claim:
-    def __init__(self, key, text, limit):
-        self.key, self.text, self.limit = key, text, limit
-        self.rows = []  # (log name, measured text, status)
-
-    def add(self, log, measured, status):
-        self.rows.append((log, measured, status))
-
-
-def make_claims():
-    claims = [
-        Claim("batch", "Fig. 2: batch fit of 'ee' from 5 demonstrations, 7 states, 1 Gaussian",
-              "L = 7, M = 1, 5 demonstrations"),
-        Claim("reach", "Fig. 3: the robot reaches p̄ after three refinements",
-              "release ≤ %.0f mm from p̄ after ≤ %d refinements" %
-              (LIMIT_REACH * 1e3, LIMIT_REFINEMENTS)),
-        Claim("first3", "Fig. 3: the first 3 s (before the interaction) stay unchanged",
-              "< %.0f mm vs the first execution" % (LIMIT_FIRST_3S * 1e3)),
-        Claim("z", "Fig. 3: z is not changed by the teaching",
-              "release z within %.0f mm of p̄'s (= p's) z" % (LIMIT_Z * 1e3)),
-        Claim("elbow", "Fig. 4: after the elbow refinements both tasks run and the obstacle is "
-              "avoided", "elbow ≥ %.0f cm from the obstacle, EE error ≤ %.0f mm" %
-              (LIMIT_ELBOW_CLEARANCE * 1e2, LIMIT_ELBOW_EE_ERROR * 1e3)),
-        Claim("fs30", "Fig. 7: fs = 30 N keeps T_ic in the null space of T_ee",
-              "[T_ic, T_ee] never desired"),
-        Claim("fifs5", "Fig. 7: fi = fs = 5 N gives T_ic the first priority directly",
-              "[T_ic, T_ee] the only interaction stack ([T_ee, T_ic] never desired)"),
-        Claim("fifs5err", "Fig. 7: fi = fs = 5 N, tasks not in conflict: EE tracking error",
-              "< %.0f mm" % (LIMIT_THRESHOLD_EE_ERROR * 1e3)),
-        Claim("impedance", "Fig. 6: impedance control tracks worse than TTC also without contact",
-              "impedance EE error ≥ %.0f× TTC's (RMS, no contact)" % LIMIT_IMPEDANCE_RATIO),
-    ]
-    return {c.key: c for c in claims}
-
-
-def passfail(ok):
-    return "PASS" if ok else "FAIL"
-
-
 # ---------------------------------------------------------------------------------- Fig. 2
 
 
@@ -462,7 +90,7 @@ def ellipse(ax, mean, cov, i, j, **kw):
                          2 * 2 * math.sqrt(l2), angle=angle, fill=False, **kw))
 
 
-def fig_primitives(log, out, summary, claims):
+def fig_primitives(log, out, summary):
     summary.append("### Fig. 2: demonstrations and primitives")
     summary.append("")
     demos, prims = log.demos, log.prims
@@ -511,20 +139,12 @@ def fig_primitives(log, out, summary, claims):
                                           ps[-1].generation_method, ps[-1].log_likelihood,
                                           ps[-1].num_samples, ps[-1].sample_period))
             summary.append("")
-    # Claim: the batch fit of 'ee'.
-    batch = [d for d in demos if d.primitive == "ee" and d.kind == demonstration_t.KIND_BATCH]
-    fitted = [p for p in by_name.get("ee", []) if not p.generation_method.endswith("+reference")]
-    if batch and fitted:
-        p = fitted[-1]
-        ok = p.num_states == 7 and p.num_mixtures == 1 and len(batch) == 5
-        claims["batch"].add(log.name, "v%d: L = %d, M = %d, %d batch demonstrations" %
-                            (p.version, p.num_states, p.num_mixtures, len(batch)), passfail(ok))
 
 
 # ---------------------------------------------------------------------------------- Fig. 3
 
 
-def fig_refinement(log, out, summary, claims, target):
+def fig_refinement(log, out, summary, target):
     summary.append("### Fig. 3: executions approaching p̄")
     summary.append("")
     runs = [r for r in log.runs if r.mode == MODE_EXECUTE and r.primitive == "ee" and r.last]
@@ -564,8 +184,6 @@ def fig_refinement(log, out, summary, claims, target):
 
     # Per execution: release distance to p̄, first-3-s change and z change vs the first.
     first = runs[0]
-    ts0, ps0 = series[0]
-    c0 = first.first_contact
     table = []
     for r, (ts, ps) in zip(runs, series):
         rel = tuple(r.last.ee_position_measured)
@@ -574,18 +192,7 @@ def fig_refinement(log, out, summary, claims, target):
         dz = rel[2] - first.last.ee_position_measured[2]
         change, window = None, None
         if r is not first:
-            end = FIRST_WINDOW
-            for c in (c0, r.first_contact):
-                if c is not None:
-                    end = min(end, c)
-            change = 0.0
-            for t, p in zip(ts, ps):
-                if t > end:
-                    break
-                q = interp(ts0, ps0, t)
-                if q is not None:
-                    change = max(change, dist(p, q))
-            window = end
+            change, window = oracle.first_window_change(first, r)
         table.append((r, rel, d3, dxy, dz, change, window))
     write_csv(os.path.join(out, "%s_fig3_summary.csv" % log.name),
               ["run", "version", "controller", "contact", "release_x", "release_y", "release_z",
@@ -609,76 +216,10 @@ def fig_refinement(log, out, summary, claims, target):
                         "—" if ch is None else "%.3f (0–%.2f s)" % (1e3 * ch, w)))
     summary.append("")
 
-    # Claims, only where the primitive was refined between executions (a later execution runs
-    # a newer version than the first).
-    v0 = first.version
-    refined = [t for t in table if t[0].version > v0]
-    if not refined:
-        summary.append("No execution of a refined version in this log: the Fig. 3 claims are "
-                       "not evaluated on it.")
-        summary.append("")
-        return
-    prims = [p for p in log.prims if p.name == "ee"]
-    candidates = [t for t in refined if not t[0].had_contact and
-                  t[0].version - v0 <= LIMIT_REFINEMENTS]
-    if candidates:
-        r, rel, d3, dxy = candidates[-1][:4]
-        claims["reach"].add(log.name, "execution %d (v%d = %d refinements, no contact): %.1f mm "
-                            "(x–y %.1f mm)" % (r.index, r.version, r.version - v0, 1e3 * d3,
-                                               1e3 * dxy), passfail(d3 <= LIMIT_REACH))
-    else:
-        newer = [p for p in prims if v0 < p.version <= v0 + LIMIT_REFINEMENTS]
-        if newer and newer[-1].num_samples:
-            p = newer[-1]
-            d3 = dist(p.position[-1], target)
-            claims["reach"].add(log.name, "no execution without contact after a refinement; "
-                                "reference of v%d ends %.1f mm from p̄" % (p.version, 1e3 * d3),
-                                passfail(d3 <= LIMIT_REACH))
-    changes = [(t[0], t[5], t[6]) for t in refined if t[5] is not None]
-    if changes:
-        r, ch, w = max(changes, key=lambda c: c[1])
-        over = ("execution %d" % refined[0][0].index if len(refined) == 1 else
-                "executions %d–%d" % (refined[0][0].index, refined[-1][0].index))
-        claims["first3"].add(log.name, "largest over %s: %.3f mm (execution %d, 0–%.2f s)" %
-                             (over, 1e3 * ch, r.index, w), passfail(ch < LIMIT_FIRST_3S))
-    # z: p and p̄ share z (paper Sec. V-B: only x and y are taught), so the release height of the
-    # last refined execution without contact (else the last one) is compared with p̄'s z. Its
-    # change against the taught release (the end of the first version's reference) and the
-    # largest time-aligned |Δz| of the references (which mixes in the refinements' timing
-    # changes) are shown too.
-    last = ([t for t in refined if not t[0].had_contact] or refined)[-1]
-    dz = last[1][2] - target[2]
-    extra = []
-    base = [p for p in prims if p.version == v0 and p.dim >= 3 and p.num_samples]
-    if base:
-        b = base[0]
-        extra.append("%.1f mm from v%d's end z" % (1e3 * (last[1][2] - b.position[-1][2]), v0))
-        newest = prims[-1]
-        if newest.version > v0 and newest.dim >= 3:
-            n = min(b.num_samples, newest.num_samples)
-            dzmax = max((abs(newest.position[k][2] - b.position[k][2]) for k in range(n)),
-                        default=0.0)
-            extra.append("references v%d vs v%d at the same time: max |Δz| %.1f mm" %
-                         (newest.version, v0, 1e3 * dzmax))
-    claims["z"].add(log.name, "release z of execution %d − p̄'s z: %.1f mm%s" %
-                    (last[0].index, 1e3 * dz, "".join("; " + e for e in extra)),
-                    passfail(abs(dz) < LIMIT_Z))
+
 
 
 # ---------------------------------------------------------------------------------- Fig. 4
-
-
-def world_link_distances(log, link, u0, u1):
-    """[(utime, [distance per obstacle])] of `link` between utimes u0 and u1."""
-    out = []
-    for w in log.world:
-        if w.utime < u0 or w.utime > u1 or link not in w.link_names or w.num_obstacles == 0:
-            continue
-        li = w.link_names.index(link)
-        row = w.link_obstacle_distance[li * w.num_obstacles:(li + 1) * w.num_obstacles]
-        if len(row) == w.num_obstacles:
-            out.append((w.utime, list(row)))
-    return out
 
 
 def obstacle_names(log):
@@ -688,7 +229,7 @@ def obstacle_names(log):
     return []
 
 
-def fig_elbow(log, out, summary, claims, elbow_default):
+def fig_elbow(log, out, summary, elbow_default):
     summary.append("### Fig. 4: null-space (elbow) motion and obstacle distance")
     summary.append("")
     runs = [r for r in log.runs if r.last]
@@ -754,7 +295,7 @@ def fig_elbow(log, out, summary, claims, elbow_default):
     axes[1][0].set_ylabel("null-space error [mm]")
     axes[1][1].set_xlabel("execution time [s]")
     axes[1][1].set_ylabel("link–obstacle distance [m]")
-    axes[1][1].axhline(LIMIT_ELBOW_CLEARANCE, color="k", ls="--", lw=0.8)
+    axes[1][1].axhline(oracle.LIMIT_ELBOW_CLEARANCE, color="k", ls="--", lw=0.8)
     if not drows:
         axes[1][1].text(0.5, 0.5, "no obstacle distances in SIM_WORLD", ha="center",
                         transform=axes[1][1].transAxes)
@@ -785,26 +326,13 @@ def fig_elbow(log, out, summary, claims, elbow_default):
                         "yes" if r.had_contact else "no", mm(r.ns.max) if r.ns.n else "—",
                         mm(ee), mm(mind)))
     summary.append("")
-    # Claim: the last execution with a null-space primitive and without contact (the autonomous
-    # one); a log whose null-space executions all had a human (the threshold study) has none.
-    cand = [t for t in table if t[0].has_ns and t[2] is not None]
-    free = [t for t in cand if not t[0].had_contact]
-    pick = free[-1] if free else None
-    if pick:
-        r, link, mind = pick
-        ee = max(r.free.max, r.contact.max)
-        claims["elbow"].add(log.name, "execution %d (%s%s): %s %.1f cm from the obstacle, EE "
-                            "error %.2f mm" % (r.index, "v%d" % r.version,
-                                               ", with contact" if r.had_contact else "",
-                                               link, 1e2 * mind, 1e3 * ee),
-                            passfail(mind >= LIMIT_ELBOW_CLEARANCE and
-                                     ee <= LIMIT_ELBOW_EE_ERROR))
+
 
 
 # ---------------------------------------------------------------------------------- Fig. 6
 
 
-def fig_tracking(log, out, summary, claims):
+def fig_tracking(log, out, summary):
     summary.append("### Fig. 6: end-effector tracking error by controller")
     summary.append("")
     runs = [r for r in log.runs if r.last and r.n_run]
@@ -881,18 +409,13 @@ def fig_tracking(log, out, summary, claims):
     if missing:
         summary.append("Not in this log: %s." % ", ".join(missing))
         summary.append("")
-    if "impedance" in agg and "TTC" in agg and agg["impedance"][0].n and agg["TTC"][0].n:
-        imp, ttc = agg["impedance"][0].rms(), agg["TTC"][0].rms()
-        ratio = imp / ttc if ttc > 0 else float("inf")
-        claims["impedance"].add(log.name, "RMS without contact: impedance %s mm, TTC %s mm: "
-                                "%.1f×" % (mm(imp), mm(ttc), ratio),
-                                passfail(ratio >= LIMIT_IMPEDANCE_RATIO))
+
 
 
 # ---------------------------------------------------------------------------------- Fig. 7
 
 
-def fig_weights(log, out, summary, claims):
+def fig_weights(log, out, summary):
     summary.append("### Fig. 7: barycentric weights and EE error, by (fi, fs)")
     summary.append("")
     runs = [r for r in log.runs if r.last and r.mode == MODE_EXECUTE and r.n_run]
@@ -962,37 +485,7 @@ def fig_weights(log, out, summary, claims):
                         r.max_force, mm(max(r.free.max, r.contact.max))))
     summary.append("")
 
-    def stacks(r):
-        names = r.stack_names
-        return stack_index(names, "tic", "tee"), stack_index(names, "tee", "tic")
 
-    def count(r, i):
-        return r.desired[i] if i is not None and i < len(r.desired) else 0
-
-    def wmax(r, i):
-        return r.weight_max[i] if i is not None and i < len(r.weight_max) else 0.0
-
-    fs30 = [r for r in runs if r.fs == 30.0 and not r.params_changed]
-    if fs30:
-        n = sum(count(r, stacks(r)[0]) for r in fs30)
-        w = max(wmax(r, stacks(r)[0]) for r in fs30)
-        f = max(r.max_force for r in fs30)
-        claims["fs30"].add(log.name, "executions %s: [T_ic, T_ee] desired in %d steps, max "
-                           "weight %.3f (max ‖f_e‖ %.1f N)" %
-                           (", ".join(str(r.index) for r in fs30), n, w, f), passfail(n == 0))
-    eq5 = [r for r in runs if r.fi == 5.0 and r.fs == 5.0 and not r.params_changed]
-    if eq5:
-        n_mid = sum(count(r, stacks(r)[1]) for r in eq5)
-        n_top = sum(count(r, stacks(r)[0]) for r in eq5)
-        w_mid = max(wmax(r, stacks(r)[1]) for r in eq5)
-        idx = ", ".join(str(r.index) for r in eq5)
-        contact = any(r.had_contact for r in eq5)
-        claims["fifs5"].add(log.name, "executions %s: [T_ee, T_ic] desired in %d steps (max "
-                            "weight %.3f), [T_ic, T_ee] in %d" % (idx, n_mid, w_mid, n_top),
-                            passfail(n_mid == 0 and (n_top > 0 or not contact)))
-        err = max(max(r.free.max, r.contact.max) for r in eq5)
-        claims["fifs5err"].add(log.name, "executions %s: max EE error %.2f mm" % (idx, 1e3 * err),
-                               passfail(err < LIMIT_THRESHOLD_EE_ERROR))
 
 
 # ---------------------------------------------------------------------------------- world
@@ -1071,6 +564,12 @@ def guarded(section, log, summary, fn, *args):
         plt.close("all")
 
 
+def judge(log, rows, target, elbow):
+    """The claims oracle (claims.py) on one log; rows gets {key: [(log, Verdict)]}."""
+    for key, verdict in oracle.evaluate(log, target, elbow):
+        rows.setdefault(key, []).append((log.name, verdict))
+
+
 def main(argv):
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("logs", nargs="+")
@@ -1084,6 +583,11 @@ def main(argv):
     parser.add_argument("--elbow", default="link_4",
                         help="link whose obstacle distance is shown when no null-space "
                         "primitive ran")
+    parser.add_argument("--claims-json", default=None, metavar="FILE",
+                        help="also write the claims table as JSON (a list of {key, claim, "
+                        "limit, log, measured, value, result})")
+    parser.add_argument("--no-figures", action="store_true",
+                        help="only the claims (claims.csv, report.md's table, --claims-json)")
     args = parser.parse_args(argv)
     out = args.out or os.path.join(os.path.dirname(os.path.abspath(args.logs[0])), "report")
     os.makedirs(out, exist_ok=True)
@@ -1091,7 +595,7 @@ def main(argv):
         if not os.path.isfile(log):
             sys.exit("kitt-report: %s: no such log file" % log)
     target = tuple(args.target)
-    claims = make_claims()
+    rows = {}
     summary = ["# kitt session report", ""]
     body = []
     names = set()
@@ -1113,29 +617,41 @@ def main(argv):
                                                    sorted(log.rejected.items()))
                      if log.rejected else ""))
         body.append("")
+        guarded("claims", log, body, judge, rows, target, args.elbow)
+        if args.no_figures:
+            continue
         guarded("executions", log, body, runs_table, out, body, target)
-        guarded("Fig. 2", log, body, fig_primitives, out, body, claims)
-        guarded("Fig. 3", log, body, fig_refinement, out, body, claims, target)
-        guarded("Fig. 4", log, body, fig_elbow, out, body, claims, args.elbow)
-        guarded("Fig. 6", log, body, fig_tracking, out, body, claims)
-        guarded("Fig. 7", log, body, fig_weights, out, body, claims)
+        guarded("Fig. 2", log, body, fig_primitives, out, body)
+        guarded("Fig. 3", log, body, fig_refinement, out, body, target)
+        guarded("Fig. 4", log, body, fig_elbow, out, body, args.elbow)
+        guarded("Fig. 6", log, body, fig_tracking, out, body)
+        guarded("Fig. 7", log, body, fig_weights, out, body)
         guarded("world", log, body, fig_world, out, body)
     summary.append("## The paper's claims, measured")
     summary.append("")
+    summary.append("Judged by tools/report/claims.py (the oracle the session test uses too); "
+                   "each limit is about twice the value `./kitt demo` measures, or a limit with "
+                   "its reason there.")
+    summary.append("")
     summary.append("| claim | limit | log | measured | result |")
     summary.append("|---|---|---|---|---|")
-    crow = []
-    for c in claims.values():
-        rows = c.rows or [("—", NOT_IN_LOG if len(args.logs) == 1 else "not in these logs",
-                           "n.a.")]
-        for log_name, measured, status in rows:
-            summary.append("| %s | %s | %s | %s | **%s** |" % (c.text, c.limit, log_name, measured,
-                                                              status))
-            crow.append([c.key, c.text, c.limit, log_name, measured, status])
-            print("kitt-report: %-5s %s (%s): %s" % (status, c.text, log_name, measured))
+    crow, jrows = [], []
+    for c in oracle.CLAIMS:
+        entries = rows.get(c.key) or [("—", oracle.Verdict(
+            NOT_IN_LOG if len(args.logs) == 1 else "not in these logs", None))]
+        for log_name, v in entries:
+            summary.append("| %s | %s | %s | %s | **%s** |" % (c.text, c.limit, log_name,
+                                                              v.measured, v.result))
+            crow.append([c.key, c.text, c.limit, log_name, v.measured, v.result])
+            jrows.append({"key": c.key, "claim": c.text, "limit": c.limit, "log": log_name,
+                          "measured": v.measured, "value": v.value, "result": v.result})
+            print("kitt-report: %-5s %s (%s): %s" % (v.result, c.text, log_name, v.measured))
     summary.append("")
     write_csv(os.path.join(out, "claims.csv"),
               ["key", "claim", "limit", "log", "measured", "result"], crow)
+    if args.claims_json:
+        with open(args.claims_json, "w", encoding="utf-8") as f:
+            json.dump(jrows, f, indent=1)
     path = os.path.join(out, "report.md")
     with open(path, "w", encoding="utf-8") as f:
         f.write("\n".join(summary + body) + "\n")

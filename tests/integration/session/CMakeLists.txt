@@ -1,7 +1,10 @@
 # The teaching session end to end: kitt-session runs kitt-sim (lockstep), kitt-controller,
-# kitt-learner and lcm-logger over UDP multicast inside a private network namespace (root).
+# kitt-learner and kitt-logger on kitt-session's lossless bus (--relay: LCM tcpq on 127.0.0.1)
+# inside a private network namespace (root).
+# ThePapersClaimsHold runs kitt-report (tools/report/claims.py, the claims oracle) on the logs;
+# BrokenSessionsFailTheirClaims runs claims_broken_test.py from the session's stores.
 kitt_add_test(NAME session_test LABEL integration SOURCES session_test.cpp
-  LIBS kitt::lcmtypes PkgConfig::LCM TIMEOUT 600)
+  LIBS kitt::lcmtypes PkgConfig::LCM nlohmann_json::nlohmann_json TIMEOUT 900)
 add_dependencies(session_test kitt-session kitt-sim kitt-controller kitt-learner kitt-logger)
 
 # Two runs of batch + ee-refine at the same time give the same messages (gated lockstep).

@@ -1,7 +1,9 @@
 // Two runs of the same scenarios with the same build give the same session, message for message:
 // kitt-session gates the lockstep sim (sim_gate_t), so its commands land at the same simulated
 // time however loaded the machine is, and every process takes its time from LWR_STATUS. The two
-// runs go at the same time, each in its own network namespace, so each loads the other.
+// runs go at the same time, each in its own network namespace, so each loads the other. Each runs
+// on kitt-session's lossless bus (--relay), so the comparison never depends on a datagram
+// arriving at the logger.
 //
 // Compared byte for byte, per channel, in order: LWR_STATUS, LWR_COMMAND, SIM_WORLD,
 // TTC_STATUS, DEMONSTRATION, PRIMITIVE. TTC_STATUS is compared with its two wall-clock fields
@@ -67,7 +69,7 @@ Streams readStreams(const fs::path& log_path) {
 int runSession(const fs::path& run) {
   fs::remove_all(run);
   const std::string cmd = kitt::test::binDir() +
-                          "/kitt-session --netns --lcm-url 'udpm://239.255.76.67:7667?ttl=0' "
+                          "/kitt-session --netns --relay "
                           "--run-dir " + run.string() + " " +
                           kitt::test::sourcePath("scenarios/batch.yaml") + " " +
                           kitt::test::sourcePath("scenarios/ee-refine.yaml") + " > " +

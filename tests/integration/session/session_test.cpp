@@ -7,12 +7,19 @@
 // null-space primitive; the autonomous execution keeps link_3 and link_4 5 cm away.
 // thresholds (Fig. 7): the stacks each (fi, fs) allows. impedance (Fig. 6): without contact the
 // impedance controller's EE error is hundreds of times TTC's; position control holds its path
-// at 20 N. The session is reproducible (session_reproducible_test), so the bounds sit at about
-// twice the measured values (or at the paper's limit where that is tighter).
+// at 20 N. The paper's claims are judged by one oracle, tools/report/claims.py, through
+// `kitt-report --claims-json` (ThePapersClaimsHold); the other tests check what the scenarios
+// do (counts, versions, forces) and kitt's own figures. The session is reproducible
+// (session_reproducible_test), so the bounds sit at about twice the measured values (or at a
+// limit whose reason is given beside it).
 
 #include <gtest/gtest.h>
 #include <lcm/lcm-cpp.hpp>
 #include <unistd.h>
+
+#include <fstream>
+#include <map>
+#include <nlohmann/json.hpp>
 
 #include <algorithm>
 #include <cmath>
@@ -53,18 +60,27 @@ class Session : public ::testing::Test {
     run_ = fs::temp_directory_path() / ("kitt_session_" + std::to_string(::getpid()));
     fs::remove_all(run_);
     if (::geteuid() != 0) return;
-    // The test environment sets LCM_DEFAULT_URL=memq:// for in-process tests; the session's
-    // processes need multicast (in their private namespace).
-    const std::string cmd = kitt::test::binDir() +
-                            "/kitt-session --netns --lcm-url 'udpm://239.255.76.67:7667?ttl=0' "
-                            "--run-dir " + run_.string() + " " +
-                            kitt::test::sourcePath("scenarios/batch.yaml") + " " +
-                            kitt::test::sourcePath("scenarios/ee-refine.yaml") + " " +
-                            kitt::test::sourcePath("scenarios/elbow-refine.yaml") + " " +
-                            kitt::test::sourcePath("scenarios/thresholds.yaml") + " " +
-                            kitt::test::sourcePath("scenarios/impedance.yaml") + " > " +
-                            run_.string() + ".out 2>&1";
-    rc_ = std::system(cmd.c_str());
+    // The session's bus is kitt-session's lossless relay (--relay), in a private namespace: no
+    // check below depends on a datagram arriving. Three runs sharing one store, so that the
+    // store after batch, after ee-refine and after elbow-refine can be kept for the broken
+    // sessions of BrokenSessionsFailTheirClaims.
+    const fs::path store = run_ / "store";
+    const std::vector<std::vector<std::string>> parts = {
+        {"batch"}, {"ee-refine"}, {"elbow-refine"}, {"thresholds", "impedance"}};
+    rc_ = 0;
+    for (const auto& part : parts) {
+      std::string cmd = kitt::test::binDir() + "/kitt-session --netns --relay --run-dir " +
+                        run_.string() + " --store " + store.string();
+      for (const std::string& name : part) {
+        cmd += " " + kitt::test::sourcePath("scenarios/" + name + ".yaml");
+      }
+      cmd += " >> " + run_.string() + ".out 2>&1";
+      rc_ = std::system(cmd.c_str());
+      if (rc_ != 0) return;
+      if (part.size() == 1) {
+        fs::copy(store, run_ / ("store-" + part[0]), fs::copy_options::recursive);
+      }
+    }
   }
   static void TearDownTestSuite() {
     if (rc_ == 0 && !::testing::UnitTest::GetInstance()->failed_test_count()) {
@@ -146,11 +162,6 @@ struct Execution {
   double max_force = 0.0;
 };
 
-double dist3(const std::vector<double>& a, const std::vector<double>& b) {
-  return std::sqrt((a[0] - b[0]) * (a[0] - b[0]) + (a[1] - b[1]) * (a[1] - b[1]) +
-                   (a[2] - b[2]) * (a[2] - b[2]));
-}
-
 TEST_F(Session, EeRefineReachesTheNewReleasePosition) {
   lcm::LogFile log((run_ / "ee-refine.lcmlog").string(), "r");
   ASSERT_TRUE(log.good());
@@ -196,43 +207,16 @@ TEST_F(Session, EeRefineReachesTheNewReleasePosition) {
   EXPECT_LT(executions[3].max_force, 1.0);
   ASSERT_TRUE(std::isfinite(release_v1_z));
 
-  // After three refinements the executed release position is within 5 mm of p_bar (the paper's
-  // claim); measured 1.97 mm, bound 4 mm.
-  const std::vector<double> p_bar = {-0.5, 0.006, 0.027};
+  // The claims (release at p_bar, first 3 s, z against p_bar's) are ThePapersClaimsHold's.
+  // Against the taught release (v1) the release height changes by 0.52 mm (bound 1 mm): the
+  // batch hand lands about 1.7 mm below p, so that difference is the simulated teacher's.
   const std::vector<double>& release = executions[3].samples.back().second;
-  const double release_error = dist3(release, p_bar);
-  EXPECT_LT(release_error, 0.004);
-  // z is not changed by the teaching: p and p_bar share z = 0.027 m (paper Sec. V-B), and the
-  // release keeps it. Against the taught release (v1) the change is reported too: the batch
-  // hand lands about 1.7 mm below p, so that difference is the simulated teacher's, not kitt's.
-  // Measured -1.16 mm (bound: the claim's 2 mm) and 0.52 mm (bound 1 mm).
-  const double z_change = release[2] - p_bar[2];
-  EXPECT_LT(std::abs(z_change), 0.002);
   const double z_change_taught = release[2] - release_v1_z;
   EXPECT_LT(std::abs(z_change_taught), 0.001);
-  // The first 3 s of the motion (before the human took the flange) are unchanged: measured
-  // 0.000 mm, because each refined version copies the previous reference before the
-  // correction's start (the reference splice, learner/README.md), not by the HMM update.
-  double first_change = 0.0;
-  for (size_t k = 1; k < 4; ++k) {
-    size_t j = 0;
-    for (const auto& [ms, p] : executions[k].samples) {
-      if (ms >= 3000) break;
-      while (j + 1 < executions[0].samples.size() && executions[0].samples[j].first < ms) ++j;
-      if (executions[0].samples[j].first != ms) continue;  // a status the logger missed
-      first_change = std::max(first_change, dist3(p, executions[0].samples[j].second));
-    }
-  }
-  EXPECT_LT(first_change, 0.001);
-  RecordProperty("release_error_m", std::to_string(release_error));
-  RecordProperty("z_change_m", std::to_string(z_change));
   RecordProperty("z_change_taught_m", std::to_string(z_change_taught));
-  RecordProperty("first_3s_change_m", std::to_string(first_change));
-  std::printf("ee-refine: release %.2f mm from p_bar, z %.2f mm from p_bar's (%.2f mm from the "
-              "taught release), first 3 s change %.3f mm; push forces %.1f / %.1f / %.1f N, "
-              "autonomous %.2f N\n",
-              1000.0 * release_error, 1000.0 * z_change, 1000.0 * z_change_taught,
-              1000.0 * first_change, executions[0].max_force, executions[1].max_force,
+  std::printf("ee-refine: release z %.2f mm from the taught release; push forces %.1f / %.1f / "
+              "%.1f N, autonomous %.2f N\n",
+              1000.0 * z_change_taught, executions[0].max_force, executions[1].max_force,
               executions[2].max_force, executions[3].max_force);
 }
 
@@ -351,7 +335,8 @@ std::vector<LoggedRun> readLog(const std::string& name, int& null_space_version)
 }
 
 // The logs hold every message: not one LWR_STATUS of the 1 kHz stream is missing from any
-// scenario's log (lcm-logger lost ~5 % of them on a loaded machine).
+// scenario's log. Over the lossless bus every status reaches kitt-logger, so a gap is the
+// logger's (lcm-logger's 30-message queue lost ~5 % of them on a loaded machine).
 TEST_F(Session, EveryLogIsComplete) {
   for (const char* name : {"batch.lcmlog", "ee-refine.lcmlog", "elbow-refine.lcmlog",
                            "thresholds.lcmlog", "impedance.lcmlog"}) {
@@ -367,8 +352,8 @@ TEST_F(Session, ElbowRefineTeachesTheElbowToAvoidThePole) {
   // The original motion, three corrected executions, the autonomous one.
   ASSERT_EQ(runs.size(), 5u);
   EXPECT_FALSE(runs[0].has_ns);
-  // Measured: 1.9 mm (bound 4 mm); autonomous 76.2 mm (bound: the claim's 5 cm); EE error
-  // 0.17 mm (bound 0.35 mm).
+  // Measured: 1.9 mm (bound 4 mm). The autonomous execution's clearance and EE error are the
+  // elbow claim's (ThePapersClaimsHold).
   EXPECT_LE(runs[0].min_distance_link34, 0.004) << "the original elbow motion must pass the pole";
   EXPECT_LT(runs[0].max_force, 1.0);
   for (size_t k = 1; k <= 3; ++k) EXPECT_GT(runs[k].max_force, 5.0) << "execution " << k;
@@ -378,8 +363,6 @@ TEST_F(Session, ElbowRefineTeachesTheElbowToAvoidThePole) {
   const LoggedRun& last = runs.back();
   EXPECT_TRUE(last.has_ns);
   EXPECT_LT(last.max_force, 1.0);
-  EXPECT_GE(last.min_distance_link34, 0.05);
-  EXPECT_LE(last.max_ee_error, 0.00035);
   std::printf("elbow-refine: original %.1f mm from the pole, autonomous %.1f mm, EE error %.2f mm; "
               "push forces %.1f / %.1f / %.1f N\n",
               1e3 * runs[0].min_distance_link34, 1e3 * last.min_distance_link34,
@@ -390,25 +373,11 @@ TEST_F(Session, ThresholdsSelectTheStacksOfThePaper) {
   int null_space = 0;
   const std::vector<LoggedRun> runs = readLog("thresholds.lcmlog", null_space);
   ASSERT_EQ(runs.size(), 3u);
-  // (fi, fs) = (5, 5): [T_ic, T_ee] is the only interaction stack (measured 1,392 steps of it;
-  // with fi = fs the stack [T_ee, T_ic] cannot be desired by the rule of Table I, so the zero
-  // is a consequence of the thresholds, not a measurement of the controller).
-  EXPECT_EQ(runs[0].desired[1], 0);
-  EXPECT_GT(runs[0].desired[2], 700);
-  // (5, 30): T_ic stays in the null space of T_ee (measured 1,613 steps; the push reaches
-  // 18.9 N, and the scripted hand's force limit is 20 N, so fs = 30 N is never crossed).
+  // (5, 5) and (5, 30) are the claims fifs5, fifs5err and fs30 (ThePapersClaimsHold). Here:
+  // the (5, 30) push is strong enough to matter (measured 18.9 N, above fi; the scripted hand's
+  // force limit is 20 N, below fs) and its free motion is tracked (measured 0.17 mm over the
+  // execution, bound 0.35 mm; under TSan 1.21 mm, 4.6 s in, before the push).
   EXPECT_GT(runs[1].max_force, 15.0);
-  EXPECT_GT(runs[1].desired[1], 800);
-  EXPECT_EQ(runs[1].desired[2], 0);
-  // The push follows the elbow's free direction (the tasks do not conflict): during the push the
-  // flange stays within 3 mm of its reference with T_ic first (measured 2.70 mm) and within 1 mm
-  // with T_ic in the null space of T_ee (measured 0.006 mm). Free-motion tracking of the refined
-  // primitive is not this claim: under TSan its error reached 1.21 mm before the push, 4.6 s into
-  // the execution (0.17 mm in the release build).
-  // Measured (5, 5) 2.70 mm (bound: the claim's 3 mm), (5, 30) 0.005 mm during the push (bound
-  // 0.01 mm) and 0.17 mm over the execution (bound 0.35 mm).
-  EXPECT_LT(runs[0].max_contact_ee_error, 0.003);
-  EXPECT_LT(runs[1].max_contact_ee_error, 0.00001);
   EXPECT_LT(runs[1].max_ee_error, 0.00035);
   // (5, 15): both interaction stacks (measured 1,221 and 393 steps), and while T_ic leads the
   // flange leaves its path by 4.19 mm (the paper reports no practical effect of fs when the
@@ -446,9 +415,8 @@ TEST_F(Session, ImpedanceTracksWorseThanTtcWithoutContact) {
   EXPECT_LT(runs[0].max_ee_error, 0.00035);
   ASSERT_GT(runs[2].free_n, 5000);
   ASSERT_GT(runs[3].free_n, 5000);
-  // Measured 911x (the paper's claim is "worse"; the bound is half the measured ratio).
+  // The ratio of the two is the impedance claim's (ThePapersClaimsHold; measured 911x).
   const double ratio = runs[3].freeRms() / runs[2].freeRms();
-  EXPECT_GE(ratio, 450.0);
   // And the impedance controller is stable in the sim (measured max 13.85 mm; with the first
   // rotational damping, 6.3 Nm s/rad on the light wrist, the arm flailed by 1 m).
   EXPECT_LT(runs[3].max_ee_error, 0.028);
@@ -456,6 +424,60 @@ TEST_F(Session, ImpedanceTracksWorseThanTtcWithoutContact) {
               "max EE error: position control %.3f mm, impedance %.2f mm\n",
               1e3 * runs[3].freeRms(), 1e3 * runs[2].freeRms(), ratio, 1e3 * runs[0].max_ee_error,
               1e3 * runs[3].max_ee_error);
+}
+
+// The paper's claims, judged by the one oracle (tools/report/claims.py) on this session's logs:
+// every claim has a verdict, and every verdict is PASS. claims_broken_test shows each check
+// failing on a deliberately broken session.
+TEST_F(Session, ThePapersClaimsHold) {
+  const fs::path json = run_ / "claims.json";
+  std::string cmd = kitt::test::binDir() + "/kitt-report --no-figures --out " +
+                    (run_ / "report").string() + " --claims-json " + json.string();
+  for (const char* name : {"batch", "ee-refine", "elbow-refine", "thresholds", "impedance"}) {
+    cmd += " " + (run_ / (std::string(name) + ".lcmlog")).string();
+  }
+  cmd += " > " + (run_ / "report.out").string() + " 2>&1";
+  ASSERT_EQ(std::system(cmd.c_str()), 0) << "kitt-report failed: " << (run_ / "report.out");
+  std::ifstream in(json);
+  const nlohmann::json rows = nlohmann::json::parse(in);
+  std::map<std::string, int> judged;
+  for (const auto& row : rows) {
+    const std::string key = row.at("key");
+    const std::string result = row.at("result");
+    if (result == "n.a.") continue;
+    ++judged[key];
+    EXPECT_EQ(result, "PASS") << key << " (" << row.at("log").get<std::string>()
+                              << "): " << row.at("measured").get<std::string>() << " against "
+                              << row.at("limit").get<std::string>();
+    std::printf("claim %-9s %s %s: %s\n", key.c_str(), result.c_str(),
+                row.at("log").get<std::string>().c_str(),
+                row.at("measured").get<std::string>().c_str());
+  }
+  for (const char* key : {"batch", "reach", "first3", "z", "elbow", "fs30", "fifs5", "fifs5err",
+                          "smooth", "impedance"}) {
+    EXPECT_GE(judged[key], 1) << "no verdict for claim " << key;
+  }
+}
+
+// Each claim check fails on a session broken on purpose (one change each: 5 states, eta = 0, no
+// reference splice, a hand above p_bar, no elbow correction, fi = fs, a hard switch, a weak EE
+// task, stiff impedance gains): tests/integration/session/claims_broken_test.py, from this
+// session's stores.
+TEST_F(Session, BrokenSessionsFailTheirClaims) {
+  const std::string bin = kitt::test::binDir();
+  const std::string cmd =
+      "KITT_BIN=" + bin + " KITT_SOURCE=" + kitt::test::sourcePath("") +
+      " KITT_PYTHON_TYPES=" + kitt::test::binaryDir() + "/lcmtypes/python KITT_REPORT_DIR=" +
+      kitt::test::sourcePath("tools/report") + " KITT_CLAIMS_STORES=" +
+      (run_ / "store-batch").string() + ":" + (run_ / "store-ee-refine").string() + ":" +
+      (run_ / "store-elbow-refine").string() + " /usr/bin/python3 " +
+      kitt::test::sourcePath("tests/integration/session/claims_broken_test.py") + " > " +
+      (run_ / "broken.out").string() + " 2>&1";
+  const int rc = std::system(cmd.c_str());
+  std::ifstream in(run_ / "broken.out");
+  const std::string out((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  std::printf("%s", out.c_str());
+  EXPECT_EQ(rc, 0) << "the broken sessions: " << (run_ / "broken.out");
 }
 
 }  // namespace

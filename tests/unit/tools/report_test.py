@@ -24,8 +24,10 @@ import unittest
 sys.path.insert(0, os.environ["KITT_PYTHON_TYPES"])
 sys.path.insert(0, os.environ["KITT_REPORT_DIR"])
 
+import claims  # noqa: E402
 import kitt_report  # noqa: E402
 import lcmlog  # noqa: E402
+import sessionlog  # noqa: E402
 from kitt import (demonstration_t, primitive_t, sim_obstacle_t, sim_world_t,  # noqa: E402
                   teach_command_t, ttc_status_t)
 
@@ -119,11 +121,12 @@ def demonstration(k, end):
 
 def execution(w, *, version, end, mode=ttc_status_t.MODE_EXECUTE, error=lambda t: 0.0005,
               force=lambda t: 0.0, desired=lambda t, f: 0, ns=None, approach=0.5,
-              duration=4.5, offset=(0.0, 0.0, 0.0)):
+              duration=4.5, offset=(0.0, 0.0, 0.0), weight_rate=None):
     """TTC_STATUS of one execution: `approach` s with execution_time 0, then the primitive's
     run. The measured point follows path_point(t, end) + offset; the weights jump to the
-    desired stack (the report does not care how they move)."""
+    desired stack, or with `weight_rate` move towards it at that many 1/s."""
     steps_a, steps_r = int(round(approach / DT)), int(round(duration / DT)) + 1
+    w_now = [1.0, 0.0, 0.0]
     for k in range(steps_a + steps_r):
         t = max(0.0, (k - steps_a) * DT)
         m = ttc_status_t()
@@ -131,7 +134,13 @@ def execution(w, *, version, end, mode=ttc_status_t.MODE_EXECUTE, error=lambda t
         m.num_stacks, m.stack_names = 3, list(STACKS)
         f = force(t) if k >= steps_a else 0.0
         d = desired(t, f) if k >= steps_a else 0
-        m.weights = [1.0 if i == d else 0.0 for i in range(3)]
+        target = [1.0 if i == d else 0.0 for i in range(3)]
+        if weight_rate is None:
+            w_now = target
+        else:
+            step = weight_rate * DT
+            w_now = [w + max(-step, min(step, g - w)) for w, g in zip(w_now, target)]
+        m.weights = list(w_now)
         m.desired_stack = d
         m.force_external = [f, 0.0, 0.0]
         m.force_norm = f
@@ -189,11 +198,11 @@ def write_ee_refine(path):
               force=lambda t: 12.0 if t >= 2.0 else 0.0,
               desired=lambda t, f: 1 if f >= 5 else 0, error=lambda t: 0.004 if t >= 2 else 5e-4)
     w.put("PRIMITIVE", primitive("ee", 2, P_BAR, method="phase-gmr+reference"))
-    # Execution 2, no contact: 0.4 mm off in y everywhere (first-3-s change 0.4 mm), release
+    # Execution 2, no contact: 0.3 mm off in y everywhere (first-3-s change 0.3 mm), release
     # 3 mm from p̄ in x and +1 mm in z.
     w.command(teach_command_t.EXECUTE, "ee")
-    execution(w, version=2, end=(P_BAR[0] + 0.003, P_BAR[1] - 0.0004, P_BAR[2] + 0.001),
-              offset=(0.0, 0.0004, 0.0))
+    execution(w, version=2, end=(P_BAR[0] + 0.003, P_BAR[1] - 0.0003, P_BAR[2] + 0.001),
+              offset=(0.0, 0.0003, 0.0))
     w.close()
 
 
@@ -209,7 +218,7 @@ def write_elbow(path):
         execution(w, version=version, end=P_BAR, ns=0.002,
                   force=(lambda t: 8.0 if 1.0 <= t < 2.0 else 0.0) if contact else
                   (lambda t: 0.0), desired=lambda t, f: 1 if f >= 5 else 0,
-                  error=lambda t: 0.001)
+                  error=lambda t: 0.0002)
         stop = w.sim_us
         # SIM_WORLD after the fact, in the same simulated clock (the report matches by utime).
         saved = w.sim_us
@@ -223,17 +232,18 @@ def write_elbow(path):
 
 def write_thresholds(path):
     w = LogWriter(path)
-    # fs = 30 N: pushes up to 25 N stay below fs; [Tee,Tic] only.
+    # fs = 30 N: pushes up to 25 N stay below fs; [Tee,Tic] only, for 2 s, EE error 5 µm.
     w.command(teach_command_t.SET_PARAMS, fi=5, fs=30)
     w.command(teach_command_t.EXECUTE, "ee")
     execution(w, version=3, end=P_BAR, force=lambda t: 25.0 if 1.0 <= t < 3.0 else 0.0,
-              desired=lambda t, f: 0 if f < 5 else (1 if f < 30 else 2), error=lambda t: 0.001)
+              desired=lambda t, f: 0 if f < 5 else (1 if f < 30 else 2), error=lambda t: 5e-6,
+              weight_rate=2.0)
     # fi = fs = 5 N: [Tic,Tee] directly; EE error 4 mm during the push (above the 3 mm limit).
     w.command(teach_command_t.SET_PARAMS, fi=5, fs=5)
     w.command(teach_command_t.EXECUTE, "ee")
     execution(w, version=3, end=P_BAR, force=lambda t: 10.0 if 1.0 <= t < 3.0 else 0.0,
               desired=lambda t, f: 0 if f < 5 else 2,
-              error=lambda t: 0.004 if 1.0 <= t < 3.0 else 0.001)
+              error=lambda t: 0.004 if 1.0 <= t < 3.0 else 0.001, weight_rate=1.0)
     w.close()
 
 
@@ -241,9 +251,11 @@ def write_controllers(path):
     w = LogWriter(path)
     w.command(teach_command_t.SET_PARAMS, fi=5, fs=15)
     w.command(teach_command_t.EXECUTE, "ee")
-    execution(w, version=3, end=P_BAR, error=lambda t: 0.0005)
+    execution(w, version=3, end=P_BAR, error=lambda t: 0.00001)
     w.command(teach_command_t.EXECUTE, "ee", impedance=1)
-    execution(w, version=3, end=P_BAR, mode=ttc_status_t.MODE_IMPEDANCE, error=lambda t: 0.003,
+    execution(w, version=3, end=P_BAR, mode=ttc_status_t.MODE_IMPEDANCE, error=lambda t: 0.005)
+    w.command(teach_command_t.EXECUTE, "ee", impedance=1)
+    execution(w, version=3, end=P_BAR, mode=ttc_status_t.MODE_IMPEDANCE, error=lambda t: 0.009,
               force=lambda t: 10.0 if 2.0 <= t < 3.0 else 0.0)
     w.command(teach_command_t.SET_PARAMS, fi=1000, fs=1000)
     w.command(teach_command_t.EXECUTE, "ee")
@@ -304,7 +316,7 @@ class ReportTest(unittest.TestCase):
             m.primitive = rng.choice(["", "ee", "a-long-primitive-name"])
             m.primitive_version = rng.randrange(100)
             m.execution_time = rng.random() * 10
-            p = kitt_report.ttc_peek(m.encode())
+            p = sessionlog.ttc_peek(m.encode())
             self.assertEqual(p, (m.utime, m.mode, m.last_command_sequence, tuple(m.weights),
                                  m.desired_stack, m.force_norm, bool(m.contact_link),
                                  m.ee_position_error, bool(m.ns_link), m.ns_error,
@@ -319,12 +331,12 @@ class ReportTest(unittest.TestCase):
         c = self.claim("reach", "ee-refine")
         self.assertEqual(c["result"], "PASS")
         self.assertIn("execution 2 (v2 = 1 refinements, no contact)", c["measured"])
-        # Release at p̄ + (3, -0.4 + 0.4, 1) mm: sqrt(9 + 1) = 3.16 mm.
+        # Release at p̄ + (3, -0.3 + 0.3, 1) mm: sqrt(9 + 1) = 3.16 mm.
         self.assertAlmostEqual(number(c["measured"], r": ([\d.]+) mm"), math.sqrt(10), places=1)
         c = self.claim("first3", "ee-refine")
         self.assertEqual(c["result"], "PASS")
-        # 0.4 mm offset in y, compared before execution 1's contact at 2 s.
-        self.assertAlmostEqual(number(c["measured"], r": ([\d.]+) mm"), 0.4, places=2)
+        # 0.3 mm offset in y, compared before execution 1's contact at 2 s.
+        self.assertAlmostEqual(number(c["measured"], r": ([\d.]+) mm"), 0.3, places=2)
         self.assertIn("0–2.00 s", c["measured"])
         c = self.claim("z", "ee-refine")
         self.assertEqual(c["result"], "PASS")
@@ -338,19 +350,33 @@ class ReportTest(unittest.TestCase):
     def test_elbow(self):
         c = self.claim("elbow", "elbow")
         self.assertEqual(c["result"], "PASS")
-        # The last execution (no contact): closest 0.07 m, EE error 1 mm.
+        # The last execution (no contact): closest 0.07 m, EE error 0.2 mm.
         self.assertIn("execution 2 (v3)", c["measured"])
         self.assertAlmostEqual(number(c["measured"], r"link_4 ([\d.]+) cm"), 7.0, places=0)
-        self.assertAlmostEqual(number(c["measured"], r"EE error ([\d.]+) mm"), 1.0, places=2)
+        self.assertAlmostEqual(number(c["measured"], r"EE error ([\d.]+) mm"), 0.2, places=2)
 
     def test_thresholds(self):
         c = self.claim("fs30", "thresholds")
         self.assertEqual(c["result"], "PASS")
-        self.assertIn("desired in 0 steps", c["measured"])
+        self.assertIn("[T_ic, T_ee] in 0 steps", c["measured"])
+        self.assertAlmostEqual(number(c["measured"], r"\[T_ee, T_ic\] desired ([\d.]+) s"), 2.0,
+                               delta=0.01)
+        self.assertAlmostEqual(number(c["measured"], r"in contact ([\d.]+) mm"), 0.005, places=4)
         c = self.claim("fifs5", "thresholds")
         self.assertEqual(c["result"], "PASS")
-        # 2 s of 10 N at 200 Hz: [Tic,Tee] desired in 400 steps.
-        self.assertAlmostEqual(number(c["measured"], r"\[T_ic, T_ee\] in (\d+)"), 400, delta=2)
+        # 2 s of 10 N: [Tic,Tee] desired for 2 s (400 steps at 200 Hz).
+        self.assertAlmostEqual(number(c["measured"], r"\[T_ic, T_ee\] desired ([\d.]+) s"), 2.0,
+                               delta=0.01)
+        # The weights move at 2 /s and 1 /s.
+        c = self.claim("smooth", "thresholds")
+        self.assertEqual(c["result"], "PASS")
+        self.assertAlmostEqual(number(c["measured"], r"weight rate ([\d.]+) /s"), 2.0, places=6)
+        self.assertIn("(execution 1)", c["measured"])
+        # A jump of the weights (the ee-refine log's first execution: 1 in one 5 ms step).
+        log = sessionlog.LogData(self.logs["ee-refine"])
+        v = claims.check_smooth([r for r in log.runs if r.transitions])
+        self.assertEqual(v.result, "FAIL")
+        self.assertAlmostEqual(v.value, 1.0 / DT, places=6)
         c = self.claim("fifs5err", "thresholds")
         self.assertEqual(c["result"], "FAIL")
         self.assertAlmostEqual(number(c["measured"], r"max EE error ([\d.]+) mm"), 4.0, places=2)
@@ -358,7 +384,7 @@ class ReportTest(unittest.TestCase):
     def test_controllers(self):
         c = self.claim("impedance", "controllers")
         self.assertEqual(c["result"], "PASS")
-        self.assertAlmostEqual(number(c["measured"], r"([\d.]+)×"), 6.0, places=1)
+        self.assertAlmostEqual(number(c["measured"], r"([\d.]+)×"), 500.0, places=1)
         with open(os.path.join(self.out, "controllers_fig6_summary.csv"), encoding="utf-8") as f:
             rows = {(r["controller"], r["contact"]): r for r in csv.DictReader(f)}
         self.assertAlmostEqual(float(rows[("position", "1")]["max"]), 0.0002)
@@ -368,7 +394,7 @@ class ReportTest(unittest.TestCase):
 
     def test_claims_without_data_are_not_applicable(self):
         # Every claim has a row; the impedance comparison only in 'controllers'.
-        self.assertEqual(set(self.claims), set(kitt_report.make_claims()))
+        self.assertEqual(set(self.claims), {c.key for c in claims.CLAIMS})
         self.assertNotIn("section failed", self.report)
 
     def test_files(self):
