@@ -14,6 +14,7 @@
 
 #include "kitt/test/fake_plant.hpp"
 #include "kitt/controller/controller.hpp"
+#include "kitt/controller/controller_codec.hpp"
 #include "kitt/controller/force_estimation.hpp"
 #include "kitt/controller/prioritized_ik.hpp"
 #include "kitt/controller/ttc.hpp"
@@ -38,17 +39,17 @@ void BM_ControllerStep(benchmark::State& state) {
   const core::KinematicModel model = lwr();
   Controller controller(model, defaultParams(7));
   testing::FakePlant plant(model, startQ());
-  StepOutput out;
+  ControllerOutput out;
   controller.step(plant.status(), out);
   plant.apply(out.command);
   const core::Vector3 a = plant.flange();
   const core::Vector3 e = plant.point(4);
-  controller.setPrimitive(testing::linePrimitive(a, a + core::Vector3(0.05, 0.05, -0.05), 20.0));
+  setPrimitive(controller, testing::linePrimitive(a, a + core::Vector3(0.05, 0.05, -0.05), 20.0));
   kitt::primitive_t ns = testing::linePrimitive(e, e, 20.0, "link_4");
   const core::Vector3 end = model.bodyEndPoint(4);
   for (int i = 0; i < 3; ++i) ns.point_in_link[i] = end(i);
-  controller.setPrimitive(ns);
-  controller.applyCommand(testing::command(kitt::teach_command_t::EXECUTE, 1));
+  setPrimitive(controller, ns);
+  applyCommand(controller, testing::command(kitt::teach_command_t::EXECUTE, 1));
   std::vector<double> ns_per_step;
   ns_per_step.reserve(1 << 22);
   int64_t k = 0;
@@ -67,7 +68,7 @@ void BM_ControllerStep(benchmark::State& state) {
       ns_per_step.push_back(std::chrono::duration<double, std::nano>(t1 - t0).count());
     }
     if (controller.mode() != Mode::kExecute) {
-      controller.applyCommand(testing::command(kitt::teach_command_t::EXECUTE, 1));
+      applyCommand(controller, testing::command(kitt::teach_command_t::EXECUTE, 1));
     }
     ++k;
   }

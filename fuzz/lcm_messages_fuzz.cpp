@@ -38,6 +38,7 @@
 #include "fuzz_util.hpp"
 #include "kitt/codec/codec.hpp"
 #include "kitt/controller/controller.hpp"
+#include "kitt/controller/controller_codec.hpp"
 #include "kitt/core/kinematics.hpp"
 #include "kitt/demonstration_t.hpp"
 #include "kitt/learner/learner_node.hpp"
@@ -231,7 +232,7 @@ void checkDemonstration(const kitt::demonstration_t& msg, const kitt::demonstrat
 // A few steps of @p c at the home pose; the commands must stay finite and within the limits.
 void stepAndCheck(kitt::controller::Controller& c, int steps, int64_t& utime) {
   const World& w = world();
-  kitt::controller::StepOutput out;
+  kitt::controller::ControllerOutput out;
   for (int k = 0; k < steps; ++k) {
     utime += 1000;
     c.step(w.homeStatus(utime), out);
@@ -256,14 +257,14 @@ void checkPrimitive(const kitt::primitive_t& msg, const kitt::primitive_t* reuse
   auto c = freshController(utime);
   bool taken = false;
   try {
-    taken = c->setPrimitive(msg);
+    taken = setPrimitive(*c, msg);
   } catch (const std::exception& e) {
     kitt::fuzz::unexpected("Controller::setPrimitive", e.what());
   }
   if (reused != nullptr) {
     int64_t t2 = 0;
     auto c2 = freshController(t2);
-    check(c2->setPrimitive(*reused) == taken, "setPrimitive differs on a reused message");
+    check(setPrimitive(*c2, *reused) == taken, "setPrimitive differs on a reused message");
   }
   if (!taken) return;
   check(msg.dim == 3 && msg.num_samples >= 2 && std::isfinite(msg.sample_period) &&
@@ -275,7 +276,7 @@ void checkPrimitive(const kitt::primitive_t& msg, const kitt::primitive_t* reuse
     if (impedance) {
       utime = 0;
       c = freshController(utime);
-      c->setPrimitive(msg);
+      setPrimitive(*c, msg);
     }
     kitt::teach_command_t exec;
     exec.command = kitt::teach_command_t::EXECUTE;
@@ -284,7 +285,7 @@ void checkPrimitive(const kitt::primitive_t& msg, const kitt::primitive_t* reuse
       exec.param_values = {1.0};
     }
     exec.num_params = static_cast<int32_t>(exec.param_names.size());
-    check(c->applyCommand(exec) == kitt::controller::CommandResult::kOk, "EXECUTE refused");
+    check(applyCommand(*c, exec) == kitt::controller::CommandResult::kOk, "EXECUTE refused");
     stepAndCheck(*c, 5, utime);
   }
 }
@@ -294,14 +295,14 @@ void checkTeachCommand(const kitt::teach_command_t& msg, const kitt::teach_comma
   auto c = freshController(utime);
   kitt::controller::CommandResult r{};
   try {
-    r = c->applyCommand(msg);
+    r = applyCommand(*c, msg);
   } catch (const std::exception& e) {
     kitt::fuzz::unexpected("Controller::applyCommand", e.what());
   }
   if (reused != nullptr) {
     int64_t t2 = 0;
     auto c2 = freshController(t2);
-    check(c2->applyCommand(*reused) == r, "applyCommand differs on a reused message");
+    check(applyCommand(*c2, *reused) == r, "applyCommand differs on a reused message");
   }
   stepAndCheck(*c, 3, utime);
 }

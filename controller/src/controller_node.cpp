@@ -4,6 +4,7 @@
 #include <exception>
 
 #include "kitt/codec/codec.hpp"
+#include "kitt/controller/controller_codec.hpp"
 #include "kitt/core/channels.hpp"
 
 namespace kitt::controller {
@@ -26,7 +27,7 @@ ControllerNode::ControllerNode(lcm::LCM& lcm, Controller& controller)
   ttc_msg_.stack_names.resize(kNumStacks);
   ttc_msg_.weights.assign(kNumStacks, 0.0);
   for (int i = 0; i < kNumStacks; ++i) {
-    ttc_msg_.stack_names[static_cast<size_t>(i)] = Controller::stackName(i);
+    ttc_msg_.stack_names[static_cast<size_t>(i)] = stackName(i);
   }
   ttc_msg_.contact_link.reserve(64);
   ttc_msg_.ns_link.reserve(64);
@@ -139,7 +140,7 @@ void ControllerNode::publishStatus() {
 void ControllerNode::publishDemonstrations() {
   try {
     demos_.clear();
-    controller_.takeDemonstrations(demos_);
+    takeDemonstrations(controller_, demos_);
     for (const kitt::demonstration_t& d : demos_) {
       publish(channels::kDemonstration, d);
       ++stats_.demonstrations_published;
@@ -156,7 +157,7 @@ void ControllerNode::onPrimitive(const lcm::ReceiveBuffer* rbuf, const std::stri
       return;
     }
     ++stats_.primitives_received;
-    controller_.setPrimitive(primitive_msg_);
+    setPrimitive(controller_, primitive_msg_);
   } catch (const std::exception&) {
     ++stats_.handler_errors;
   }
@@ -170,7 +171,7 @@ void ControllerNode::onTeachCommand(const lcm::ReceiveBuffer* rbuf,
       return;
     }
     ++stats_.commands_received;
-    controller_.applyCommand(teach_msg_);
+    applyCommand(controller_, teach_msg_);
   } catch (const std::exception&) {
     ++stats_.handler_errors;
   }

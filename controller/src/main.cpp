@@ -15,6 +15,7 @@
 #include "kitt/controller/controller.hpp"
 #include "kitt/controller/controller_node.hpp"
 #include "kitt/controller/params.hpp"
+#include "kitt/controller/params_file.hpp"
 #include "kitt/core/check.hpp"
 #include "kitt/core/kinematics.hpp"
 

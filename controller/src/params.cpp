@@ -3,19 +3,17 @@
 #include <cmath>
 #include <sstream>
 
-#include <yaml-cpp/yaml.h>
-
 #include "kitt/core/check.hpp"
 
 namespace kitt::controller {
 
-namespace {
-
-std::string describe(const std::string& field, double value, const std::string& limit) {
+std::string describeParam(const std::string& field, double value, const std::string& limit) {
   std::ostringstream s;
   s << "controller parameter '" << field << "' = " << value << ": expected " << limit;
   return s.str();
 }
+
+namespace {
 
 // Every check of validate(), as (ok, field, value, limit); the first failure is reported.
 template <typename F>
@@ -85,7 +83,7 @@ ControllerParams defaultParams(int num_joints) {
 
 void validate(const ControllerParams& params, int num_joints) {
   forEachCheck(params, num_joints, [](const char* field, double value, const char* limit) -> bool {
-    throw core::ConfigError(describe(field, value, limit));
+    throw core::ConfigError(describeParam(field, value, limit));
   });
 }
 
@@ -155,75 +153,6 @@ SetParamResult setParam(ControllerParams& p, const std::string& name, double v) 
     return SetParamResult::kUnknownName;
   }
   return SetParamResult::kOk;
-}
-
-ControllerParams loadParams(const std::string& path, int num_joints) {
-  ControllerParams p = defaultParams(num_joints);
-  YAML::Node root;
-  try {
-    root = YAML::LoadFile(path);
-  } catch (const YAML::Exception& e) {
-    throw core::ConfigError("controller config '" + path + "': " + e.what());
-  }
-  if (!root.IsMap()) throw core::ConfigError("controller config '" + path + "': expected a map");
-  for (const auto& item : root) {
-    const std::string key = item.first.as<std::string>();
-    try {
-      if (key == "contact_thresholds" || key == "home") {
-        const auto values = item.second.as<std::vector<double>>();
-        if (static_cast<int>(values.size()) != num_joints) {
-          throw core::ConfigError("controller config '" + path + "': '" + key + "' has " +
-                                  std::to_string(values.size()) + " values, expected " +
-                                  std::to_string(num_joints));
-        }
-        core::JointVector& target = key == "home" ? p.home : p.force.torque_threshold;
-        for (int j = 0; j < num_joints; ++j) target(j) = values[static_cast<size_t>(j)];
-        continue;
-      }
-      const double v = item.second.as<double>();
-      if (key == "ttc_order") {
-        if (v != std::floor(v)) throw core::ConfigError(describe(key, v, "an integer"));
-        p.ttc.order = static_cast<int>(v);
-      } else if (key == "position_margin") {
-        p.position_margin = v;
-      } else if (key == "max_dt") {
-        p.max_dt = v;
-      } else if (key == "step_budget") {
-        p.step_budget = v;
-      } else if (key == "approach_min_time") {
-        p.approach_min_time = v;
-      } else if (key == "home_speed") {
-        p.home_speed = v;
-      } else if (key == "home_min_time") {
-        p.home_min_time = v;
-      } else if (key == "record_period") {
-        p.record_period = v;
-      } else if (key == "max_record_time") {
-        p.max_record_time = v;
-      } else if (key == "impedance_joint_damping") {
-        p.impedance_joint_damping = v;
-      } else if (key == "same_point_tolerance") {
-        p.force.same_point_tolerance = v;
-      } else {
-        const SetParamResult r = setParam(p, key, v);
-        if (r == SetParamResult::kUnknownName) {
-          throw core::ConfigError("controller config '" + path + "': unknown key '" + key + "'");
-        }
-        if (r == SetParamResult::kInvalidValue) {
-          throw core::ConfigError("controller config '" + path + "': " +
-                                  describe(key, v, "a valid value"));
-        }
-      }
-    } catch (const YAML::Exception& e) {
-      throw core::ConfigError("controller config '" + path + "': key '" + key + "': " + e.what());
-    }
-  }
-  try {
-    validate(p, num_joints);
-  } catch (const core::ConfigError& e) {
-    throw core::ConfigError("controller config '" + path + "': " + e.what());
-  }
-  return p;
 }
 
 }  // namespace kitt::controller

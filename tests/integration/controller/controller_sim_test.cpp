@@ -13,6 +13,7 @@
 #include "kitt/test/fake_plant.hpp"
 #include "kitt/controller/controller.hpp"
 #include "kitt/controller/controller_node.hpp"
+#include "kitt/controller/params_file.hpp"
 #include "kitt/core/channels.hpp"
 #include "kitt/demonstration_t.hpp"
 #include "kitt/sim/sim_node.hpp"

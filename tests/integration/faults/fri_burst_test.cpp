@@ -29,6 +29,7 @@
 #include "kitt/controller/controller.hpp"
 #include "kitt/controller/controller_node.hpp"
 #include "kitt/controller/params.hpp"
+#include "kitt/controller/params_file.hpp"
 #include "kitt/core/channels.hpp"
 #include "kitt/core/kinematics.hpp"
 #include "kitt/fri/emulator.hpp"

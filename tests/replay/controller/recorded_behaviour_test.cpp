@@ -17,6 +17,7 @@
 
 #include "kitt/controller/controller.hpp"
 #include "kitt/controller/controller_node.hpp"
+#include "kitt/controller/params_file.hpp"
 #include "kitt/core/channels.hpp"
 #include "kitt/lwr_command_t.hpp"
 #include "kitt/test/paths.hpp"

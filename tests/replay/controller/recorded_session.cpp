@@ -5,6 +5,7 @@
 #include "kitt/test/fake_plant.hpp"
 #include "kitt/controller/controller.hpp"
 #include "kitt/controller/controller_node.hpp"
+#include "kitt/controller/params_file.hpp"
 #include "kitt/core/channels.hpp"
 #include "kitt/core/check.hpp"
 #include "kitt/sim/sim_node.hpp"

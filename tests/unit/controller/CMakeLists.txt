@@ -7,3 +7,6 @@ kitt_add_test(NAME controller_step_test LABEL unit SOURCES controller_test.cpp
   LIBS kitt::controller)
 kitt_add_test(NAME controller_smoothness_test LABEL unit SOURCES transition_smoothness_test.cpp
   LIBS kitt::controller)
+# Built against the core alone: fails to compile if an LCM header is reachable from it.
+kitt_add_test(NAME controller_core_no_lcm_test LABEL unit SOURCES core_no_lcm_test.cpp
+  LIBS kitt::controller_core)

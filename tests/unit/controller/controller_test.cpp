@@ -11,6 +11,8 @@
 
 #include "kitt/test/fake_plant.hpp"
 #include "kitt/controller/controller.hpp"
+#include "kitt/controller/controller_codec.hpp"
+#include "kitt/controller/params_file.hpp"
 #include "kitt/core/check.hpp"
 #include "kitt/test/allocation_counter.hpp"
 #include "kitt/test/paths.hpp"
@@ -60,14 +62,14 @@ class ControllerTest : public ::testing::Test {
   // An "ee" primitive from the current flange position by @p delta over @p duration.
   void executeLine(const core::Vector3& delta, double duration, int sequence = 1) {
     const core::Vector3 a = plant_->flange();
-    ASSERT_TRUE(controller_->setPrimitive(linePrimitive(a, a + delta, duration)));
-    ASSERT_EQ(controller_->applyCommand(testing::command(T::EXECUTE, sequence)), CommandResult::kOk);
+    ASSERT_TRUE(setPrimitive(*controller_, linePrimitive(a, a + delta, duration)));
+    ASSERT_EQ(applyCommand(*controller_, testing::command(T::EXECUTE, sequence)), CommandResult::kOk);
   }
 
   core::KinematicModel model_;
   std::unique_ptr<Controller> controller_;
   std::unique_ptr<FakePlant> plant_;
-  StepOutput out_;
+  ControllerOutput out_;
 };
 
 TEST_F(ControllerTest, TracksAPrimitiveWithoutPush) {
@@ -91,8 +93,8 @@ TEST_F(ControllerTest, TracksAPrimitiveWithoutPush) {
 TEST_F(ControllerTest, ApproachesTheStartFirst) {
   make();
   const core::Vector3 a = plant_->flange() + core::Vector3(0.0, 0.05, 0.0);
-  ASSERT_TRUE(controller_->setPrimitive(linePrimitive(a, a + core::Vector3(0.05, 0, 0), 2.0)));
-  ASSERT_EQ(controller_->applyCommand(testing::command(T::EXECUTE, 3)), CommandResult::kOk);
+  ASSERT_TRUE(setPrimitive(*controller_, linePrimitive(a, a + core::Vector3(0.05, 0, 0), 2.0)));
+  ASSERT_EQ(applyCommand(*controller_, testing::command(T::EXECUTE, 3)), CommandResult::kOk);
   stepOnce();
   EXPECT_EQ(out_.execution_time, 0.0);  // approaching
   run(2.2);                             // 1.875 * 0.05 / 0.05 = 1.9 s approach
@@ -146,8 +148,8 @@ TEST_F(ControllerTest, NextExecutionStartsWithoutThePreviousCorrectionShift) {
   plant_->push(0, core::Vector3::Zero());
   while (controller_->mode() == Mode::kExecute) stepOnce();
   const core::Vector3 a = plant_->flange() + core::Vector3(0.0, 0.05, 0.0);
-  ASSERT_TRUE(controller_->setPrimitive(linePrimitive(a, a + core::Vector3(0.05, 0, 0), 2.0, "ee", 2)));
-  ASSERT_EQ(controller_->applyCommand(testing::command(T::EXECUTE, 2)), CommandResult::kOk);
+  ASSERT_TRUE(setPrimitive(*controller_, linePrimitive(a, a + core::Vector3(0.05, 0, 0), 2.0, "ee", 2)));
+  ASSERT_EQ(applyCommand(*controller_, testing::command(T::EXECUTE, 2)), CommandResult::kOk);
   stepOnce();
   EXPECT_EQ(out_.execution_time, 0.0);  // approaching from where the arm is
   EXPECT_LT(out_.ee_error, 1e-3);
@@ -193,7 +195,7 @@ TEST_F(ControllerTest, RefinementDemonstrationsAfterAnExecutionWithInteraction) 
   while (controller_->mode() == Mode::kExecute) stepOnce();
   EXPECT_TRUE(out_.demonstrations_ready);
   std::vector<kitt::demonstration_t> demos;
-  controller_->takeDemonstrations(demos);
+  takeDemonstrations(*controller_, demos);
   ASSERT_EQ(demos.size(), 2u);
   const auto& ee = demos[0];
   EXPECT_EQ(ee.primitive, "ee");
@@ -217,7 +219,7 @@ TEST_F(ControllerTest, RefinementDemonstrationsAfterAnExecutionWithInteraction) 
   EXPECT_NEAR(elbow.correction_start, 1.5, 0.011);
   EXPECT_NEAR(elbow.point_in_link[2], model_.bodyEndPoint(4).z(), 1e-12);
   demos.clear();
-  controller_->takeDemonstrations(demos);
+  takeDemonstrations(*controller_, demos);
   EXPECT_TRUE(demos.empty());
 }
 
@@ -234,7 +236,7 @@ TEST_F(ControllerTest, ABriefContactOnAnotherLinkTeachesNothing) {
   plant_->push(0, core::Vector3::Zero());
   while (controller_->mode() == Mode::kExecute) stepOnce();
   std::vector<kitt::demonstration_t> demos;
-  controller_->takeDemonstrations(demos);
+  takeDemonstrations(*controller_, demos);
   ASSERT_EQ(demos.size(), 1u);
   EXPECT_EQ(demos[0].primitive, "ee");
 }
@@ -242,14 +244,14 @@ TEST_F(ControllerTest, ABriefContactOnAnotherLinkTeachesNothing) {
 TEST_F(ControllerTest, NullSpacePrimitiveRunsInTheNullSpaceOfTheEndEffectorTask) {
   make();
   const core::Vector3 a = plant_->flange();
-  ASSERT_TRUE(controller_->setPrimitive(linePrimitive(a, a, 3.0)));
+  ASSERT_TRUE(setPrimitive(*controller_, linePrimitive(a, a, 3.0)));
   // The elbow point (end of link_4) is asked to move 4 cm sideways.
   const core::Vector3 e = plant_->point(4);
   kitt::primitive_t ns = linePrimitive(e, e + core::Vector3(0.0, 0.04, 0.0), 3.0, "link_4", 2);
   const core::Vector3 end = model_.bodyEndPoint(4);
   for (int i = 0; i < 3; ++i) ns.point_in_link[i] = end(i);
-  ASSERT_TRUE(controller_->setPrimitive(ns));
-  ASSERT_EQ(controller_->applyCommand(testing::command(T::EXECUTE, 1)), CommandResult::kOk);
+  ASSERT_TRUE(setPrimitive(*controller_, ns));
+  ASSERT_EQ(applyCommand(*controller_, testing::command(T::EXECUTE, 1)), CommandResult::kOk);
   double worst_ee = 0.0;
   while (controller_->mode() == Mode::kExecute) {
     stepOnce();
@@ -261,8 +263,8 @@ TEST_F(ControllerTest, NullSpacePrimitiveRunsInTheNullSpaceOfTheEndEffectorTask)
 
 TEST_F(ControllerTest, TeachModeRecordsABatchDemonstration) {
   make();
-  ASSERT_EQ(controller_->applyCommand(testing::command(T::TEACH, 5)), CommandResult::kOk);
-  ASSERT_EQ(controller_->applyCommand(testing::command(T::RECORD_START, 6, "ee")), CommandResult::kOk);
+  ASSERT_EQ(applyCommand(*controller_, testing::command(T::TEACH, 5)), CommandResult::kOk);
+  ASSERT_EQ(applyCommand(*controller_, testing::command(T::RECORD_START, 6, "ee")), CommandResult::kOk);
   const core::Vector3 before = plant_->flange();
   run(0.2);
   EXPECT_LT((plant_->flange() - before).norm(), 1e-9);  // nobody touches: the arm stays
@@ -271,9 +273,9 @@ TEST_F(ControllerTest, TeachModeRecordsABatchDemonstration) {
   plant_->push(0, core::Vector3::Zero());
   run(0.2);
   EXPECT_GT(plant_->flange().x() - before.x(), 0.03);  // dragged by the human
-  ASSERT_EQ(controller_->applyCommand(testing::command(T::RECORD_STOP, 7)), CommandResult::kOk);
+  ASSERT_EQ(applyCommand(*controller_, testing::command(T::RECORD_STOP, 7)), CommandResult::kOk);
   std::vector<kitt::demonstration_t> demos;
-  controller_->takeDemonstrations(demos);
+  takeDemonstrations(*controller_, demos);
   ASSERT_EQ(demos.size(), 1u);
   EXPECT_EQ(demos[0].kind, kitt::demonstration_t::KIND_BATCH);
   EXPECT_EQ(demos[0].primitive, "ee");
@@ -286,7 +288,7 @@ TEST_F(ControllerTest, TeachModeRecordsABatchDemonstration) {
 
 TEST_F(ControllerTest, GraspPositionTaughtByTouch) {
   make();
-  ASSERT_EQ(controller_->applyCommand(testing::setParams(1, {{"touch_targets", 1}})), CommandResult::kOk);
+  ASSERT_EQ(applyCommand(*controller_, testing::setParams(1, {{"touch_targets", 1}})), CommandResult::kOk);
   executeLine(core::Vector3(0.05, 0.0, 0.0), 2.0, 2);
   EXPECT_EQ(controller_->mode(), Mode::kWaitGrasp);
   run(0.3);
@@ -303,7 +305,7 @@ TEST_F(ControllerTest, GraspPositionTaughtByTouch) {
   // The primitive ran from the grasp position; with no release set, it now waits for one.
   EXPECT_EQ(controller_->mode(), Mode::kWaitRelease);
   EXPECT_NEAR((plant_->flange() - grasp).x(), 0.05, 2e-3);
-  ASSERT_EQ(controller_->applyCommand(testing::command(T::CLEAR_TARGETS, 3)), CommandResult::kOk);
+  ASSERT_EQ(applyCommand(*controller_, testing::command(T::CLEAR_TARGETS, 3)), CommandResult::kOk);
   EXPECT_FALSE(controller_->graspSet());
 }
 
@@ -312,7 +314,7 @@ TEST_F(ControllerTest, BadStatusHoldsTheLastCommandAndFaultsWhenPersistent) {
   executeLine(core::Vector3(0.1, 0.0, 0.0), 2.0);
   run(0.5);
   const core::JointVector last = out_.command.q;
-  StepOutput held;
+  ControllerOutput held;
   EXPECT_EQ(controller_->holdStep(123456, held), StepStatus::kHeld);
   EXPECT_EQ(held.command.utime, 123456);
   EXPECT_TRUE(held.command.has_position);
@@ -332,7 +334,7 @@ TEST_F(ControllerTest, CommandsAreBoundedByVelocityAndPositionLimits) {
   Eigen::VectorXd q = startQ();
   q(0) = model_.jointLimits(0).upper - 0.03;
   make(p, q);
-  ASSERT_EQ(controller_->applyCommand(testing::command(T::TEACH, 1)), CommandResult::kOk);
+  ASSERT_EQ(applyCommand(*controller_, testing::command(T::TEACH, 1)), CommandResult::kOk);
   const core::JointVector vmax = model_.velocityLimits() * p.velocity_scale;
   core::JointVector previous = out_.command.q;
   bool limited = false;
@@ -357,21 +359,21 @@ TEST_F(ControllerTest, CommandsAreBoundedByVelocityAndPositionLimits) {
 
 TEST_F(ControllerTest, SetParamsAppliesValidAndRejectsUnknownOrInconsistent) {
   make();
-  EXPECT_EQ(controller_->applyCommand(testing::setParams(1, {{"fi", 3.0}, {"fs", 30.0}})), CommandResult::kOk);
+  EXPECT_EQ(applyCommand(*controller_, testing::setParams(1, {{"fi", 3.0}, {"fs", 30.0}})), CommandResult::kOk);
   EXPECT_EQ(controller_->params().fi, 3.0);
   EXPECT_EQ(controller_->params().fs, 30.0);
   EXPECT_EQ(controller_->lastCommandSequence(), 1);
-  EXPECT_EQ(controller_->applyCommand(testing::setParams(2, {{"fi", 4.0}, {"bogus", 1.0}})), CommandResult::kBadParam);
+  EXPECT_EQ(applyCommand(*controller_, testing::setParams(2, {{"fi", 4.0}, {"bogus", 1.0}})), CommandResult::kBadParam);
   EXPECT_EQ(controller_->params().fi, 3.0);  // nothing applied
-  EXPECT_EQ(controller_->applyCommand(testing::setParams(3, {{"fs", 2.0}})), CommandResult::kBadParam);
-  EXPECT_EQ(controller_->applyCommand(testing::setParams(4, {{"ttc_pole", -1.0}})), CommandResult::kBadParam);
-  EXPECT_EQ(controller_->applyCommand(testing::setParams(5, {{"contact_threshold_3", 0.9}})), CommandResult::kOk);
+  EXPECT_EQ(applyCommand(*controller_, testing::setParams(3, {{"fs", 2.0}})), CommandResult::kBadParam);
+  EXPECT_EQ(applyCommand(*controller_, testing::setParams(4, {{"ttc_pole", -1.0}})), CommandResult::kBadParam);
+  EXPECT_EQ(applyCommand(*controller_, testing::setParams(5, {{"contact_threshold_3", 0.9}})), CommandResult::kOk);
   EXPECT_EQ(controller_->params().force.torque_threshold(3), 0.9);
-  EXPECT_EQ(controller_->applyCommand(testing::setParams(6, {{"contact_threshold_9", 0.9}})), CommandResult::kBadParam);
+  EXPECT_EQ(applyCommand(*controller_, testing::setParams(6, {{"contact_threshold_9", 0.9}})), CommandResult::kBadParam);
   EXPECT_EQ(controller_->counters().rejected_commands, 4);
   EXPECT_EQ(controller_->lastCommandSequence(), 5);
   // EXECUTE without an "ee" primitive is rejected.
-  EXPECT_EQ(controller_->applyCommand(testing::command(T::EXECUTE, 8)), CommandResult::kRejected);
+  EXPECT_EQ(applyCommand(*controller_, testing::command(T::EXECUTE, 8)), CommandResult::kRejected);
 }
 
 TEST_F(ControllerTest, RejectsMalformedPrimitives) {
@@ -379,15 +381,15 @@ TEST_F(ControllerTest, RejectsMalformedPrimitives) {
   const core::Vector3 a = plant_->flange();
   kitt::primitive_t p = linePrimitive(a, a, 1.0);
   p.position[3][1] = std::nan("");
-  EXPECT_FALSE(controller_->setPrimitive(p));
+  EXPECT_FALSE(setPrimitive(*controller_, p));
   p = linePrimitive(a, a, 1.0);
   p.num_samples += 1;
-  EXPECT_FALSE(controller_->setPrimitive(p));
+  EXPECT_FALSE(setPrimitive(*controller_, p));
   p = linePrimitive(a, a, 1.0, "no_such_link");
-  EXPECT_FALSE(controller_->setPrimitive(p));
+  EXPECT_FALSE(setPrimitive(*controller_, p));
   p = linePrimitive(a, a, 1.0);
   p.dim = 2;
-  EXPECT_FALSE(controller_->setPrimitive(p));
+  EXPECT_FALSE(setPrimitive(*controller_, p));
   EXPECT_EQ(controller_->counters().rejected_primitives, 4);
 }
 
@@ -401,8 +403,8 @@ TEST_F(ControllerTest, AnOverflowingPrimitiveNeverMakesTheCommandNonFinite) {
   kitt::primitive_t p = linePrimitive(a, a + core::Vector3(0.05, 0.0, 0.0), 0.2);
   p.position[1] = {-1.9e303, 3e142, 0.0};
   p.velocity[0] = {6.9e274, 0.0, 0.01};
-  ASSERT_TRUE(controller_->setPrimitive(p));
-  ASSERT_EQ(controller_->applyCommand(testing::command(T::EXECUTE, 1)), CommandResult::kOk);
+  ASSERT_TRUE(setPrimitive(*controller_, p));
+  ASSERT_EQ(applyCommand(*controller_, testing::command(T::EXECUTE, 1)), CommandResult::kOk);
   for (int k = 0; k < 1500; ++k) {
     stepOnce();
     ASSERT_TRUE(out_.command.q.allFinite()) << "step " << k;
@@ -423,14 +425,14 @@ kitt::teach_command_t impedanceExecute(int32_t sequence) {
 TEST_F(ControllerTest, ImpedanceModeSendsTorquesOnly) {
   make();
   const core::Vector3 a = plant_->flange();
-  ASSERT_TRUE(controller_->setPrimitive(linePrimitive(a, a + core::Vector3(0.05, 0, 0), 1.0)));
-  ASSERT_EQ(controller_->applyCommand(impedanceExecute(2)), CommandResult::kOk);
+  ASSERT_TRUE(setPrimitive(*controller_, linePrimitive(a, a + core::Vector3(0.05, 0, 0), 1.0)));
+  ASSERT_EQ(applyCommand(*controller_, impedanceExecute(2)), CommandResult::kOk);
   run(0.5);
   EXPECT_EQ(out_.mode, Mode::kImpedance);
   EXPECT_TRUE(out_.command.has_torque);
   EXPECT_FALSE(out_.command.has_position);
   EXPECT_GT(out_.command.tau.norm(), 0.0);  // the spring pulls towards the moving reference
-  ASSERT_EQ(controller_->applyCommand(testing::command(T::STOP, 3)), CommandResult::kOk);
+  ASSERT_EQ(applyCommand(*controller_, testing::command(T::STOP, 3)), CommandResult::kOk);
   stepOnce();
   EXPECT_TRUE(out_.command.has_position);
 }
@@ -441,8 +443,8 @@ TEST_F(ControllerTest, ImpedanceModeSendsTorquesOnly) {
 TEST_F(ControllerTest, ImpedanceRunEndsWithThePrimitiveAndHoldsByPosition) {
   make();
   const core::Vector3 a = plant_->flange();
-  ASSERT_TRUE(controller_->setPrimitive(linePrimitive(a, a + core::Vector3(0.05, 0, 0), 1.0)));
-  ASSERT_EQ(controller_->applyCommand(impedanceExecute(2)), CommandResult::kOk);
+  ASSERT_TRUE(setPrimitive(*controller_, linePrimitive(a, a + core::Vector3(0.05, 0, 0), 1.0)));
+  ASSERT_EQ(applyCommand(*controller_, impedanceExecute(2)), CommandResult::kOk);
   run(0.9);
   EXPECT_EQ(out_.mode, Mode::kImpedance);
   EXPECT_GT(out_.execution_time, 0.5);
@@ -451,14 +453,14 @@ TEST_F(ControllerTest, ImpedanceRunEndsWithThePrimitiveAndHoldsByPosition) {
   EXPECT_TRUE(out_.command.has_position);
   EXPECT_FALSE(out_.command.has_torque);
   EXPECT_LT((out_.command.q - plant_->status().q).norm(), 1e-9);  // held where the arm is
-  EXPECT_EQ(controller_->applyCommand(testing::command(T::HOME, 3)), CommandResult::kOk);
+  EXPECT_EQ(applyCommand(*controller_, testing::command(T::HOME, 3)), CommandResult::kOk);
 }
 
 TEST_F(ControllerTest, HomeMovesToTheHomePose) {
   ControllerParams p = defaultParams(7);
   p.home = homeQ();
   make(p);
-  ASSERT_EQ(controller_->applyCommand(testing::command(T::HOME, 1)), CommandResult::kOk);
+  ASSERT_EQ(applyCommand(*controller_, testing::command(T::HOME, 1)), CommandResult::kOk);
   run(3.0);
   EXPECT_EQ(controller_->mode(), Mode::kIdle);
   EXPECT_LT((out_.command.q - homeQ()).norm(), 1e-6);
@@ -469,11 +471,11 @@ TEST_F(ControllerTest, HomeMovesToTheHomePose) {
 TEST_F(ControllerTest, StepDoesNotAllocate) {
   make();
   const core::Vector3 a = plant_->flange();
-  ASSERT_TRUE(controller_->setPrimitive(linePrimitive(a, a + core::Vector3(0.05, 0.05, 0), 6.0)));
+  ASSERT_TRUE(setPrimitive(*controller_, linePrimitive(a, a + core::Vector3(0.05, 0.05, 0), 6.0)));
   const core::Vector3 e = plant_->point(4);
-  ASSERT_TRUE(controller_->setPrimitive(linePrimitive(e, e, 6.0, "link_4")));
-  ASSERT_EQ(controller_->applyCommand(testing::command(T::EXECUTE, 1)), CommandResult::kOk);
-  StepOutput held;
+  ASSERT_TRUE(setPrimitive(*controller_, linePrimitive(e, e, 6.0, "link_4")));
+  ASSERT_EQ(applyCommand(*controller_, testing::command(T::EXECUTE, 1)), CommandResult::kOk);
+  ControllerOutput held;
   test::AllocationCounter counter;
   for (int k = 0; k < 6000; ++k) {
     const double f = 25.0 * std::abs(std::sin(k * 0.002));

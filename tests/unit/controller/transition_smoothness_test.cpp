@@ -11,6 +11,7 @@
 
 #include "kitt/test/fake_plant.hpp"
 #include "kitt/controller/controller.hpp"
+#include "kitt/controller/controller_codec.hpp"
 #include "kitt/test/paths.hpp"
 
 namespace kitt::controller {
@@ -53,12 +54,12 @@ Smoothness measure(const core::KinematicModel& model, bool hard_switch, double p
   Eigen::VectorXd q0(7);
   q0 << 0.2, 0.8, 0.15, -1.5, 0.1, 0.75, 0.05;
   testing::FakePlant plant(model, q0);
-  StepOutput out;
+  ControllerOutput out;
   controller.step(plant.status(), out);
   plant.apply(out.command);
   const core::Vector3 a = plant.flange();
-  controller.setPrimitive(testing::linePrimitive(a, a + core::Vector3(0.08, 0.06, -0.04), 8.0));
-  controller.applyCommand(testing::command(kitt::teach_command_t::EXECUTE, 1));
+  setPrimitive(controller, testing::linePrimitive(a, a + core::Vector3(0.08, 0.06, -0.04), 8.0));
+  applyCommand(controller, testing::command(kitt::teach_command_t::EXECUTE, 1));
   Smoothness s;
   core::JointVector previous = out.qdot;
   int desired = kStackEe;

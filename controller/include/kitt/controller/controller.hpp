@@ -1,6 +1,12 @@
 #pragma once
 /// @file
 /// The kitt controller without I/O: one step per LWR_STATUS computes the next joint command.
+/// Shaped like the FRI driver (drivers/fri/driver.hpp): ControllerParams, ControllerInput,
+/// ControllerState and ControllerOutput are plain structs and step() is a free function; the
+/// clock is the status utime, never read inside the step. This file is the command state
+/// machine (modes, TEACH_COMMAND, primitives, recording, demonstrations); the task and stack
+/// computation it drives (kinematics, force estimate, tasks, IK of every stack, TTC, limits) is
+/// in tasks.hpp. No LCM here: the node converts messages (controller_codec.hpp).
 ///
 /// Tasks (velocity level, x_dot = J(q) q_dot, world frame):
 /// - T_ee: the flange (tip link origin), 6-D: position from the primitive, orientation fixed at
@@ -34,24 +40,20 @@
 /// max_acceleration (only binds on mode changes and faults), and q_cmd clamped within
 /// position_margin of the position limits. Each limited step is counted.
 ///
-/// RT-safe: step() and holdStep() do not allocate, lock, print or throw. applyCommand(),
-/// setPrimitive() and takeDemonstrations() are not RT-safe (they may allocate) and are called
-/// by the node between steps.
+/// RT-safe: step() does not allocate, lock, print or throw. applyCommand(), installPrimitive()
+/// and takeDemonstrations() are not RT-safe (they may allocate) and are called by the node
+/// between steps, on the same thread.
 
 #include <cstdint>
 #include <string>
+#include <utility>
 #include <vector>
 
-#include "kitt/controller/force_estimation.hpp"
 #include "kitt/controller/params.hpp"
-#include "kitt/controller/prioritized_ik.hpp"
 #include "kitt/controller/reference.hpp"
-#include "kitt/controller/ttc.hpp"
+#include "kitt/controller/tasks.hpp"
 #include "kitt/core/kinematics.hpp"
 #include "kitt/core/robot_state.hpp"
-#include "kitt/demonstration_t.hpp"
-#include "kitt/primitive_t.hpp"
-#include "kitt/teach_command_t.hpp"
 
 namespace kitt::controller {
 
@@ -66,12 +68,6 @@ enum class Mode : int8_t {
   kImpedance = 6,
   kFault = 7,
 };
-
-/// Stack indices.
-inline constexpr int kStackEe = 0;
-inline constexpr int kStackEeIc = 1;
-inline constexpr int kStackIcEe = 2;
-inline constexpr int kNumStacks = 3;
 
 /// Outcome of a step.
 enum class StepStatus : uint8_t {
@@ -89,8 +85,46 @@ enum class CommandResult : uint8_t {
   kIgnored,   ///< a command for other receivers (FIT, RESET)
 };
 
+/// Operator command kinds (values = teach_command_t's constants; the codec checks them).
+enum class CommandKind : int8_t {
+  kTeach = 1,
+  kRecordStart = 2,
+  kRecordStop = 3,
+  kExecute = 4,
+  kStop = 5,
+  kHome = 6,
+  kSetParams = 7,
+  kClearTargets = 8,
+  kFit = 9,
+  kReset = 10,
+};
+
+/// A TEACH_COMMAND as the controller takes it. `kind` may hold a value outside CommandKind (an
+/// unknown command: rejected).
+struct TeachCommand {
+  CommandKind kind = CommandKind::kStop;
+  int32_t sequence = 0;
+  std::string primitive;  ///< "ee", a URDF link name, or empty
+  std::vector<std::pair<std::string, double>> params;  ///< SET_PARAMS / EXECUTE options, SI
+};
+
+/// Demonstration kinds (values = demonstration_t KIND_*).
+enum class DemonstrationKind : int8_t { kBatch = 0, kRefinement = 1 };
+
+/// A finished recording: the trajectory of one point (world, m) at sample_period.
+struct Demonstration {
+  int64_t utime = 0;          ///< µs, robot clock: the end of the recording or execution
+  std::string primitive;      ///< "ee" or the link name
+  DemonstrationKind kind = DemonstrationKind::kBatch;
+  int base_version = 0;       ///< version refined (0 for batch and new null-space primitives)
+  core::Vector3 point_in_link = core::Vector3::Zero();  ///< the point in the link frame, m
+  double correction_start = -1.0;  ///< s from the start of the first interaction, -1 for batch
+  double sample_period = 0.01;     ///< s
+  std::vector<core::Vector3> position;  ///< m, world
+};
+
 /// What a step produced: the command and the telemetry of TTC_STATUS.
-struct StepOutput {
+struct ControllerOutput {
   core::JointCommand command;
   Mode mode = Mode::kIdle;
   WeightVector weights;
@@ -115,6 +149,13 @@ struct StepOutput {
   bool demonstrations_ready = false;  ///< takeDemonstrations() has something
 };
 
+/// One step's input: the status (validated by codec::decodeStatus), or none when the status
+/// failed validation (then the last command is held and @ref utime echoed).
+struct ControllerInput {
+  const core::RobotStatus* status = nullptr;  ///< @pre numJoints() == the model's, when set
+  int64_t utime = 0;  ///< µs, robot clock; used when status is null (else status->utime)
+};
+
 /// Counters since start.
 struct ControllerCounters {
   int64_t steps = 0;
@@ -124,168 +165,156 @@ struct ControllerCounters {
   int64_t limited_steps = 0;
 };
 
+/// Execution phase of a primitive.
+enum class Phase : uint8_t { kNone, kApproach, kRun };
+/// What takeDemonstrations() will build.
+enum class PendingKind : uint8_t { kNone, kBatch, kRefinement };
+
+/// Everything carried between steps. Built once (allocates: the recording buffer, the library);
+/// step() then never allocates.
+struct ControllerState {
+  /// @throws core::ConfigError when @p params are invalid for @p model. @p model must outlive
+  /// the state.
+  ControllerState(const core::KinematicModel& model, const ControllerParams& params);
+
+  const core::KinematicModel* model;
+  int n;
+  TaskState tasks;  ///< kinematics, force estimate, tasks, stacks, TTC, limits
+  std::vector<bool> ee_body;  ///< bodies whose end point moves rigidly with the flange
+
+  Mode mode = Mode::kIdle;
+  Phase phase = Phase::kNone;
+  bool initialized = false;
+  int64_t last_utime = -1;
+  int consecutive_bad = 0;
+  bool limited = false;
+  core::JointVector q_msr;
+  core::JointVector q_cmd;   ///< the integrated command, rad
+  core::JointVector q_hold;  ///< joint-space hold target, rad
+  core::JointVector tau_cmd;  ///< impedance mode torque, Nm
+  core::Vector3 x_d = core::Vector3::Zero();  ///< the reported end-effector reference, m
+
+  // Execution.
+  std::vector<PrimitiveTrajectory> library;  ///< newest version per name, in receipt order
+  PrimitiveTrajectory exec_ee;
+  PrimitiveTrajectory exec_ns;
+  bool exec_has_ns = false;
+  bool exec_impedance = false;
+  double t_exec = 0.0;
+  double t_approach = 0.0;
+  double approach_T = 0.0;
+  core::Vector3 approach_from = core::Vector3::Zero();
+  core::Vector3 start_offset = core::Vector3::Zero();
+  core::Vector3 end_offset = core::Vector3::Zero();
+  bool grasp_set = false;
+  bool release_set = false;
+  core::Vector3 grasp = core::Vector3::Zero();
+  core::Vector3 release = core::Vector3::Zero();
+  bool touching = false;
+  double untouched_time = 0.0;
+  // Home.
+  core::JointVector home_from;
+  double t_home = 0.0;
+  double home_T = 0.0;
+
+  // Recording: measured configurations at record_period.
+  std::vector<core::JointVector> rec_q;
+  size_t rec_count = 0;
+  double rec_next = 0.0;
+  double rec_time = 0.0;
+  bool recording = false;     ///< teach-mode recording (batch)
+  std::string rec_primitive;  ///< batch: what is recorded
+  std::vector<double> first_touch;  ///< per body, s from the start (-1: not touched)
+  std::vector<double> touch_time;   ///< per body, s of interaction with it as the contact link
+  int64_t pending_utime = 0;
+  PendingKind pending = PendingKind::kNone;
+
+  ControllerCounters counters;
+  int32_t last_sequence = 0;
+};
+
+/// One control step. RT-safe: yes.
+StepStatus step(const ControllerParams& params, const ControllerInput& input,
+                ControllerState& state, ControllerOutput& output);
+
+/// Take an operator command; SET_PARAMS changes @p params (all or nothing). Not RT-safe.
+CommandResult applyCommand(ControllerParams& params, ControllerState& state,
+                           const TeachCommand& command);
+
+/// Store a primitive version (already checked by the codec); used from the next execution on.
+/// Returns false (and counts) when it is longer than max_record_time or empty. Not RT-safe.
+bool installPrimitive(const ControllerParams& params, ControllerState& state,
+                      PrimitiveTrajectory primitive);
+
+/// Move the finished demonstrations into @p out (appends). Not RT-safe.
+void takeDemonstrations(const ControllerParams& params, ControllerState& state,
+                        std::vector<Demonstration>& out);
+
+/// True for bodies whose end point moves rigidly with the flange (wrist centre and beyond on
+/// the LWR): contacts there count as end-effector contacts.
+bool isEndEffectorBody(const ControllerState& state, int body);
+/// The body was the contact link of this execution's interaction for min_correction_time.
+bool corrected(const ControllerParams& params, const ControllerState& state, int body);
+
+/// Names of the stacks as shown in TTC_STATUS.
+const char* stackName(int stack);
+
+/// Owner of one controller's parameters and state, for the node, the tests and the benches.
 class Controller {
  public:
   /// @throws core::ConfigError when @p params are invalid for the model.
-  Controller(const core::KinematicModel& model, const ControllerParams& params);
+  Controller(const core::KinematicModel& model, const ControllerParams& params)
+      : params_(params), state_(model, params) {}
 
   /// One control step for a valid status. RT-safe: yes.
-  StepStatus step(const core::RobotStatus& status, StepOutput& out);
-
+  StepStatus step(const core::RobotStatus& status, ControllerOutput& out) {
+    return controller::step(params_, ControllerInput{&status, status.utime}, state_, out);
+  }
   /// A step for a status that failed validation: command the last commanded position (utime
   /// echoes @p utime), count it. Returns kUninitialized when no valid status came yet (nothing
   /// to command). RT-safe: yes.
-  StepStatus holdStep(int64_t utime, StepOutput& out);
+  StepStatus holdStep(int64_t utime, ControllerOutput& out) {
+    return controller::step(params_, ControllerInput{nullptr, utime}, state_, out);
+  }
+  /// Not RT-safe.
+  CommandResult applyCommand(const TeachCommand& command) {
+    return controller::applyCommand(params_, state_, command);
+  }
+  /// Not RT-safe.
+  bool setPrimitive(PrimitiveTrajectory primitive) {
+    return installPrimitive(params_, state_, std::move(primitive));
+  }
+  /// Count a primitive the codec refused.
+  void rejectPrimitive() { ++state_.counters.rejected_primitives; }
+  /// Count a command the codec refused.
+  void rejectCommand() { ++state_.counters.rejected_commands; }
+  /// Not RT-safe.
+  void takeDemonstrations(std::vector<Demonstration>& out) {
+    controller::takeDemonstrations(params_, state_, out);
+  }
 
-  /// Take an operator command (TEACH_COMMAND). Not RT-safe.
-  CommandResult applyCommand(const kitt::teach_command_t& command);
-
-  /// Store a primitive version (PRIMITIVE); used from the next execution on. Returns false (and
-  /// counts) when it is malformed: dim != 3, fewer than 2 samples, sizes that disagree with the
-  /// counts, non-finite values, sample_period <= 0, unknown link. Not RT-safe.
-  bool setPrimitive(const kitt::primitive_t& primitive);
-
-  /// Move the finished demonstrations into @p out (appends). Not RT-safe.
-  void takeDemonstrations(std::vector<kitt::demonstration_t>& out);
-
-  Mode mode() const { return mode_; }
+  Mode mode() const { return state_.mode; }
   const ControllerParams& params() const { return params_; }
-  const ControllerCounters& counters() const { return counters_; }
-  int32_t lastCommandSequence() const { return last_sequence_; }
-  const core::KinematicModel& model() const { return model_; }
-  /// Names of the stacks as shown in TTC_STATUS.
-  static const char* stackName(int stack);
+  const ControllerState& state() const { return state_; }
+  const ControllerCounters& counters() const { return state_.counters; }
+  int32_t lastCommandSequence() const { return state_.last_sequence; }
+  const core::KinematicModel& model() const { return *state_.model; }
+  static const char* stackName(int stack) { return controller::stackName(stack); }
   /// The primitive being executed ("ee"), or null.
   const PrimitiveTrajectory* executing() const;
   const PrimitiveTrajectory* executingNullSpace() const;
-  bool graspSet() const { return grasp_set_; }
-  bool releaseSet() const { return release_set_; }
-  const core::Vector3& grasp() const { return grasp_; }
-  const core::Vector3& release() const { return release_; }
-  /// True for bodies whose end point moves rigidly with the flange (wrist centre and beyond on
-  /// the LWR): contacts there count as end-effector contacts.
-  bool isEndEffectorBody(int body) const;
-  // The body was the contact link of this execution's interaction for min_correction_time.
-  bool corrected(int body) const;
+  bool graspSet() const { return state_.grasp_set; }
+  bool releaseSet() const { return state_.release_set; }
+  const core::Vector3& grasp() const { return state_.grasp; }
+  const core::Vector3& release() const { return state_.release; }
+  bool isEndEffectorBody(int body) const { return controller::isEndEffectorBody(state_, body); }
+  bool corrected(int body) const { return controller::corrected(params_, state_, body); }
   /// Use a hard switch of stacks instead of TTC (for the smoothness comparison only).
-  void setHardSwitch(bool on) { hard_switch_ = on; }
+  void setHardSwitch(bool on) { state_.tasks.hard_switch = on; }
 
  private:
-  enum class Phase : uint8_t { kNone, kApproach, kRun };
-  enum class PendingKind : uint8_t { kNone, kBatch, kRefinement };
-
-  void enterIdle();
-  void enterExecuteStart();
-  void startRun();
-  void finishRun(int64_t utime);
-  void updateDesiredStack(double f);
-  void computeEeTask(const core::Vector3& x_d, const core::Vector3& v_d);
-  void computeOriTask();
-  void computeIcTask(double deadband, double dt);
-  void computeNsTask(double t);
-  void solveStacks(bool with_ns);
-  void updateOffsets(double dt);
-  void blend(double dt);
-  bool referenceStep(double dt, core::Vector3& x, core::Vector3& v);
-  void executeStep(const core::RobotStatus& status, double dt, StepOutput& out);
-  void teachStep(const core::RobotStatus& status, double dt);
-  void waitStep(const core::RobotStatus& status, double dt);
-  void homeStep(double dt);
-  void impedanceStep(const core::RobotStatus& status, double dt, StepOutput& out);
-  void holdVelocity();
-  bool applyLimits(double dt);
-  void record(const core::JointVector& q, double t);
-  void trajectoryAt(double t, core::Vector3& x, core::Vector3& v) const;
-  void fillOutput(StepOutput& out) const;
-
-  const core::KinematicModel& model_;
   ControllerParams params_;
-  int n_;
-  core::KinematicData data_cmd_;
-  core::KinematicData data_msr_;
-  ForceEstimator estimator_;
-  TaskTransition ttc_;
-  StackSolver solver_[kNumStacks];
-  core::JointVector vel_limit_;
-  core::JointVector lower_;
-  core::JointVector upper_;
-
-  // State.
-  Mode mode_ = Mode::kIdle;
-  Phase phase_ = Phase::kNone;
-  bool initialized_ = false;
-  bool hard_switch_ = false;
-  int64_t last_utime_ = -1;
-  int consecutive_bad_ = 0;
-  bool limited_ = false;
-  int tip_body_ = 0;
-  core::Vector3 p_BT_ = core::Vector3::Zero();  // flange point in the tip body's frame
-  core::JointVector q_msr_;
-  core::JointVector tau_cmd_;
-  core::JointVector q_cmd_;
-  core::JointVector qdot_;
-  core::JointVector qdot_prev_;
-  core::JointVector q_hold_;
-  int desired_ = kStackEe;
-  ContactEstimate contact_;
-  double force_norm_ = 0.0;
-  int ic_body_ = -1;
-  core::Vector3 ic_p_BC_ = core::Vector3::Zero();
-  core::Matrix3 R_d_ = core::Matrix3::Identity();
-  core::Vector3 x_d_ = core::Vector3::Zero();
-  core::Vector3 v_d_ = core::Vector3::Zero();
-  core::Vector3 ori_error_ = core::Vector3::Zero();
-  core::Vector3 ns_d_ = core::Vector3::Zero();
-  core::Vector3 ns_x_ = core::Vector3::Zero();
-  core::Vector3 ee_error_ = core::Vector3::Zero();
-  core::Vector3 xdot_ic_ = core::Vector3::Zero();  // filtered interaction velocity, m/s
-  core::Vector3 ee_offset_ = core::Vector3::Zero();  // reference shift from corrections, m
-  core::Vector3 ns_offset_ = core::Vector3::Zero();
-
-  // Task Jacobians and references (preallocated).
-  core::Jacobian6 J6_;
-  core::Jacobian3 J3_;
-  TaskJacobian J_ee_, J_ic_, J_ns_, J_ori_;
-  TaskVector x_ee_, x_ic_, x_ns_, x_ori_;
-
-  // Execution.
-  std::vector<PrimitiveTrajectory> library_;  // newest version per name
-  PrimitiveTrajectory exec_ee_;
-  PrimitiveTrajectory exec_ns_;
-  bool exec_has_ns_ = false;
-  bool exec_impedance_ = false;
-  double t_exec_ = 0.0;
-  double t_approach_ = 0.0;
-  double approach_T_ = 0.0;
-  core::Vector3 approach_from_ = core::Vector3::Zero();
-  core::Vector3 start_offset_ = core::Vector3::Zero();
-  core::Vector3 end_offset_ = core::Vector3::Zero();
-  bool grasp_set_ = false;
-  bool release_set_ = false;
-  core::Vector3 grasp_ = core::Vector3::Zero();
-  core::Vector3 release_ = core::Vector3::Zero();
-  bool touching_ = false;
-  double untouched_time_ = 0.0;
-  // Home.
-  core::JointVector home_from_;
-  double t_home_ = 0.0;
-  double home_T_ = 0.0;
-
-  // Recording: measured configurations at record_period.
-  std::vector<core::JointVector> rec_q_;
-  size_t rec_count_ = 0;
-  double rec_next_ = 0.0;
-  double rec_time_ = 0.0;
-  bool recording_ = false;      // teach-mode recording (batch)
-  std::string rec_primitive_;   // batch: what is recorded
-  std::vector<bool> ee_body_;
-  std::vector<double> first_touch_;  // per body, s from the start (-1: not touched)
-  std::vector<double> touch_time_;   // per body, s of interaction with it as the contact link
-  int64_t pending_utime_ = 0;
-  PendingKind pending_ = PendingKind::kNone;
-
-  ControllerCounters counters_;
-  int32_t last_sequence_ = 0;
+  ControllerState state_;
 };
 
 }  // namespace kitt::controller

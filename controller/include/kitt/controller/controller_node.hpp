@@ -6,8 +6,9 @@
 ///
 /// Real-time contract:
 ///  1. Clock owner: the status source (kitt-sim or kitt-fri). The node is event driven: each
-///     LWR_STATUS runs one Controller::step, whose clock is the status utime; the node never
-///     reads a clock for control, only to measure the step (steady clock around the call).
+///     LWR_STATUS runs one controller step (controller.hpp), whose clock is the status utime;
+///     the node never reads a clock for control, only to measure the step (steady clock around
+///     the call).
 ///  2. Period: 1 ms (the FRI cycle); compute budget step_budget (default 200 µs, the step takes
 ///     a few µs); a step over budget is counted as an overrun and reported, never acted upon
 ///     (the command still goes out).
@@ -72,7 +73,7 @@ class ControllerNode {
   ControllerNode& operator=(const ControllerNode&) = delete;
 
   const NodeStats& stats() const { return stats_; }
-  const StepOutput& lastOutput() const { return out_; }
+  const ControllerOutput& lastOutput() const { return out_; }
 
  private:
   void onStatus(const lcm::ReceiveBuffer* rbuf, const std::string& channel);
@@ -97,7 +98,7 @@ class ControllerNode {
   kitt::primitive_t primitive_msg_;
   kitt::teach_command_t teach_msg_;
   core::RobotStatus status_;
-  StepOutput out_;
+  ControllerOutput out_;
   std::vector<uint8_t> buffer_;
   std::vector<kitt::demonstration_t> demos_;
   int64_t decimation_count_ = 0;

@@ -1,7 +1,8 @@
 #pragma once
 /// @file
-/// Parameters of kitt-controller: defaults, loading from YAML (robots/controller.yaml), and live
-/// changes by name (TEACH_COMMAND SET_PARAMS). Units SI; names as used in SET_PARAMS.
+/// Parameters of kitt-controller: defaults, validation and live changes by name (TEACH_COMMAND
+/// SET_PARAMS); loading from YAML is params_file.hpp (kitt_controller_node). Units SI; names
+/// as used in SET_PARAMS.
 
 #include <string>
 
@@ -84,10 +85,8 @@ ControllerParams defaultParams(int num_joints);
 /// Validate every field. @throws core::ConfigError naming field, value and limit.
 void validate(const ControllerParams& params, int num_joints);
 
-/// Load from a YAML file (flat keys as the field names above; force thresholds as
-/// `contact_thresholds: [..]`, TTC as `ttc_order`, `ttc_pole`). Missing keys keep their
-/// defaults; unknown keys are an error. @throws core::ConfigError.
-ControllerParams loadParams(const std::string& path, int num_joints);
+/// "controller parameter '<field>' = <value>: expected <limit>", the text of a ConfigError.
+std::string describeParam(const std::string& field, double value, const std::string& limit);
 
 /// Outcome of a live change.
 enum class SetParamResult { kOk, kUnknownName, kInvalidValue };

@@ -1,0 +1,217 @@
+// The command intake of the state machine: TEACH_COMMAND, primitives, demonstrations. Not RT:
+// these run on the controller's thread between steps and may allocate.
+
+#include <algorithm>
+#include <cmath>
+
+#include "kitt/controller/controller.hpp"
+#include "transitions.hpp"
+
+namespace kitt::controller {
+
+CommandResult applyCommand(ControllerParams& params, ControllerState& s,
+                           const TeachCommand& command) {
+  const core::KinematicModel& model = *s.model;
+  auto reject = [&]() {
+    ++s.counters.rejected_commands;
+    return CommandResult::kRejected;
+  };
+  auto taken = [&](CommandResult r) {
+    s.last_sequence = command.sequence;
+    return r;
+  };
+  const bool busy = s.mode == Mode::kExecute || s.mode == Mode::kImpedance ||
+                    s.mode == Mode::kWaitGrasp || s.mode == Mode::kWaitRelease ||
+                    s.mode == Mode::kHome || s.recording;
+  switch (command.kind) {
+    case CommandKind::kTeach: {
+      if (!s.initialized || busy) return reject();
+      detail::holdOrientation(s);
+      s.mode = Mode::kTeach;
+      s.phase = Phase::kNone;
+      s.tasks.xdot_ic.setZero();
+      return taken(CommandResult::kOk);
+    }
+    case CommandKind::kRecordStart: {
+      if (s.mode != Mode::kTeach || s.recording) return reject();
+      const std::string name = command.primitive.empty() ? "ee" : command.primitive;
+      if (name != "ee") {
+        const int body = model.findBody(name);
+        if (body <= 0 || model.bodyName(body) != name) return reject();
+      }
+      s.rec_primitive = name;
+      s.recording = true;
+      s.rec_count = 0;
+      s.rec_next = 0.0;
+      s.rec_time = 0.0;
+      return taken(CommandResult::kOk);
+    }
+    case CommandKind::kRecordStop: {
+      if (!s.recording) return reject();
+      s.recording = false;
+      if (s.rec_count < 2) return reject();
+      s.pending = PendingKind::kBatch;
+      s.pending_utime = s.last_utime;
+      return taken(CommandResult::kOk);
+    }
+    case CommandKind::kExecute: {
+      if (!s.initialized || busy) return reject();
+      if (!command.primitive.empty() && command.primitive != "ee") return reject();
+      bool impedance = false;
+      for (const auto& [name, value] : command.params) {
+        if (name != "impedance") return reject();
+        impedance = value != 0.0;
+      }
+      const PrimitiveTrajectory* ee = nullptr;
+      const PrimitiveTrajectory* ns = nullptr;
+      for (const PrimitiveTrajectory& p : s.library) {
+        if (p.name == "ee") {
+          ee = &p;
+        } else {
+          ns = &p;  // the library keeps receipt order: the last is the newest null-space one
+        }
+      }
+      if (ee == nullptr) return reject();
+      // The newest versions are taken now and kept for the whole execution.
+      s.exec_ee = *ee;
+      s.exec_has_ns = ns != nullptr && !impedance;
+      if (s.exec_has_ns) s.exec_ns = *ns;
+      s.exec_impedance = impedance;
+      if (params.touch_targets && !s.grasp_set && !impedance) {
+        detail::holdOrientation(s);
+        s.mode = Mode::kWaitGrasp;
+        s.touching = false;
+        s.untouched_time = 0.0;
+      } else {
+        detail::enterExecuteStart(params, s);
+      }
+      return taken(CommandResult::kOk);
+    }
+    case CommandKind::kStop: {
+      s.recording = false;
+      if (s.mode == Mode::kImpedance && s.initialized) s.q_cmd = s.q_msr;
+      s.tasks.qdot_prev.setZero(s.n);
+      detail::enterIdle(s);
+      return taken(CommandResult::kOk);
+    }
+    case CommandKind::kHome: {
+      if (!s.initialized || busy) return reject();
+      s.home_from = s.q_cmd;
+      const double distance = (params.home - s.q_cmd).cwiseAbs().maxCoeff();
+      s.home_T = std::max(params.home_min_time, 1.875 * distance / params.home_speed);
+      s.t_home = 0.0;
+      s.mode = Mode::kHome;
+      s.phase = Phase::kNone;
+      return taken(CommandResult::kOk);
+    }
+    case CommandKind::kSetParams: {
+      ControllerParams next = params;
+      for (const auto& [name, value] : command.params) {
+        if (setParam(next, name, value) != SetParamResult::kOk) {
+          ++s.counters.rejected_commands;
+          return CommandResult::kBadParam;
+        }
+      }
+      if (!validLive(next, s.n)) {
+        ++s.counters.rejected_commands;
+        return CommandResult::kBadParam;
+      }
+      params = next;
+      s.tasks.ttc.setPole(params.ttc.pole);
+      for (StackSolver& solver : s.tasks.solver) solver.setEps(params.ik_eps);
+      s.tasks.vel_limit = model.velocityLimits() * params.velocity_scale;
+      return taken(CommandResult::kOk);
+    }
+    case CommandKind::kClearTargets:
+      s.grasp_set = false;
+      s.release_set = false;
+      return taken(CommandResult::kOk);
+    case CommandKind::kFit:
+    case CommandKind::kReset:
+      return taken(CommandResult::kIgnored);
+  }
+  return reject();
+}
+
+bool installPrimitive(const ControllerParams& params, ControllerState& s,
+                      PrimitiveTrajectory primitive) {
+  // The recording buffer holds max_record_time: a longer primitive could not be recorded back.
+  if (primitive.empty() ||
+      static_cast<double>(primitive.position.size() - 1) * primitive.sample_period >
+          params.max_record_time) {
+    ++s.counters.rejected_primitives;
+    return false;
+  }
+  for (auto it = s.library.begin(); it != s.library.end(); ++it) {
+    if (it->name == primitive.name) {
+      s.library.erase(it);
+      break;
+    }
+  }
+  s.library.push_back(std::move(primitive));
+  return true;
+}
+
+void takeDemonstrations(const ControllerParams& params, ControllerState& s,
+                        std::vector<Demonstration>& out) {
+  if (s.pending == PendingKind::kNone) return;
+  const core::KinematicModel& model = *s.model;
+  core::KinematicData data(model);
+  auto make = [&](const std::string& primitive, DemonstrationKind kind, int version, int body,
+                  const core::Vector3& p_BP, const core::Vector3& point_in_link,
+                  double correction_start) {
+    Demonstration d;
+    d.utime = s.pending_utime;
+    d.primitive = primitive;
+    d.kind = kind;
+    d.base_version = version;
+    d.point_in_link = point_in_link;
+    d.correction_start = correction_start;
+    d.sample_period = params.record_period;
+    d.position.resize(s.rec_count);
+    for (size_t k = 0; k < s.rec_count; ++k) {
+      core::forwardKinematics(model, data, s.rec_q[k]);
+      d.position[k] = core::pointPosition(data, body, p_BP);
+    }
+    out.push_back(std::move(d));
+  };
+  const TaskState& ts = s.tasks;
+  if (s.pending == PendingKind::kBatch) {
+    if (s.rec_primitive == "ee") {
+      make("ee", DemonstrationKind::kBatch, 0, ts.tip_body, ts.p_BT, core::Vector3::Zero(), -1.0);
+    } else {
+      const int body = model.findBody(s.rec_primitive);
+      const core::Vector3 end = model.bodyEndPoint(body);
+      make(s.rec_primitive, DemonstrationKind::kBatch, 0, body, end, end, -1.0);
+    }
+  } else {
+    double first_ee = -1.0;
+    for (int b = 1; b < model.numBodies(); ++b) {
+      const double first = s.first_touch[static_cast<size_t>(b)];
+      if (corrected(params, s, b) && isEndEffectorBody(s, b) &&
+          (first_ee < 0.0 || first < first_ee)) {
+        first_ee = first;
+      }
+    }
+    if (first_ee >= 0.0) {
+      // A correction touching the end effector refines "ee": the executed flange trajectory of
+      // the whole execution, correction_start = the first interaction.
+      make("ee", DemonstrationKind::kRefinement, s.exec_ee.version, ts.tip_body, ts.p_BT,
+           core::Vector3::Zero(), first_ee);
+    }
+    for (int b = 1; b < model.numBodies(); ++b) {
+      const double first = s.first_touch[static_cast<size_t>(b)];
+      if (!corrected(params, s, b) || isEndEffectorBody(s, b)) continue;
+      // A correction on another link teaches (base_version 0) or refines that link's
+      // null-space primitive: the trajectory of its contact point (end of the link).
+      const bool refines = s.exec_has_ns && s.exec_ns.body == b;
+      const core::Vector3 p_BP = refines ? s.exec_ns.p_BP : model.bodyEndPoint(b);
+      const core::Vector3 in_link = refines ? s.exec_ns.point_in_link : model.bodyEndPoint(b);
+      make(model.bodyName(b), DemonstrationKind::kRefinement, refines ? s.exec_ns.version : 0, b,
+           p_BP, in_link, first);
+    }
+  }
+  s.pending = PendingKind::kNone;
+}
+
+}  // namespace kitt::controller

@@ -1,0 +1,143 @@
+#include "kitt/controller/controller_codec.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <string>
+#include <utility>
+
+namespace kitt::codec {
+
+namespace {
+
+bool allFinite(const std::vector<double>& v) {
+  return std::all_of(v.begin(), v.end(), [](double x) { return std::isfinite(x); });
+}
+
+using T = kitt::teach_command_t;
+using K = controller::CommandKind;
+static_assert(static_cast<int8_t>(K::kTeach) == T::TEACH &&
+              static_cast<int8_t>(K::kRecordStart) == T::RECORD_START &&
+              static_cast<int8_t>(K::kRecordStop) == T::RECORD_STOP &&
+              static_cast<int8_t>(K::kExecute) == T::EXECUTE &&
+              static_cast<int8_t>(K::kStop) == T::STOP &&
+              static_cast<int8_t>(K::kHome) == T::HOME &&
+              static_cast<int8_t>(K::kSetParams) == T::SET_PARAMS &&
+              static_cast<int8_t>(K::kClearTargets) == T::CLEAR_TARGETS &&
+              static_cast<int8_t>(K::kFit) == T::FIT && static_cast<int8_t>(K::kReset) == T::RESET,
+              "CommandKind must mirror teach_command_t's constants");
+static_assert(static_cast<int8_t>(controller::DemonstrationKind::kBatch) ==
+                      kitt::demonstration_t::KIND_BATCH &&
+                  static_cast<int8_t>(controller::DemonstrationKind::kRefinement) ==
+                      kitt::demonstration_t::KIND_REFINEMENT,
+              "DemonstrationKind must mirror demonstration_t's constants");
+
+}  // namespace
+
+bool decodeTeachCommand(const kitt::teach_command_t& msg, controller::TeachCommand& out) {
+  const size_t count = static_cast<size_t>(std::max(0, msg.num_params));
+  if (msg.param_names.size() < count || msg.param_values.size() < count) return false;
+  out.kind = static_cast<controller::CommandKind>(msg.command);
+  out.sequence = msg.sequence;
+  out.primitive = msg.primitive;
+  out.params.clear();
+  out.params.reserve(count);
+  for (size_t i = 0; i < count; ++i) {
+    out.params.emplace_back(msg.param_names[i], msg.param_values[i]);
+  }
+  return true;
+}
+
+bool decodePrimitive(const kitt::primitive_t& msg, const core::KinematicModel& model,
+                     controller::PrimitiveTrajectory& out) {
+  if (msg.dim != 3 || msg.num_samples < 2 || !(msg.sample_period > 0.0) ||
+      !std::isfinite(msg.sample_period) ||
+      msg.position.size() != static_cast<size_t>(msg.num_samples) ||
+      msg.velocity.size() != static_cast<size_t>(msg.num_samples)) {
+    return false;
+  }
+  controller::PrimitiveTrajectory p;
+  p.name = msg.name;
+  p.version = msg.version;
+  p.sample_period = msg.sample_period;
+  p.point_in_link = core::Vector3(msg.point_in_link[0], msg.point_in_link[1], msg.point_in_link[2]);
+  if (!p.point_in_link.allFinite()) return false;
+  if (msg.name == "ee") {
+    const core::LinkFrame& tip = model.link(model.tipLink());
+    p.body = tip.body;
+    p.p_BP = tip.X_BL.translation();
+  } else {
+    const int link = model.findLink(msg.name);
+    if (link < 0 || model.link(link).body <= 0) return false;
+    p.body = model.link(link).body;
+    p.p_BP = model.link(link).X_BL * p.point_in_link;
+  }
+  p.position.reserve(static_cast<size_t>(msg.num_samples));
+  p.velocity.reserve(static_cast<size_t>(msg.num_samples));
+  for (int i = 0; i < msg.num_samples; ++i) {
+    const auto& x = msg.position[static_cast<size_t>(i)];
+    const auto& v = msg.velocity[static_cast<size_t>(i)];
+    if (x.size() != 3 || v.size() != 3 || !allFinite(x) || !allFinite(v)) return false;
+    p.position.emplace_back(x[0], x[1], x[2]);
+    p.velocity.emplace_back(v[0], v[1], v[2]);
+  }
+  out = std::move(p);
+  return true;
+}
+
+void encodeDemonstration(const controller::Demonstration& demo, kitt::demonstration_t& d) {
+  const size_t count = demo.position.size();
+  d.utime = demo.utime;
+  d.id = demo.primitive + "-" + std::to_string(demo.utime);
+  d.primitive = demo.primitive;
+  d.kind = static_cast<int8_t>(demo.kind);
+  d.base_version = demo.base_version;
+  d.source = "kitt-controller";
+  for (int i = 0; i < 3; ++i) d.point_in_link[i] = demo.point_in_link(i);
+  d.correction_start = demo.correction_start;
+  d.sample_period = demo.sample_period;
+  d.num_samples = static_cast<int32_t>(count);
+  d.num_dims = 3;
+  d.dim_names = {"x", "y", "z"};
+  d.t.resize(count);
+  d.position.resize(count);
+  for (size_t k = 0; k < count; ++k) {
+    const core::Vector3& p = demo.position[k];
+    d.t[k] = static_cast<double>(k) * demo.sample_period;
+    d.position[k] = {p(0), p(1), p(2)};
+  }
+}
+
+}  // namespace kitt::codec
+
+namespace kitt::controller {
+
+CommandResult applyCommand(Controller& controller, const kitt::teach_command_t& msg) {
+  TeachCommand command;
+  if (!codec::decodeTeachCommand(msg, command)) {
+    controller.rejectCommand();
+    return msg.command == kitt::teach_command_t::SET_PARAMS ? CommandResult::kBadParam
+                                                            : CommandResult::kRejected;
+  }
+  return controller.applyCommand(command);
+}
+
+bool setPrimitive(Controller& controller, const kitt::primitive_t& msg) {
+  PrimitiveTrajectory primitive;
+  if (!codec::decodePrimitive(msg, controller.model(), primitive)) {
+    controller.rejectPrimitive();
+    return false;
+  }
+  return controller.setPrimitive(std::move(primitive));
+}
+
+void takeDemonstrations(Controller& controller, std::vector<kitt::demonstration_t>& out) {
+  std::vector<Demonstration> demos;
+  controller.takeDemonstrations(demos);
+  for (const Demonstration& demo : demos) {
+    kitt::demonstration_t msg;
+    codec::encodeDemonstration(demo, msg);
+    out.push_back(std::move(msg));
+  }
+}
+
+}  // namespace kitt::controller

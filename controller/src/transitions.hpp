@@ -1,0 +1,14 @@
+#pragma once
+// Mode transitions shared by the step (controller.cpp) and the command intake (commands.cpp).
+
+#include "kitt/controller/controller.hpp"
+
+namespace kitt::controller::detail {
+
+void enterIdle(ControllerState& s);
+/// Start an execution of s.exec_ee: the approach segment, or the run when already at its start.
+void enterExecuteStart(const ControllerParams& p, ControllerState& s);
+/// Fix the orientation to hold at the commanded flange orientation.
+void holdOrientation(ControllerState& s);
+
+}  // namespace kitt::controller::detail
