@@ -1,6 +1,7 @@
 // ControllerNode on memq://: one LWR_COMMAND per LWR_STATUS echoing its utime; bad statuses are
 // answered with the held position and counted; undecodable bytes are counted and not answered;
-// TEACH_COMMAND sequences are echoed in TTC_STATUS; TTC_STATUS decimation; PRIMITIVE intake.
+// TEACH_COMMAND sequences are echoed in TTC_STATUS; TTC_STATUS decimation; PRIMITIVE intake; the
+// status handler allocates nothing over a whole execution.
 
 #include <gtest/gtest.h>
 
@@ -13,6 +14,7 @@
 #include "kitt/controller/controller.hpp"
 #include "kitt/controller/controller_node.hpp"
 #include "kitt/core/channels.hpp"
+#include "kitt/test/allocation_counter.hpp"
 #include "kitt/test/paths.hpp"
 
 namespace kitt::controller {
@@ -177,6 +179,73 @@ TEST_F(NodeTest, TakesPrimitivesAndExecutes) {
   EXPECT_EQ(peer_.ttc.back().primitive, "ee");
   EXPECT_EQ(peer_.ttc.back().primitive_version, 1);
   EXPECT_EQ(peer_.ttc.back().last_command_sequence, 7);
+}
+
+// The RT contract of the node (controller_node.hpp, item 6) for the whole status handler, not
+// only the step: decoding LWR_STATUS into the preallocated message, the step, encoding and
+// publishing LWR_COMMAND and TTC_STATUS. A full execution (approach, run, a 20 N push on the
+// flange that switches the stacks to [T_ic, T_ee] and back, the end of the run) goes through the
+// handler; every status allocates nothing, except the one status that ends the corrected run and
+// publishes its DEMONSTRATION (documented as not RT). No peer subscribes on this bus, so only the
+// node's handler runs; the counter sees operator new (memq's own C queue uses malloc).
+TEST(NodeAllocation, StatusHandlerAllocatesNothingOverAnExecution) {
+  const core::KinematicModel model =
+      core::KinematicModel::fromUrdfFile(test::lwrUrdfPath(), "link_0", "link_7");
+  lcm::LCM lcm("memq://");
+  Controller controller(model, defaultParams(7));
+  ControllerNode node(lcm, controller);
+  Eigen::VectorXd q0(7);
+  q0 << 0.0, 0.85, 0.0, -1.6, 0.0, 0.7, 0.0;
+  testing::FakePlant plant(model, q0);
+  kitt::lwr_status_t msg;
+  std::vector<uint8_t> bytes;
+  auto handleAll = [&] {
+    while (lcm.handleTimeout(0) > 0) {
+    }
+  };
+  // One status handled: returns the allocations of the handler (the plant's status and its
+  // encoding are made before the counter starts).
+  auto sendStatus = [&]() -> int64_t {
+    codec::encodeStatus(plant.status(), msg);
+    bytes.resize(static_cast<size_t>(msg.getEncodedSize()));
+    msg.encode(bytes.data(), 0, static_cast<int>(bytes.size()));
+    lcm.publish(channels::kLwrStatus, bytes.data(), static_cast<unsigned>(bytes.size()));
+    const test::AllocationCounter counter;
+    handleAll();
+    const int64_t allocations = counter.allocations();
+    plant.apply(node.lastOutput().command);
+    return allocations;
+  };
+  sendStatus();  // first status: the node's messages take their sizes
+  const core::Vector3 a = plant.flange();
+  const kitt::primitive_t p = testing::linePrimitive(a, a + core::Vector3(0.05, 0.05, 0.0), 2.0);
+  lcm.publish(channels::kPrimitive, &p);
+  const kitt::teach_command_t execute = testing::command(kitt::teach_command_t::EXECUTE, 1);
+  lcm.publish(channels::kTeachCommand, &execute);
+  handleAll();
+  ASSERT_EQ(controller.mode(), Mode::kExecute);
+  int handled = 0;
+  int interaction_first = 0;
+  int64_t demonstration_allocations = 0;
+  for (int k = 0; k < 6000 && controller.mode() == Mode::kExecute; ++k) {
+    const double t = controller.state().t_exec;
+    plant.push(t > 0.5 && t < 1.5 ? 7 : 0, core::Vector3(0.0, 20.0, 0.0));
+    const int64_t demos_before = node.stats().demonstrations_published;
+    const int64_t allocations = sendStatus();
+    ++handled;
+    interaction_first += node.lastOutput().desired_stack == kStackIcEe ? 1 : 0;
+    if (node.stats().demonstrations_published > demos_before) {
+      demonstration_allocations += allocations;
+      continue;
+    }
+    ASSERT_EQ(allocations, 0) << "status " << k << " at t = " << t << " s allocated";
+  }
+  EXPECT_EQ(controller.mode(), Mode::kIdle);
+  EXPECT_GT(handled, 2000);
+  EXPECT_GT(interaction_first, 300);  // the push switched the stacks
+  EXPECT_EQ(node.stats().demonstrations_published, 1);
+  EXPECT_GT(demonstration_allocations, 0);  // building DEMONSTRATION does allocate, once
+  EXPECT_EQ(node.stats().commands_published, handled + 1);
 }
 
 }  // namespace

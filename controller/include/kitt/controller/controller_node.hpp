@@ -24,8 +24,10 @@
 ///     (same utime: a lockstep sim re-publishes its first status until someone answers) is
 ///     counted and not answered, so a session has exactly one command per status time however
 ///     early or late the controller started.
-///  6. Forbidden in the step: allocation, locks, printing, throwing. Handlers decode into
-///     preallocated members (raw subscriptions) and never throw. PRIMITIVE and TEACH_COMMAND
+///  6. Forbidden in the step and in the status handler around it: allocation, locks, printing,
+///     throwing (controller_node_test counts the handler's allocations over an execution).
+///     Handlers decode into preallocated members (raw subscriptions) and never throw.
+///     PRIMITIVE and TEACH_COMMAND
 ///     handling, and building DEMONSTRATION messages after an execution, allocate: they run on
 ///     the same thread between steps, rarely (documented, not part of the step).
 ///  7. No RT scheduling is requested here (main could add mlockall/SCHED_FIFO on a robot PC).
