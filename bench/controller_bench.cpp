@@ -98,7 +98,8 @@ void BM_TtcStep(benchmark::State& state) {
 }
 BENCHMARK(BM_TtcStep);
 
-// The three stacks of one step: [Tee, Tns] + [Tee, Tic] (shared first level) + [Tic, Tee].
+// The three stacks of one step as solveStacks() solves them: [Tee, Tns] + [Tee, Tic] (shared
+// first level) + [Tic, Tee], each stack's last level without its unused projector update.
 void BM_AllStacksIk(benchmark::State& state) {
   const core::KinematicModel model = lwr();
   core::KinematicData data(model);
@@ -116,11 +117,11 @@ void BM_AllStacksIk(benchmark::State& state) {
     s0.reset();
     s0.addLevel(J_ee, x_ee);
     s1 = s0;
-    s1.addLevel(J_ic, x_ic);
-    s0.addLevel(J_ic, x_ic);
+    s1.addLastLevel(J_ic, x_ic);
+    s0.addLastLevel(J_ic, x_ic);
     s2.reset();
     s2.addLevel(J_ic, x_ic);
-    s2.addLevel(J_ee, x_ee);
+    s2.addLastLevel(J_ee, x_ee);
     benchmark::DoNotOptimize(s2.qdot().data());
   }
 }

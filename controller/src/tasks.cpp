@@ -140,18 +140,18 @@ void solveStacks(bool with_ns, TaskState& ts) {
   s[kStackEe].reset();
   s[kStackEe].addLevel(ts.J_ee, ts.x_ee);
   s[kStackEeIc] = s[kStackEe];
-  s[kStackEeIc].addLevel(ts.J_ic, ts.x_ic);
-  if (with_ns) s[kStackEe].addLevel(ts.J_ns, ts.x_ns);
+  s[kStackEeIc].addLastLevel(ts.J_ic, ts.x_ic);
+  if (with_ns) s[kStackEe].addLastLevel(ts.J_ns, ts.x_ns);
   s[kStackIcEe].reset();
   s[kStackIcEe].addLevel(ts.J_ic, ts.x_ic);
-  s[kStackIcEe].addLevel(ts.J_ee, ts.x_ee);
+  s[kStackIcEe].addLastLevel(ts.J_ee, ts.x_ee);
 }
 
 void solveTeachStack(TaskState& ts) {
   StackSolver& s = ts.solver[kStackIcEe];
   s.reset();
   s.addLevel(ts.J_ic, ts.x_ic);
-  s.addLevel(ts.J_ori, ts.x_ori);
+  s.addLastLevel(ts.J_ori, ts.x_ori);
   ts.qdot = s.qdot();
 }
 

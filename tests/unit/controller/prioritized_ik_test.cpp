@@ -188,6 +188,40 @@ TEST_F(LwrIk, SolverDoesNotAllocate) {
   EXPECT_EQ(counter.allocations(), 0);
 }
 
+// addLastLevel gives addLevel's q_dot bit for bit (it only skips the projector update), on
+// both paths: the stacks of the controller, near and away from singularities.
+TEST_F(LwrIk, LastLevelGivesTheSameVelocityBitForBit) {
+  std::mt19937 rng(13);
+  StackSolver full(7, kEps);
+  StackSolver last(7, kEps);
+  int damped = 0;
+  for (int trial = 0; trial < 500; ++trial) {
+    Eigen::VectorXd q = randomQ(rng);
+    if (trial % 4 == 0) q(3) = 1e-7;  // straight elbow: damped levels
+    core::forwardKinematics(model_, data_, q);
+    const TaskJacobian J_ee = eeJacobian();
+    const TaskJacobian J_ic = pointJacobian(trial % 2 == 0 ? 4 : 7);
+    const TaskVector x1 = randomVector(6, rng, 0.5);
+    const TaskVector x2 = randomVector(3, rng, 0.5);
+    for (const bool ic_first : {false, true}) {
+      const TaskJacobian& J1 = ic_first ? J_ic : J_ee;
+      const TaskJacobian& J2 = ic_first ? J_ee : J_ic;
+      const TaskVector& a = ic_first ? x2 : x1;
+      const TaskVector& b = ic_first ? x1 : x2;
+      full.reset();
+      last.reset();
+      full.addLevel(J1, a);
+      last.addLevel(J1, a);
+      const core::JointMatrix N1 = last.nullspace();
+      damped += full.addLevel(J2, b).damped ? 1 : 0;
+      last.addLastLevel(J2, b);
+      ASSERT_EQ(full.qdot(), last.qdot()) << "trial " << trial;
+      EXPECT_EQ(last.nullspace(), N1);  // the skipped update: N_{k-1} kept
+    }
+  }
+  EXPECT_GT(damped, 100);  // the eigendecomposition path is covered too
+}
+
 // Every task size, 1..6 (the controller's 3 and 6 have fixed-size kernels, the others share the
 // capacity-bounded one), on both paths without allocating: a full-rank level is met exactly and
 // undamped; a level whose rows repeat one row is damped and bounded by |residual| / eps.

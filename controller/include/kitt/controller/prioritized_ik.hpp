@@ -66,6 +66,11 @@ class StackSolver {
   /// @return what the level saw. RT-safe: yes (no allocation, no throw).
   LevelReport addLevel(const TaskJacobian& J, const TaskVector& x_dot);
 
+  /// The same for the lowest-priority task of the stack: q_dot as addLevel's, bit for bit, but
+  /// the projector update N_k, which no later level would use, is skipped (nullspace() then
+  /// still holds N_{k-1}; addLevel() must not follow before reset()). RT-safe: yes.
+  LevelReport addLastLevel(const TaskJacobian& J, const TaskVector& x_dot);
+
   /// Joint velocity of the levels added so far, rad/s.
   const core::JointVector& qdot() const { return qdot_; }
   /// Remaining null-space projector N_k (n x n, symmetric).
@@ -76,12 +81,14 @@ class StackSolver {
   int numJoints() const { return n_; }
 
  private:
+  LevelReport addLevelDispatch(const TaskJacobian& J, const TaskVector& x_dot, bool last);
   /// One level with M x M (or, M = Eigen::Dynamic, capacity-bounded) kernels.
   template <int M>
-  LevelReport addLevelKernel(const TaskJacobian& J, const TaskVector& x_dot);
+  LevelReport addLevelKernel(const TaskJacobian& J, const TaskVector& x_dot, bool last);
 
   int n_;
   double eps_;
+  bool first_ = true;  // no level yet: N = I and q_dot = 0 exactly
   core::JointVector qdot_;
   core::JointMatrix N_;
 };
