@@ -13,6 +13,14 @@ add_library(kitt_controller_core STATIC
 add_library(kitt::controller_core ALIAS kitt_controller_core)
 target_include_directories(kitt_controller_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(kitt_controller_core PUBLIC kitt::core PRIVATE kitt::options)
+# The step's small fixed-size kernels (IK levels, force estimate, tasks) unroll and vectorise
+# further under GCC's -O3 cost model than at RelWithDebInfo's -O2: about 8 % of the step
+# (bench/README.md). No reassociation, so the commands stay bit for bit the same
+# (controller_replay_test).
+if(KITT_SANITIZE STREQUAL "" AND NOT KITT_FUZZ AND CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
+  set_source_files_properties(src/prioritized_ik.cpp src/force_estimation.cpp src/tasks.cpp
+    src/controller.cpp PROPERTIES COMPILE_OPTIONS "$<$<CONFIG:RelWithDebInfo,Release>:-O3>")
+endif()
 
 # The core must not reach LCM: walk its link closure at configure time and fail on any LCM
 # target (the runtime, the generated types, or the codec that brings them).
@@ -67,3 +75,4 @@ add_executable(kitt-controller src/main.cpp)
 target_link_libraries(kitt-controller PRIVATE kitt::controller_node CLI11::CLI11 yaml-cpp
   kitt::options)
 target_compile_definitions(kitt-controller PRIVATE KITT_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
+
