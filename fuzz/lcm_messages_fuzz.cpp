@@ -259,7 +259,7 @@ void checkPrimitive(const kitt::primitive_t& msg, const kitt::primitive_t* reuse
   try {
     taken = setPrimitive(*c, msg);
   } catch (const std::exception& e) {
-    kitt::fuzz::unexpected("Controller::setPrimitive", e.what());
+    kitt::fuzz::unexpected("controller::setPrimitive", e.what());
   }
   if (reused != nullptr) {
     int64_t t2 = 0;
@@ -297,7 +297,7 @@ void checkTeachCommand(const kitt::teach_command_t& msg, const kitt::teach_comma
   try {
     r = applyCommand(*c, msg);
   } catch (const std::exception& e) {
-    kitt::fuzz::unexpected("Controller::applyCommand", e.what());
+    kitt::fuzz::unexpected("controller::applyCommand", e.what());
   }
   if (reused != nullptr) {
     int64_t t2 = 0;
