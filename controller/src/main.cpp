@@ -10,13 +10,11 @@
 #include <string>
 
 #include <lcm/lcm-cpp.hpp>
-#include <yaml-cpp/yaml.h>
 
 #include "kitt/controller/controller.hpp"
 #include "kitt/controller/controller_node.hpp"
 #include "kitt/controller/params.hpp"
 #include "kitt/controller/params_file.hpp"
-#include "kitt/core/check.hpp"
 #include "kitt/core/kinematics.hpp"
 
 #ifndef KITT_SOURCE_DIR
@@ -62,28 +60,11 @@ int main(int argc, char** argv) {
   CLI11_PARSE(app, argc, argv);
 
   try {
-    const std::string robot_file = resolve(robot_path);
-    YAML::Node robot;
-    try {
-      robot = YAML::LoadFile(robot_file);
-    } catch (const YAML::Exception& e) {
-      throw kitt::core::ConfigError("robot configuration '" + robot_file + "': " + e.what());
-    }
-    auto field = [&](const char* key) {
-      if (!robot[key]) {
-        throw kitt::core::ConfigError("robot configuration '" + robot_file + "': missing '" +
-                                      key + "'");
-      }
-      return robot[key].as<std::string>();
-    };
-    std::string urdf_path = urdf;
-    if (urdf_path.empty()) {
-      urdf_path = (std::filesystem::path(robot_file).parent_path() / field("urdf")).string();
-    } else {
-      urdf_path = resolve(urdf_path);
-    }
+    const kitt::controller::RobotConfig robot =
+        kitt::controller::loadRobotConfig(resolve(robot_path));
+    const std::string urdf_path = urdf.empty() ? robot.urdf : resolve(urdf);
     const kitt::core::KinematicModel model = kitt::core::KinematicModel::fromUrdfFile(
-        urdf_path, base.empty() ? field("base_link") : base, tip.empty() ? field("tip_link") : tip);
+        urdf_path, base.empty() ? robot.base_link : base, tip.empty() ? robot.tip_link : tip);
     const kitt::controller::ControllerParams params =
         kitt::controller::loadParams(resolve(config_path), model.numJoints());
     kitt::controller::Controller controller(model, params);
