@@ -14,6 +14,7 @@
 
 #include "kitt/test/fake_plant.hpp"
 #include "kitt/controller/controller.hpp"
+#include "kitt/controller/controller_codec.hpp"
 #include "kitt/controller/force_estimation.hpp"
 #include "kitt/controller/prioritized_ik.hpp"
 #include "kitt/controller/ttc.hpp"
@@ -38,17 +39,17 @@ void BM_ControllerStep(benchmark::State& state) {
   const core::KinematicModel model = lwr();
   Controller controller(model, defaultParams(7));
   testing::FakePlant plant(model, startQ());
-  StepOutput out;
+  ControllerOutput out;
   controller.step(plant.status(), out);
   plant.apply(out.command);
   const core::Vector3 a = plant.flange();
   const core::Vector3 e = plant.point(4);
-  controller.setPrimitive(testing::linePrimitive(a, a + core::Vector3(0.05, 0.05, -0.05), 20.0));
+  setPrimitive(controller, testing::linePrimitive(a, a + core::Vector3(0.05, 0.05, -0.05), 20.0));
   kitt::primitive_t ns = testing::linePrimitive(e, e, 20.0, "link_4");
   const core::Vector3 end = model.bodyEndPoint(4);
   for (int i = 0; i < 3; ++i) ns.point_in_link[i] = end(i);
-  controller.setPrimitive(ns);
-  controller.applyCommand(testing::command(kitt::teach_command_t::EXECUTE, 1));
+  setPrimitive(controller, ns);
+  applyCommand(controller, testing::command(kitt::teach_command_t::EXECUTE, 1));
   std::vector<double> ns_per_step;
   ns_per_step.reserve(1 << 22);
   int64_t k = 0;
@@ -67,7 +68,7 @@ void BM_ControllerStep(benchmark::State& state) {
       ns_per_step.push_back(std::chrono::duration<double, std::nano>(t1 - t0).count());
     }
     if (controller.mode() != Mode::kExecute) {
-      controller.applyCommand(testing::command(kitt::teach_command_t::EXECUTE, 1));
+      applyCommand(controller, testing::command(kitt::teach_command_t::EXECUTE, 1));
     }
     ++k;
   }
@@ -97,7 +98,8 @@ void BM_TtcStep(benchmark::State& state) {
 }
 BENCHMARK(BM_TtcStep);
 
-// The three stacks of one step: [Tee, Tns] + [Tee, Tic] (shared first level) + [Tic, Tee].
+// The three stacks of one step as solveStacks() solves them: [Tee, Tns] + [Tee, Tic] (shared
+// first level) + [Tic, Tee], each stack's last level without its unused projector update.
 void BM_AllStacksIk(benchmark::State& state) {
   const core::KinematicModel model = lwr();
   core::KinematicData data(model);
@@ -115,11 +117,11 @@ void BM_AllStacksIk(benchmark::State& state) {
     s0.reset();
     s0.addLevel(J_ee, x_ee);
     s1 = s0;
-    s1.addLevel(J_ic, x_ic);
-    s0.addLevel(J_ic, x_ic);
+    s1.addLastLevel(J_ic, x_ic);
+    s0.addLastLevel(J_ic, x_ic);
     s2.reset();
     s2.addLevel(J_ic, x_ic);
-    s2.addLevel(J_ee, x_ee);
+    s2.addLastLevel(J_ee, x_ee);
     benchmark::DoNotOptimize(s2.qdot().data());
   }
 }
