@@ -217,6 +217,9 @@ void BusRelay::run() {
             // instead of the delayed one (~40 ms) keeps a lockstep loop at its speed.
             const int one = 1;
             ::setsockopt(c.fd, IPPROTO_TCP, TCP_QUICKACK, &one, sizeof one);
+            // A short read took all there was: the next poll() says when there is more (else
+            // every wake-up costs one more recv() that only answers EAGAIN).
+            if (static_cast<size_t>(n) < sizeof buf) break;
             continue;
           }
           if (n == 0 || (errno != EAGAIN && errno != EWOULDBLOCK && errno != EINTR)) c.closed = true;
