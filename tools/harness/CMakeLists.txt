@@ -9,7 +9,7 @@ add_library(kitt_harness STATIC
 add_library(kitt::harness ALIAS kitt_harness)
 target_include_directories(kitt_harness PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(kitt_harness PUBLIC kitt::core kitt::lcmtypes PkgConfig::LCM Threads::Threads
-  PRIVATE kitt::options)
+  PRIVATE kitt::codec kitt::options)
 
 # kitt-netns: runs a command in a private network namespace with udpm on loopback (root), for
 # the shell-driven tests.

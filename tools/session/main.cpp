@@ -96,6 +96,7 @@ int main(int argc, char** argv) {
     if (run_dir.empty()) run_dir = (fs::path(source_dir) / "logs" / timestamp()).string();
     if (store_dir.empty()) store_dir = (fs::path(run_dir) / "store").string();
     kitt::tools::SessionOptions options{source_dir, bin_dir, run_dir, store_dir, url, !no_logger};
+    options.relay = bus_relay.get();
     const auto t0 = std::chrono::steady_clock::now();
     for (const auto& spec : specs) {
       std::printf("[%s] %s\n", spec.name.c_str(), spec.description.c_str());

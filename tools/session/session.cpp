@@ -190,8 +190,11 @@ namespace {
 class BusWatcher {
  public:
   explicit BusWatcher(lcm::LCM& lcm) : lcm_(lcm) {
-    lcm_.subscribe(channels::kLwrStatus, &BusWatcher::onStatus, this);
-    lcm_.subscribe(channels::kLwrCommand, &BusWatcher::onCommand, this);
+    // The session's clock and its sync points come from TTC_STATUS alone: the controller
+    // publishes it in the status handler right after the command answering that status, with
+    // the status's utime (status_decimation 1, the default), so it marks the same moment as the
+    // command. Not watching LWR_STATUS and LWR_COMMAND too takes two thirds of the 1 kHz
+    // traffic off this process (five recv() calls per message in LCM's tcpq client).
     lcm_.subscribe(channels::kTtcStatus, &BusWatcher::onTtc, this);
     lcm_.subscribe(channels::kLearnerStatus, &BusWatcher::onLearner, this);
     lcm_.subscribe(channels::kPrimitive, &BusWatcher::onPrimitive, this);
@@ -298,22 +301,16 @@ class BusWatcher {
     return v;
   }
 
-  void onStatus(const lcm::ReceiveBuffer* rbuf, const std::string& /*channel*/) {
-    int64_t t = 0;
-    if (codec::statusUtime(rbuf->data, rbuf->data_size, t)) utime_ = t;
-  }
-
-  void onCommand(const lcm::ReceiveBuffer* rbuf, const std::string& /*channel*/) {
-    int64_t t = 0;
-    if (!codec::commandUtime(rbuf->data, rbuf->data_size, t) || t != utime_) return;
-    command_utime_ = t;
-    if (t >= sync_at_) sync_point_ = true;
-  }
-
   void onTtc(const lcm::ReceiveBuffer* rbuf, const std::string& /*channel*/) {
     kitt::ttc_status_t m;
     if (m.decode(rbuf->data, 0, static_cast<int>(rbuf->data_size)) < 0) return;
     saw_ttc_ = true;
+    // The step the controller has just answered (TTC_STATUS follows its command).
+    if (m.utime > command_utime_) {
+      utime_ = m.utime;
+      command_utime_ = m.utime;
+      if (m.utime >= sync_at_) sync_point_ = true;
+    }
     controller_sequence_ = m.last_command_sequence;
     // An execution runs in EXECUTE (TTC) or IMPEDANCE (the comparison controller) mode.
     const bool running = m.mode == kitt::ttc_status_t::MODE_EXECUTE ||
@@ -438,6 +435,20 @@ ScenarioResult runScenario(const ScenarioSpec& scenario, const SessionOptions& o
   BusWatcher bus(lcm);
 
   ProcessGroup group;
+  // The relay's recording ends once what the stopped processes sent has been relayed: their
+  // connections are gone then, and only this process's remains.
+  auto endRecording = [&] {
+    if (options.relay == nullptr) return;
+    const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(5);
+    while (options.relay->clients() > 1 && std::chrono::steady_clock::now() < deadline) {
+      lcm.handleTimeout(10);
+    }
+    const harness::RecordingCounters c = options.relay->stopRecording();
+    if (c.write_errors > 0 && result.error.empty()) {
+      result.error = "the relay could not write " + std::to_string(c.write_errors) +
+                     " events to " + result.log_path;
+    }
+  };
   auto args = [&](const std::string& name) {
     std::vector<std::string> out;
     const auto it = scenario.process_args.find(name);
@@ -456,7 +467,9 @@ ScenarioResult runScenario(const ScenarioSpec& scenario, const SessionOptions& o
     return c;
   };
   try {
-    if (options.logger) {
+    if (options.logger && options.relay != nullptr) {
+      options.relay->startRecording(result.log_path);
+    } else if (options.logger) {
       // kitt-logger, not lcm-logger: lcm-logger's 30-message subscription queue dropped ~5 % of
       // LWR_STATUS (and single TEACH_COMMANDs) at lockstep speed on a loaded machine.
       group.start(spec("kitt-logger", options.bin_dir + "/kitt-logger",
@@ -475,12 +488,14 @@ ScenarioResult runScenario(const ScenarioSpec& scenario, const SessionOptions& o
   } catch (const std::exception& e) {
     result.error = e.what();
     group.stopAll(2.0, {"kitt-logger"});
+    endRecording();
     return result;
   }
 
   auto fail = [&](const std::string& why) {
     result.error = why;
     group.stopAll(3.0, {"kitt-logger"});
+    endRecording();
     result.wall_s = secondsSince(t0);
     return result;
   };
@@ -488,9 +503,15 @@ ScenarioResult runScenario(const ScenarioSpec& scenario, const SessionOptions& o
   auto waitFor = [&](const auto& done, double timeout_s, const std::string& what,
                      std::string& error) {
     const auto start = std::chrono::steady_clock::now();
+    // Children are checked every 50 ms, not per message: waitpid() for each of them after
+    // every message was a fifth of this process's system calls in a lockstep session.
+    auto next_check = start;
     while (!done()) {
       ChildExit exited;
-      if (group.pollExited(exited)) {
+      const auto now = std::chrono::steady_clock::now();
+      const bool check = now >= next_check;
+      if (check) next_check = now + std::chrono::milliseconds(50);
+      if (check && group.pollExited(exited)) {
         error = exited.describe() + " during '" + what + "'; last lines of its log:\n" +
                 ProcessGroup::tail((fs::path(options.run_dir) /
                                     (scenario.name + "." + exited.name + ".log"))
@@ -604,6 +625,11 @@ ScenarioResult runScenario(const ScenarioSpec& scenario, const SessionOptions& o
   }
   result.sim_s = static_cast<double>(bus.utime()) * 1e-6;
   const std::vector<ChildExit> exits = group.stopAll(5.0, {"kitt-logger"});
+  endRecording();
+  if (!result.error.empty()) {
+    result.wall_s = secondsSince(t0);
+    return result;
+  }
   for (const ChildExit& e : exits) {
     // SIGTERM is how the session stops them; anything else is a failure.
     if (e.signal != 0 && e.signal != SIGTERM) {

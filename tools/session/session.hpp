@@ -47,6 +47,8 @@
 #include <string>
 #include <vector>
 
+#include "kitt/harness/bus_relay.hpp"
+
 namespace kitt::tools {
 
 /// One TEACH_COMMAND to send.
@@ -102,7 +104,10 @@ struct SessionOptions {
   std::string run_dir;     ///< logs/<run>/: one LCM log and process logs per scenario
   std::string store_dir;   ///< the learner's store, shared by the scenarios of one run
   std::string lcm_url;     ///< the bus (udpm)
-  bool logger = true;      ///< record an LCM log with kitt-logger
+  bool logger = true;      ///< record an LCM log (kitt-logger, or the relay's recording)
+  /// The bus when it is kitt-session's relay (--relay; lcm_url is then its URL): the relay
+  /// records the log itself (BusRelay::startRecording) instead of a kitt-logger process.
+  harness::BusRelay* relay = nullptr;
 };
 
 /// Result of one scenario.

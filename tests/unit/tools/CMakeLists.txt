@@ -2,6 +2,10 @@
 kitt_add_test(NAME tools_session_test LABEL unit SOURCES session_test.cpp LIBS kitt::session
   STAGES tsan)
 
+# The bus relay's recording (tsan: the relay is a thread beside its callers).
+kitt_add_test(NAME tools_bus_relay_test LABEL unit SOURCES bus_relay_test.cpp LIBS kitt::harness
+  STAGES tsan)
+
 # kitt-report on synthetic logs written with the generated Python classes (claims, figures, CSV,
 # damaged and empty logs). /usr/bin/python3: Debian's, with matplotlib and numpy.
 add_test(NAME tools_report_test COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/report_test.py)

@@ -8,6 +8,8 @@
 #include <sys/socket.h>
 #include <unistd.h>
 
+#include <lcm/lcm-cpp.hpp>
+
 #include <cerrno>
 #include <cstring>
 #include <list>
@@ -16,6 +18,9 @@
 #include <stdexcept>
 #include <utility>
 #include <vector>
+
+#include "kitt/codec/codec.hpp"
+#include "kitt/core/channels.hpp"
 
 namespace kitt::harness {
 
@@ -103,6 +108,30 @@ BusRelay::~BusRelay() {
   for (int fd : {listen_fd_, wake_[0], wake_[1]}) {
     if (fd >= 0) ::close(fd);
   }
+  stopRecording();
+}
+
+void BusRelay::startRecording(const std::string& path) {
+  stopRecording();
+  auto log = std::make_unique<lcm::LogFile>(path, "w");
+  if (!log->good()) {
+    throw std::runtime_error("bus relay: cannot write the log " + path + ": " +
+                             std::strerror(errno));
+  }
+  std::lock_guard<std::mutex> lock(mutex_);
+  log_ = std::move(log);
+  recorded_ = {};
+  robot_utime_ = 0;
+}
+
+RecordingCounters BusRelay::stopRecording() {
+  std::lock_guard<std::mutex> lock(mutex_);
+  const RecordingCounters c = recorded_;
+  if (log_ != nullptr) {
+    std::fflush(log_->getFilePtr());
+    log_.reset();
+  }
+  return c;
 }
 
 int64_t BusRelay::published(const std::string& channel) const {
@@ -119,6 +148,26 @@ void BusRelay::run() {
     {
       std::lock_guard<std::mutex> lock(mutex_);
       ++published_[channel];
+      if (log_ != nullptr) {
+        if (channel == channels::kLwrStatus) {
+          int64_t t = 0;
+          if (codec::statusUtime(data, size, t)) {
+            robot_utime_ = t;
+          }
+        }
+        lcm::LogEvent ev;
+        ev.eventnum = recorded_.events;
+        ev.timestamp = robot_utime_;
+        ev.channel = channel;
+        ev.datalen = static_cast<int32_t>(size);
+        ev.data = const_cast<char*>(data);
+        if (log_->writeEvent(&ev) != 0) {
+          ++recorded_.write_errors;
+        } else {
+          ++recorded_.events;
+          recorded_.bytes += size;
+        }
+      }
     }
     for (Client& c : clients) {
       if (c.closed || !c.wants(channel)) continue;

@@ -10,16 +10,33 @@
 /// every subscriber of its channel, in the order of each publisher. A test that counts what a
 /// process saw can then compare with exactly what was sent.
 ///
+/// The relay can also record what it carries (startRecording): it sees every message once, in
+/// the order every client receives them, so a recording needs no logger process and no second
+/// copy of each message on the loopback (a logger subscribes to every channel: a third of a
+/// lockstep session's bus traffic).
+///
 /// Not real-time (a thread, std::regex, allocation per message); test and tool code only.
 
 #include <atomic>
 #include <cstdint>
 #include <map>
+#include <memory>
 #include <mutex>
 #include <string>
 #include <thread>
 
+namespace lcm {
+class LogFile;
+}
+
 namespace kitt::harness {
+
+/// What a recording wrote (BusRelay::stopRecording).
+struct RecordingCounters {
+  int64_t events = 0;        ///< events written
+  int64_t bytes = 0;         ///< payload bytes written
+  int64_t write_errors = 0;  ///< events the file did not take
+};
 
 class BusRelay {
  public:
@@ -44,6 +61,16 @@ class BusRelay {
   /// reader: after a process ended, what it published is with its readers' LCM.
   bool settled(int clients) const { return clients_.load() == clients && backlog_.load() == 0; }
 
+  /// Records every message relayed from now on into the LCM event log @p path (overwritten),
+  /// as kitt-logger does: event timestamps on the robot's clock, the utime of the last
+  /// LWR_STATUS relayed (0 before the first), so a lockstep session's log is the same in every
+  /// run. A recording already running is stopped first.
+  /// @throws std::runtime_error naming the path when it cannot be written.
+  void startRecording(const std::string& path);
+  /// Ends the recording (flushes and closes the file). Messages of processes that have ended
+  /// are in it once clients() no longer counts them. @return what was written.
+  RecordingCounters stopRecording();
+
  private:
   void run();
 
@@ -56,6 +83,9 @@ class BusRelay {
   std::atomic<int> clients_{0};
   mutable std::mutex mutex_;
   std::map<std::string, int64_t> published_;
+  std::unique_ptr<lcm::LogFile> log_;  // guarded by mutex_
+  RecordingCounters recorded_;         // guarded by mutex_
+  int64_t robot_utime_ = 0;            // guarded by mutex_: last LWR_STATUS utime, µs
   std::thread thread_;
 };
 
