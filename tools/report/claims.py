@@ -18,13 +18,13 @@ from sessionlog import MODE_EXECUTE, FIRST_WINDOW, dist, interp
 
 # Fig. 2: the batch fit of scenarios/batch.yaml (the learner's defaults and the scenario's count).
 BATCH_STATES, BATCH_MIXTURES, BATCH_DEMONSTRATIONS = 7, 1, 5
-# Fig. 3. The paper says the robot reaches p̄ after three refinements; measured 1.97 mm.
+# Fig. 3. The paper says the robot reaches p̄ after three refinements; measured 1.9 mm.
 LIMIT_REACH = 0.004            # m
 LIMIT_REFINEMENTS = 3
 # Two executions of the same reference differ by at most the sum of their tracking errors
 # (measured 0.17 mm free-motion EE error each): 0.35 mm. Measured 0.000 mm (see first3 below).
 LIMIT_FIRST_3S = 0.00035       # m
-# p and p̄ share z (paper Sec. V-B); measured −1.16 mm.
+# p and p̄ share z (paper Sec. V-B); measured −1.1 mm.
 LIMIT_Z = 0.002                # m
 # Fig. 4: the claim's clearance (measured 8.2 cm for the null-space link; the original motion
 # passes at 1.9 mm) and the EE error (measured 0.17 mm).

@@ -7,18 +7,20 @@ lossless bus in a private network namespace (root), from the learner store of a 
 
   batch      the learner re-fits the five demonstrations      batch fails
              with 5 states instead of 7
-  eta0       ee-refine with eta = 0 (corrections ignored)    reach fails
+  eta0       ee-refine with eta = 0 (corrections ignored),   reach fails
+             one corrected execution
   nosplice   ee-refine without the reference splice          first3 fails (the HMM alone moves
                                                              the motion before the correction)
   zhand      ee-refine, the hand pulls 20 mm above p̄         z fails
   norefine   elbow-refine with no correction long enough
-             to count (min_correction_time 1000 s)            elbow fails (no null-space primitive)
+             to count (min_correction_time 1000 s), one      elbow fails (no null-space primitive)
+             corrected execution
   thresholds four executions: (5, 15) judged as fi = fs;     fifs5, fs30, smooth, fifs5err fail
              (5, 5) judged as fs = 30 N (fi = fs); a hard
              switch (ttc_pole 1000 1/s: 99 % in 8 ms instead
              of 0.84 s); k_ee = 1 1/s instead of 20
   stiff      impedance with 10x the stiffness (damping       impedance fails
-             ratio kept)
+             ratio kept), the two executions without contact
 
 The check functions are called on the executions chosen by position (the selection by
 SET_PARAMS values would, rightly, not apply a claim to a session that does not claim it).
@@ -89,6 +91,33 @@ class Variant:
 def executions(log, primitive=None):
     return [r for r in log.runs if r.last and r.n_run and (primitive is None or
                                                            r.primitive == primitive)]
+
+
+def blocks(text, key):
+    """The text before the list under `key:` and that list's items (each "  - name: ..." block)."""
+    head, rest = text.split(key + ":\n", 1)
+    items = ["  - name: " + b for b in rest.split("  - name: ")[1:]]
+    return head + key + ":\n", items
+
+
+def keep(text, key, names):
+    """text with only the items of the list under `key:` whose names are in `names`."""
+    head, items = blocks(text, key)
+    kept = [b for b in items if b.split("\n", 1)[0][len("  - name: "):] in names]
+    assert len(kept) == len(names), (names, len(kept))
+    return head + "".join(kept)
+
+
+def sim_file(root, name, text):
+    path = os.path.join(root, name)
+    with open(path, "w", encoding="utf-8") as f:
+        f.write(text)
+    return path
+
+
+def sim_scenario(name):
+    with open(os.path.join(SOURCE, "scenarios", name), encoding="utf-8") as f:
+        return f.read()
 
 
 def refit_variant():
@@ -166,20 +195,44 @@ class BrokenSessions(unittest.TestCase):
         with open(sim_ee, "w", encoding="utf-8") as f:
             f.write(text)
         thresholds = thresholds_variant(cls.root)
+        # Where a claim fails after one corrected execution as after three, the variant keeps
+        # one (and the simulated hand's first correction): eta = 0 ignores every correction,
+        # and without refinement no correction counts.
+        one = ["parameters", "corrected execution 1", "the human lets go 1",
+               "home after execution 1", "execution without the human"]
+        ee_one = keep(ee, "phases", one)
+        sim_ee_one = sim_file(cls.root, "sim_ee_refine_1.yaml",
+                              keep(sim_scenario("sim_ee_refine.yaml"), "interactions",
+                                   ["correction_1"]))
+        ee_one = replace(ee_one, "scenarios/sim_ee_refine.yaml", sim_ee_one, 1)
+        elbow_one = keep(scenario("elbow-refine"), "phases",
+                         ["parameters", "the original motion", "the human lets go 0",
+                          "home after execution 0"] + one[1:])
+        sim_elbow_one = sim_file(cls.root, "sim_elbow_refine_1.yaml",
+                                 keep(sim_scenario("sim_elbow_refine.yaml"), "interactions",
+                                      ["elbow_away_1"]))
+        elbow_one = replace(elbow_one, "scenarios/sim_elbow_refine.yaml", sim_elbow_one, 1)
+        # The impedance claim compares the two executions without contact: only they run, with
+        # no simulated hand.
+        impedance_free = keep(scenario("impedance"), "phases",
+                              ["primitives", "TTC without contact", "the human lets go 3",
+                               "home after execution 3", "impedance control without contact"])
+        sim_free = sim_file(cls.root, "sim_impedance_free.yaml", "interactions: []\n")
+        impedance_free = replace(impedance_free, "scenarios/sim_impedance.yaml", sim_free, 1)
         variants = [
             ("batch", [refit_variant()], store_batch),
-            ("eta0", [replace(ee, "{eta: 0.9}", "{eta: 0}", 1)], store_batch),
+            ("eta0", [replace(ee_one, "{eta: 0.9}", "{eta: 0}", 1)], store_batch),
             ("nosplice", [replace(ee, "{eta: 0.9}}", "{eta: 0.9, splice: 0}}", 1)], store_batch),
             ("zhand", [replace(ee, "scenarios/sim_ee_refine.yaml", sim_ee, 1)], store_batch),
-            ("norefine", [replace(replace(scenario("elbow-refine"), "{fi: 5, fs: 15}}",
+            ("norefine", [replace(replace(elbow_one, "{fi: 5, fs: 15}}",
                                           "{fi: 5, fs: 15, min_correction_time: 1000}}", 1),
                                   ", primitive_version: {name: null_space, increase: 1}}", "}",
-                                  3)], store_ee),
+                                  1)], store_ee),
         ]
         # The threshold and impedance variants need the null-space primitive of elbow-refine.
         variants += [
             ("thresholds", [thresholds], store_elbow),
-            ("stiff", [replace(scenario("impedance"), "{fi: 5, fs: 15}",
+            ("stiff", [replace(impedance_free, "{fi: 5, fs: 15}",
                                "{fi: 5, fs: 15, impedance_stiffness: 2000}", None)], store_elbow),
         ]
         cls.v = {}
@@ -215,8 +268,8 @@ class BrokenSessions(unittest.TestCase):
 
     def test_reach_with_eta_zero(self):
         runs = executions(self.v["eta0"].log("ee-refine"), "ee")
-        self.assertEqual(len(runs), 4)
-        self.assertEqual(runs[-1].version - runs[0].version, 3)  # refined three times
+        self.assertEqual(len(runs), 2)
+        self.assertEqual(runs[-1].version - runs[0].version, 1)  # refined (with eta = 0)
         self.assertFails(claims.check_reach(runs[0], runs[-1], sessionlog.P_BAR))
 
     def test_first_three_seconds_without_the_splice(self):
@@ -236,7 +289,8 @@ class BrokenSessions(unittest.TestCase):
     def test_elbow_without_refinement(self):
         log = self.v["norefine"].log("elbow-refine")
         runs = executions(log)
-        self.assertEqual(len(runs), 5)
+        self.assertEqual(len(runs), 3)  # the original, one corrected, one without the human
+        self.assertTrue(any(w.human_active for w in log.world))  # the hand did push the elbow
         self.assertFalse(any(p.name != "ee" for p in log.prims))  # nothing taught to the elbow
         self.assertFails(claims.check_elbow(log, runs[-1]))
 
@@ -258,13 +312,9 @@ class BrokenSessions(unittest.TestCase):
     def test_impedance_with_stiff_gains(self):
         log = self.v["stiff"].log("impedance")
         runs = executions(log)
-        self.assertEqual(len(runs), 5)
-        # position (contact), impedance (contact), TTC, impedance, TTC (contact): the two
-        # executions without contact.
-        self.assertEqual([r.label for r in runs], ["position", "impedance", "TTC", "impedance",
-                                                   "TTC"])
-        self.assertFalse(runs[2].had_contact or runs[3].had_contact)
-        self.assertFails(claims.check_impedance([runs[3]], [runs[2]]))
+        self.assertEqual([r.label for r in runs], ["TTC", "impedance"])
+        self.assertFalse(runs[0].had_contact or runs[1].had_contact)
+        self.assertFails(claims.check_impedance([runs[1]], [runs[0]]))
 
 
 if __name__ == "__main__":
