@@ -108,16 +108,17 @@ def keep(text, key, names):
     return head + "".join(kept)
 
 
-def sim_file(root, name, text):
-    path = os.path.join(root, name)
+def part(root, name, phases, sim_name, interactions):
+    """Scenario `name` with only `phases`, its kitt-sim scenario `sim_name` with only
+    `interactions` (written into root)."""
+    with open(os.path.join(SOURCE, "scenarios", sim_name), encoding="utf-8") as f:
+        sim = f.read()
+    sim = (keep(sim, "interactions", interactions) if interactions
+           else blocks(sim, "interactions")[0].rstrip("\n") + " []\n")
+    path = os.path.join(root, "part_" + sim_name)
     with open(path, "w", encoding="utf-8") as f:
-        f.write(text)
-    return path
-
-
-def sim_scenario(name):
-    with open(os.path.join(SOURCE, "scenarios", name), encoding="utf-8") as f:
-        return f.read()
+        f.write(sim)
+    return replace(keep(scenario(name), "phases", phases), "scenarios/" + sim_name, path, 1)
 
 
 def refit_variant():
@@ -200,25 +201,17 @@ class BrokenSessions(unittest.TestCase):
         # and without refinement no correction counts.
         one = ["parameters", "corrected execution 1", "the human lets go 1",
                "home after execution 1", "execution without the human"]
-        ee_one = keep(ee, "phases", one)
-        sim_ee_one = sim_file(cls.root, "sim_ee_refine_1.yaml",
-                              keep(sim_scenario("sim_ee_refine.yaml"), "interactions",
-                                   ["correction_1"]))
-        ee_one = replace(ee_one, "scenarios/sim_ee_refine.yaml", sim_ee_one, 1)
-        elbow_one = keep(scenario("elbow-refine"), "phases",
+        ee_one = part(cls.root, "ee-refine", one, "sim_ee_refine.yaml", ["correction_1"])
+        elbow_one = part(cls.root, "elbow-refine",
                          ["parameters", "the original motion", "the human lets go 0",
-                          "home after execution 0"] + one[1:])
-        sim_elbow_one = sim_file(cls.root, "sim_elbow_refine_1.yaml",
-                                 keep(sim_scenario("sim_elbow_refine.yaml"), "interactions",
-                                      ["elbow_away_1"]))
-        elbow_one = replace(elbow_one, "scenarios/sim_elbow_refine.yaml", sim_elbow_one, 1)
+                          "home after execution 0"] + one[1:],
+                         "sim_elbow_refine.yaml", ["elbow_away_1"])
         # The impedance claim compares the two executions without contact: only they run, with
         # no simulated hand.
-        impedance_free = keep(scenario("impedance"), "phases",
+        impedance_free = part(cls.root, "impedance",
                               ["primitives", "TTC without contact", "the human lets go 3",
-                               "home after execution 3", "impedance control without contact"])
-        sim_free = sim_file(cls.root, "sim_impedance_free.yaml", "interactions: []\n")
-        impedance_free = replace(impedance_free, "scenarios/sim_impedance.yaml", sim_free, 1)
+                               "home after execution 3", "impedance control without contact"],
+                              "sim_impedance.yaml", [])
         variants = [
             ("batch", [refit_variant()], store_batch),
             ("eta0", [replace(ee_one, "{eta: 0.9}", "{eta: 0}", 1)], store_batch),
