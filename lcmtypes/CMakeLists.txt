@@ -12,6 +12,7 @@ kitt_lcm_types(
     sim_world_t.lcm
     sim_gate_t.lcm
     teach_command_t.lcm
+    teach_reply_t.lcm
     ttc_status_t.lcm
     demonstration_t.lcm
     primitive_t.lcm

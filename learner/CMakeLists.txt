@@ -10,8 +10,8 @@ add_library(kitt_learner STATIC
 add_library(kitt::learner ALIAS kitt_learner)
 target_include_directories(kitt_learner PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(kitt_learner
-  PUBLIC kitt::core kitt::lcmtypes Eigen3::Eigen PkgConfig::LCM Threads::Threads
-  PRIVATE kitt::codec nlohmann_json::nlohmann_json kitt::options)
+  PUBLIC kitt::core kitt::codec kitt::lcmtypes Eigen3::Eigen PkgConfig::LCM Threads::Threads
+  PRIVATE nlohmann_json::nlohmann_json kitt::options)
 
 add_executable(kitt-learn src/learn_main.cpp)
 target_link_libraries(kitt-learn PRIVATE kitt::learner CLI11::CLI11 kitt::options)

@@ -3,16 +3,73 @@
 
 #include <algorithm>
 #include <cmath>
+#include <string>
+#include <vector>
 
 #include "kitt/controller/controller.hpp"
 #include "transitions.hpp"
 
 namespace kitt::controller {
 
+namespace {
+
+// Why a busy controller refuses a command: the mode (or the recording) that forbids it.
+std::string forbiddenBy(const ControllerState& s, CommandKind kind) {
+  std::string what = s.recording ? "recording '" + s.rec_primitive + "'"
+                                 : std::string("mode ") + modeName(s.mode);
+  return what + " forbids " + commandName(kind) + " (STOP first)";
+}
+
+}  // namespace
+
+const char* modeName(Mode mode) {
+  switch (mode) {
+    case Mode::kIdle: return "IDLE";
+    case Mode::kTeach: return "TEACH";
+    case Mode::kWaitGrasp: return "WAIT_GRASP";
+    case Mode::kWaitRelease: return "WAIT_RELEASE";
+    case Mode::kExecute: return "EXECUTE";
+    case Mode::kHome: return "HOME";
+    case Mode::kImpedance: return "IMPEDANCE";
+    case Mode::kFault: return "FAULT";
+  }
+  return "unknown";
+}
+
+const char* commandName(CommandKind kind) {
+  switch (kind) {
+    case CommandKind::kTeach: return "TEACH";
+    case CommandKind::kRecordStart: return "RECORD_START";
+    case CommandKind::kRecordStop: return "RECORD_STOP";
+    case CommandKind::kExecute: return "EXECUTE";
+    case CommandKind::kStop: return "STOP";
+    case CommandKind::kHome: return "HOME";
+    case CommandKind::kSetParams: return "SET_PARAMS";
+    case CommandKind::kClearTargets: return "CLEAR_TARGETS";
+    case CommandKind::kFit: return "FIT";
+    case CommandKind::kReset: return "RESET";
+  }
+  return "unknown";
+}
+
+std::vector<std::string> ownParams(const ControllerParams& params, const TeachCommand& command) {
+  std::vector<std::string> own;
+  ControllerParams probe = params;
+  for (const auto& [name, value] : command.params) {
+    // A name is the controller's when setParam knows it (whatever the value).
+    if (setParam(probe, name, 1.0) != SetParamResult::kUnknownName) own.push_back(name);
+  }
+  return own;
+}
+
 CommandResult applyCommand(ControllerParams& params, ControllerState& s,
-                           const TeachCommand& command) {
+                           const TeachCommand& command, std::string* reason) {
   const core::KinematicModel& model = *s.model;
-  auto reject = [&]() {
+  auto say = [&](const std::string& text) {
+    if (reason != nullptr) *reason = text;
+  };
+  auto reject = [&](const std::string& why) {
+    say(why);
     ++s.counters.rejected_commands;
     return CommandResult::kRejected;
   };
@@ -23,9 +80,12 @@ CommandResult applyCommand(ControllerParams& params, ControllerState& s,
   const bool busy = s.mode == Mode::kExecute || s.mode == Mode::kImpedance ||
                     s.mode == Mode::kWaitGrasp || s.mode == Mode::kWaitRelease ||
                     s.mode == Mode::kHome || s.recording;
+  const char* const kNoStatus = "no valid LWR_STATUS received yet";
+  say("");
   switch (command.kind) {
     case CommandKind::kTeach: {
-      if (!s.initialized || busy) return reject();
+      if (!s.initialized) return reject(kNoStatus);
+      if (busy) return reject(forbiddenBy(s, command.kind));
       detail::holdOrientation(s);
       s.mode = Mode::kTeach;
       s.phase = Phase::kNone;
@@ -33,11 +93,17 @@ CommandResult applyCommand(ControllerParams& params, ControllerState& s,
       return taken(CommandResult::kOk);
     }
     case CommandKind::kRecordStart: {
-      if (s.mode != Mode::kTeach || s.recording) return reject();
+      if (s.recording) return reject("already recording '" + s.rec_primitive + "'");
+      if (s.mode != Mode::kTeach) {
+        return reject(std::string("mode ") + modeName(s.mode) +
+                      " forbids RECORD_START (TEACH first)");
+      }
       const std::string name = command.primitive.empty() ? "ee" : command.primitive;
       if (name != "ee") {
         const int body = model.findBody(name);
-        if (body <= 0 || model.bodyName(body) != name) return reject();
+        if (body <= 0 || model.bodyName(body) != name) {
+          return reject("unknown primitive '" + name + "' (\"ee\" or a moving link of the chain)");
+        }
       }
       s.rec_primitive = name;
       s.recording = true;
@@ -47,19 +113,28 @@ CommandResult applyCommand(ControllerParams& params, ControllerState& s,
       return taken(CommandResult::kOk);
     }
     case CommandKind::kRecordStop: {
-      if (!s.recording) return reject();
+      if (!s.recording) return reject("not recording (RECORD_START first)");
       s.recording = false;
-      if (s.rec_count < 2) return reject();
+      if (s.rec_count < 2) {
+        return reject("recording of '" + s.rec_primitive + "' too short (" +
+                      std::to_string(s.rec_count) + " samples, at least 2), discarded");
+      }
       s.pending = PendingKind::kBatch;
       s.pending_utime = s.last_utime;
       return taken(CommandResult::kOk);
     }
     case CommandKind::kExecute: {
-      if (!s.initialized || busy) return reject();
-      if (!command.primitive.empty() && command.primitive != "ee") return reject();
+      if (!s.initialized) return reject(kNoStatus);
+      if (busy) return reject(forbiddenBy(s, command.kind));
+      if (!command.primitive.empty() && command.primitive != "ee") {
+        return reject("unknown primitive '" + command.primitive +
+                      "' (EXECUTE runs \"ee\" with the newest null-space primitive)");
+      }
       bool impedance = false;
       for (const auto& [name, value] : command.params) {
-        if (name != "impedance") return reject();
+        if (name != "impedance") {
+          return reject("unknown EXECUTE option '" + name + "' (only impedance)");
+        }
         impedance = value != 0.0;
       }
       const PrimitiveTrajectory* ee = nullptr;
@@ -71,7 +146,7 @@ CommandResult applyCommand(ControllerParams& params, ControllerState& s,
           ns = &p;  // the library keeps receipt order: the last is the newest null-space one
         }
       }
-      if (ee == nullptr) return reject();
+      if (ee == nullptr) return reject("no version of primitive 'ee' received yet (FIT first)");
       // The newest versions are taken now and kept for the whole execution.
       s.exec_ee = *ee;
       s.exec_has_ns = ns != nullptr && !impedance;
@@ -85,6 +160,7 @@ CommandResult applyCommand(ControllerParams& params, ControllerState& s,
       } else {
         detail::enterExecuteStart(params, s);
       }
+      say("executing ee v" + std::to_string(ee->version));
       return taken(CommandResult::kOk);
     }
     case CommandKind::kStop: {
@@ -95,7 +171,8 @@ CommandResult applyCommand(ControllerParams& params, ControllerState& s,
       return taken(CommandResult::kOk);
     }
     case CommandKind::kHome: {
-      if (!s.initialized || busy) return reject();
+      if (!s.initialized) return reject(kNoStatus);
+      if (busy) return reject(forbiddenBy(s, command.kind));
       s.home_from = s.q_cmd;
       const double distance = (params.home - s.q_cmd).cwiseAbs().maxCoeff();
       s.home_T = std::max(params.home_min_time, 1.875 * distance / params.home_speed);
@@ -106,13 +183,24 @@ CommandResult applyCommand(ControllerParams& params, ControllerState& s,
     }
     case CommandKind::kSetParams: {
       ControllerParams next = params;
+      std::string set;
       for (const auto& [name, value] : command.params) {
-        if (setParam(next, name, value) != SetParamResult::kOk) {
+        const SetParamResult r = setParam(next, name, value);
+        if (r == SetParamResult::kUnknownName) continue;  // another receiver's, or no one's
+        if (r == SetParamResult::kInvalidValue) {
+          say(describeParam(name, value, setParamLimit(name)));
           ++s.counters.rejected_commands;
           return CommandResult::kBadParam;
         }
+        set += (set.empty() ? "" : ", ") + name + " = " + std::to_string(value);
       }
-      if (!validLive(next, s.n)) {
+      if (set.empty()) {
+        say("no controller parameter named");
+        return CommandResult::kIgnored;
+      }
+      const std::string problem = liveProblem(next, s.n);
+      if (!problem.empty()) {
+        say(problem);
         ++s.counters.rejected_commands;
         return CommandResult::kBadParam;
       }
@@ -120,6 +208,7 @@ CommandResult applyCommand(ControllerParams& params, ControllerState& s,
       s.tasks.ttc.setPole(params.ttc.pole);
       for (StackSolver& solver : s.tasks.solver) solver.setEps(params.ik_eps);
       s.tasks.vel_limit = model.velocityLimits() * params.velocity_scale;
+      say(set);
       return taken(CommandResult::kOk);
     }
     case CommandKind::kClearTargets:
@@ -130,7 +219,7 @@ CommandResult applyCommand(ControllerParams& params, ControllerState& s,
     case CommandKind::kReset:
       return taken(CommandResult::kIgnored);
   }
-  return reject();
+  return reject("unknown command " + std::to_string(static_cast<int>(command.kind)));
 }
 
 bool installPrimitive(const ControllerParams& params, ControllerState& s,

@@ -111,14 +111,20 @@ void encodeDemonstration(const controller::Demonstration& demo, kitt::demonstrat
 
 namespace kitt::controller {
 
-CommandResult applyCommand(Controller& controller, const kitt::teach_command_t& msg) {
+CommandResult applyCommand(Controller& controller, const kitt::teach_command_t& msg,
+                           std::string* reason) {
   TeachCommand command;
   if (!codec::decodeTeachCommand(msg, command)) {
     controller.rejectCommand();
+    if (reason != nullptr) {
+      *reason = "malformed command: num_params " + std::to_string(msg.num_params) + " with " +
+                std::to_string(msg.param_names.size()) + " names and " +
+                std::to_string(msg.param_values.size()) + " values";
+    }
     return msg.command == kitt::teach_command_t::SET_PARAMS ? CommandResult::kBadParam
                                                             : CommandResult::kRejected;
   }
-  return controller.applyCommand(command);
+  return controller.applyCommand(command, reason);
 }
 
 bool setPrimitive(Controller& controller, const kitt::primitive_t& msg) {

@@ -4,6 +4,7 @@
 #include <exception>
 
 #include "kitt/codec/codec.hpp"
+#include "kitt/codec/teach_reply.hpp"
 #include "kitt/controller/controller_codec.hpp"
 #include "kitt/core/channels.hpp"
 
@@ -171,7 +172,36 @@ void ControllerNode::onTeachCommand(const lcm::ReceiveBuffer* rbuf,
       return;
     }
     ++stats_.commands_received;
-    applyCommand(controller_, teach_msg_);
+    if (const kitt::teach_reply_t* previous = replies_.find(teach_msg_)) {
+      // A resend of a command already answered: the same reply, no second action.
+      ++stats_.repeated_commands;
+      publish(channels::kTeachReply, *previous);
+      return;
+    }
+    std::string reason;
+    const CommandResult result = applyCommand(controller_, teach_msg_, &reason);
+    const bool learners = teach_msg_.command == kitt::teach_command_t::FIT ||
+                          teach_msg_.command == kitt::teach_command_t::RESET;
+    if (learners) return;  // the learner answers these
+    int8_t answer = kitt::teach_reply_t::TAKEN;
+    if (result == CommandResult::kRejected || result == CommandResult::kBadParam) {
+      answer = kitt::teach_reply_t::REFUSED;
+    } else if (result == CommandResult::kIgnored) {
+      answer = kitt::teach_reply_t::IGNORED;
+    }
+    std::vector<std::string> params;
+    if (teach_msg_.command == kitt::teach_command_t::SET_PARAMS) {
+      TeachCommand command;
+      if (codec::decodeTeachCommand(teach_msg_, command)) {
+        params = ownParams(controller_.params(), command);
+      }
+    }
+    const kitt::teach_reply_t reply =
+        codec::makeReply(teach_msg_, kReceiver, answer, reason,
+                         std::max<int64_t>(0, controller_.state().last_utime), params);
+    replies_.add(teach_msg_, reply);
+    publish(channels::kTeachReply, reply);
+    ++stats_.replies_published;
   } catch (const std::exception&) {
     ++stats_.handler_errors;
   }

@@ -92,6 +92,21 @@ bool validLive(const ControllerParams& params, int num_joints) {
                       [](const char*, double, const char*) -> bool { return false; });
 }
 
+std::string liveProblem(const ControllerParams& params, int num_joints) {
+  std::string problem;
+  forEachCheck(params, num_joints, [&](const char* field, double value, const char* limit) {
+    problem = describeParam(field, value, limit);
+    return false;
+  });
+  return problem;
+}
+
+std::string setParamLimit(const std::string& name) {
+  if (name == "status_decimation") return "an integer 1..1e6";
+  if (name == "touch_targets") return "0 or 1";
+  return "a finite value";
+}
+
 SetParamResult setParam(ControllerParams& p, const std::string& name, double v) {
   if (!std::isfinite(v)) return SetParamResult::kInvalidValue;
   struct Entry {

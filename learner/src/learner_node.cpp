@@ -6,6 +6,7 @@
 #include <stdexcept>
 
 #include "kitt/codec/codec.hpp"
+#include "kitt/codec/teach_reply.hpp"
 #include "kitt/core/channels.hpp"
 #include "kitt/core/check.hpp"
 #include "kitt/learner/refinement.hpp"
@@ -127,6 +128,7 @@ LearnerNode::LearnerNode(lcm::LCM& lcm, LearnerNodeConfig config)
   for (const auto& d : demos) {
     known_ids_.insert(d.demo.id);
     ++status_[d.demo.primitive].demonstrations;
+    if (d.demo.kind == DemonstrationKind::kBatch) ++status_[d.demo.primitive].batch;
   }
   for (const auto& p : store_.modelPrimitives()) {
     std::vector<std::string> model_problems;
@@ -277,6 +279,7 @@ void LearnerNode::handleDemonstration(const lcm::ReceiveBuffer* rbuf) {
     enqueue(j);
     event(d.primitive, "stored refinement " + d.id + " of " + d.primitive, false);
   } else {
+    ++status_[d.primitive].batch;
     event(d.primitive, "stored batch demonstration " + d.id + " of " + d.primitive + " (" +
                            std::to_string(status_[d.primitive].demonstrations) + " stored)",
           false);
@@ -290,69 +293,102 @@ void LearnerNode::handleTeachCommand(const lcm::ReceiveBuffer* rbuf) {
     return;
   }
   const kitt::teach_command_t& c = command_msg_;
-  last_command_sequence_ = c.sequence;
-  switch (c.command) {
-    case kitt::teach_command_t::FIT:
-    case kitt::teach_command_t::RESET: {
-      if (c.primitive.empty()) {
-        ++rejected_messages_;
-        event("", "FIT/RESET without a primitive name", true);
-        return;
-      }
-      Job j;
-      j.kind = c.command == kitt::teach_command_t::FIT ? Job::Kind::kFit : Job::Kind::kReset;
-      j.sequence = next_sequence_++;
-      j.primitive = c.primitive;
-      j.params = params_;
-      j.utime = c.utime;
-      store_.saveJob(j);
-      enqueue(j);
-      event(c.primitive, (j.kind == Job::Kind::kFit ? "fit " : "reset ") + c.primitive +
-                             " queued",
-            false);
-      return;
-    }
-    case kitt::teach_command_t::SET_PARAMS: {
-      LearnerParams p = params_;
-      bool any = false;
-      const auto n = std::min<size_t>(c.param_names.size(), c.param_values.size());
-      for (size_t k = 0; k < n; ++k) {
-        const std::string& name = c.param_names[k];
-        const double v = c.param_values[k];
-        const bool integral = std::isfinite(v) && v == std::floor(v);
-        if (name == "eta" && std::isfinite(v) && v >= 0.0 && v <= 1.0) {
-          p.eta = v;
-        } else if (name == "states" && integral && v >= 1.0 && v <= 100.0) {
-          p.states = static_cast<int>(v);
-        } else if (name == "mixtures" && integral && v >= 1.0 && v <= 10.0) {
-          p.mixtures = static_cast<int>(v);
-        } else if (name == "splice" && (v == 0.0 || v == 1.0)) {
-          p.splice = v == 1.0;
-        } else if (name == "eta" || name == "states" || name == "mixtures" ||
-                   name == "splice") {
-          ++rejected_messages_;
-          event("", "SET_PARAMS " + name + " = " + std::to_string(v) +
-                        " rejected (eta 0..1, states 1..100, mixtures 1..10, splice 0 or 1)",
-                true);
-          continue;
-        } else {
-          continue;  // a controller parameter
-        }
-        any = true;
-      }
-      if (any) {
-        params_ = p;
-        store_.saveParams(params_);
-        event("", "params: eta " + std::to_string(p.eta) + ", states " +
-                      std::to_string(p.states) + ", mixtures " + std::to_string(p.mixtures) +
-                      ", splice " + (p.splice ? "on" : "off"),
-              false);
-      }
-      return;
-    }
-    default:
-      return;  // commands for the controller
+  if (c.command != kitt::teach_command_t::FIT && c.command != kitt::teach_command_t::RESET &&
+      c.command != kitt::teach_command_t::SET_PARAMS) {
+    return;  // commands for the controller (it answers them)
   }
+  if (const kitt::teach_reply_t* previous = replies_.find(c)) {
+    // A resend of a command already answered: the same reply, no second action.
+    ++repeated_commands_;
+    lcm_.publish(channels::kTeachReply, previous);
+    return;
+  }
+  Answer answer;
+  try {
+    answer = takeCommand(c);
+  } catch (const std::exception& e) {
+    // The store could not keep the request: nothing was done.
+    answer = Answer{kitt::teach_reply_t::REFUSED, std::string("not stored: ") + e.what(), {}};
+    ++rejected_messages_;
+    event(c.primitive, "TEACH_COMMAND not taken: " + answer.reason, true);
+  }
+  if (answer.result == kitt::teach_reply_t::TAKEN) last_command_sequence_ = c.sequence;
+  const kitt::teach_reply_t reply =
+      codec::makeReply(c, kReceiver, answer.result, answer.reason, robot_utime_, answer.params);
+  replies_.add(c, reply);
+  lcm_.publish(channels::kTeachReply, &reply);
+}
+
+LearnerNode::Answer LearnerNode::takeCommand(const kitt::teach_command_t& c) {
+  const auto refuse = [&](const std::string& why) {
+    ++rejected_messages_;
+    event(c.primitive, why, true);
+    return Answer{kitt::teach_reply_t::REFUSED, why, {}};
+  };
+  if (c.command == kitt::teach_command_t::FIT || c.command == kitt::teach_command_t::RESET) {
+    const bool fit = c.command == kitt::teach_command_t::FIT;
+    if (c.primitive.empty()) return refuse(fit ? "FIT without a primitive name"
+                                                : "RESET without a primitive name");
+    const auto it = status_.find(c.primitive);
+    if (fit && (it == status_.end() || it->second.batch == 0)) {
+      return refuse("no batch demonstrations of primitive '" + c.primitive + "' stored");
+    }
+    if (!fit && (it == status_.end() ||
+                 (it->second.version == 0 && it->second.demonstrations == 0))) {
+      return refuse("unknown primitive '" + c.primitive + "' (no model, no demonstrations)");
+    }
+    Job j;
+    j.kind = fit ? Job::Kind::kFit : Job::Kind::kReset;
+    j.sequence = next_sequence_++;
+    j.primitive = c.primitive;
+    j.params = params_;
+    j.utime = c.utime;
+    store_.saveJob(j);
+    enqueue(j);
+    const std::string what = (fit ? "fit " : "reset ") + c.primitive + " queued";
+    event(c.primitive, what, false);
+    return Answer{kitt::teach_reply_t::TAKEN, what, {}};
+  }
+  // SET_PARAMS: the learner's names, all or nothing; the others are left to the controller.
+  LearnerParams p = params_;
+  std::vector<std::string> own;
+  const auto n = std::min<size_t>(c.param_names.size(), c.param_values.size());
+  for (size_t k = 0; k < n; ++k) {
+    const std::string& name = c.param_names[k];
+    const double v = c.param_values[k];
+    const bool integral = std::isfinite(v) && v == std::floor(v);
+    const char* limit = nullptr;
+    if (name == "eta") {
+      if (std::isfinite(v) && v >= 0.0 && v <= 1.0) p.eta = v; else limit = "0..1";
+    } else if (name == "states") {
+      if (integral && v >= 1.0 && v <= 100.0) p.states = static_cast<int>(v);
+      else limit = "an integer 1..100";
+    } else if (name == "mixtures") {
+      if (integral && v >= 1.0 && v <= 10.0) p.mixtures = static_cast<int>(v);
+      else limit = "an integer 1..10";
+    } else if (name == "splice") {
+      if (v == 0.0 || v == 1.0) p.splice = v == 1.0; else limit = "0 or 1";
+    } else {
+      continue;  // a controller parameter, or no one's
+    }
+    own.push_back(name);
+    if (limit != nullptr) {
+      Answer refused = refuse("SET_PARAMS " + name + " = " + std::to_string(v) +
+                              " rejected: expected " + limit + "; nothing set");
+      refused.params = own;
+      return refused;
+    }
+  }
+  if (own.empty()) return Answer{kitt::teach_reply_t::IGNORED, "no learner parameter named", {}};
+  // Stored first: a parameter the store could not keep does not take effect (a throw here is
+  // answered REFUSED by the caller).
+  store_.saveParams(p);
+  params_ = p;
+  const std::string what = "params: eta " + std::to_string(p.eta) + ", states " +
+                           std::to_string(p.states) + ", mixtures " + std::to_string(p.mixtures) +
+                           ", splice " + (p.splice ? "on" : "off");
+  event("", what, false);
+  return Answer{kitt::teach_reply_t::TAKEN, what, own};
 }
 
 void LearnerNode::enqueue(Job job) {

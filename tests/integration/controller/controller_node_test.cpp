@@ -21,6 +21,9 @@ namespace kitt::controller {
 namespace {
 
 struct Peer {
+  void onReply(const lcm::ReceiveBuffer*, const std::string&, const kitt::teach_reply_t* m) {
+    replies.push_back(*m);
+  }
   void onCommand(const lcm::ReceiveBuffer*, const std::string&, const kitt::lwr_command_t* m) {
     commands.push_back(*m);
   }
@@ -29,6 +32,7 @@ struct Peer {
   }
   std::vector<kitt::lwr_command_t> commands;
   std::vector<kitt::ttc_status_t> ttc;
+  std::vector<kitt::teach_reply_t> replies;
 };
 
 class NodeTest : public ::testing::Test {
@@ -40,6 +44,7 @@ class NodeTest : public ::testing::Test {
         node_(lcm_, controller_) {
     lcm_.subscribe(channels::kLwrCommand, &Peer::onCommand, &peer_);
     lcm_.subscribe(channels::kTtcStatus, &Peer::onTtc, &peer_);
+    lcm_.subscribe(channels::kTeachReply, &Peer::onReply, &peer_);
     status_.resize(7);
     status_.q << 0.0, 0.85, 0.0, -1.6, 0.0, 0.7, 0.0;
   }
@@ -155,12 +160,85 @@ TEST_F(NodeTest, EchoesCommandSequenceAndDecimatesStatus) {
   ASSERT_EQ(peer_.ttc.size(), 4u);
   EXPECT_EQ(peer_.ttc.back().last_command_sequence, 42);
   // A rejected command does not change the echoed sequence but is counted.
-  const kitt::teach_command_t bad = testing::setParams(43, {{"no_such_param", 1}});
+  const kitt::teach_command_t bad = testing::setParams(43, {{"fs", -1}});
   lcm_.publish(channels::kTeachCommand, &bad);
   drain();
   for (int k = 42; k <= 51; ++k) send(statusMsg(k * 1000));
   EXPECT_EQ(peer_.ttc.back().last_command_sequence, 42);
   EXPECT_EQ(peer_.ttc.back().rejected_inputs, 1);
+}
+
+// TEACH_REPLY: one reply per command, taken or refused with a reason naming what was refused; a
+// resend (same sequence and content) is answered with the same reply and not acted on twice; the
+// learner's commands are left to the learner.
+TEST_F(NodeTest, RepliesOncePerCommandAndAnswersResendsWithoutActingTwice) {
+  auto command = [&](const kitt::teach_command_t& c) {
+    lcm_.publish(channels::kTeachCommand, &c);
+    drain();
+  };
+  // Before any status: refused, saying why.
+  command(testing::command(kitt::teach_command_t::HOME, 10));
+  ASSERT_EQ(peer_.replies.size(), 1u);
+  EXPECT_EQ(peer_.replies[0].result, kitt::teach_reply_t::REFUSED);
+  EXPECT_EQ(peer_.replies[0].reason, "no valid LWR_STATUS received yet");
+  send(statusMsg(1000));
+  command(testing::command(kitt::teach_command_t::EXECUTE, 11, "no_such_primitive"));
+  ASSERT_EQ(peer_.replies.size(), 2u);
+  const kitt::teach_reply_t refused = peer_.replies[1];
+  EXPECT_EQ(refused.sequence, 11);
+  EXPECT_EQ(refused.command, kitt::teach_command_t::EXECUTE);
+  EXPECT_EQ(refused.receiver, "controller");
+  EXPECT_EQ(refused.result, kitt::teach_reply_t::REFUSED);
+  EXPECT_NE(refused.reason.find("unknown primitive 'no_such_primitive'"), std::string::npos)
+      << refused.reason;
+  EXPECT_EQ(refused.utime, 1000);
+  // HOME is taken; its resend gets the same reply and is not acted on again (a second HOME
+  // while homing would be refused and counted).
+  const kitt::teach_command_t home = testing::command(kitt::teach_command_t::HOME, 12);
+  command(home);
+  ASSERT_EQ(peer_.replies.size(), 3u);
+  EXPECT_EQ(peer_.replies[2].result, kitt::teach_reply_t::TAKEN);
+  send(statusMsg(2000));
+  EXPECT_EQ(peer_.ttc.back().mode, kitt::ttc_status_t::MODE_HOME);
+  const int64_t rejected = controller_.counters().rejected_commands;
+  command(home);
+  command(home);
+  ASSERT_EQ(peer_.replies.size(), 5u);
+  for (size_t k = 3; k < 5; ++k) {
+    EXPECT_EQ(peer_.replies[k].sequence, 12);
+    EXPECT_EQ(peer_.replies[k].result, kitt::teach_reply_t::TAKEN);
+    EXPECT_EQ(peer_.replies[k].utime, 1000);  // the first reply's, not the current time
+  }
+  EXPECT_EQ(node_.stats().repeated_commands, 2);
+  EXPECT_EQ(node_.stats().replies_published, 3);
+  EXPECT_EQ(controller_.counters().rejected_commands, rejected);
+  // The same sequence with other content is another command: acted on (here refused: homing).
+  command(testing::command(kitt::teach_command_t::TEACH, 12));
+  ASSERT_EQ(peer_.replies.size(), 6u);
+  EXPECT_EQ(peer_.replies[5].result, kitt::teach_reply_t::REFUSED);
+  EXPECT_EQ(peer_.replies[5].reason, "mode HOME forbids TEACH (STOP first)");
+  EXPECT_EQ(controller_.counters().rejected_commands, rejected + 1);
+  // SET_PARAMS: the controller's names listed; a learner-only one is IGNORED; FIT and RESET are
+  // not answered (the learner's).
+  command(testing::setParams(13, {{"fi", 6.0}, {"eta", 0.4}}));
+  ASSERT_EQ(peer_.replies.size(), 7u);
+  EXPECT_EQ(peer_.replies[6].result, kitt::teach_reply_t::TAKEN);
+  EXPECT_EQ(peer_.replies[6].params, std::vector<std::string>{"fi"});
+  EXPECT_EQ(controller_.params().fi, 6.0);
+  command(testing::setParams(14, {{"eta", 0.4}}));
+  ASSERT_EQ(peer_.replies.size(), 8u);
+  EXPECT_EQ(peer_.replies[7].result, kitt::teach_reply_t::IGNORED);
+  EXPECT_EQ(peer_.replies[7].num_params, 0);
+  command(testing::command(kitt::teach_command_t::FIT, 15, "ee"));
+  command(testing::command(kitt::teach_command_t::RESET, 16, "ee"));
+  EXPECT_EQ(peer_.replies.size(), 8u);
+  // STOP is always taken.
+  command(testing::command(kitt::teach_command_t::STOP, 17));
+  ASSERT_EQ(peer_.replies.size(), 9u);
+  EXPECT_EQ(peer_.replies[8].result, kitt::teach_reply_t::TAKEN);
+  send(statusMsg(3000));
+  EXPECT_EQ(peer_.ttc.back().mode, kitt::ttc_status_t::MODE_IDLE);
+  EXPECT_EQ(peer_.ttc.back().last_command_sequence, 17);
 }
 
 TEST_F(NodeTest, TakesPrimitivesAndExecutes) {

@@ -82,13 +82,16 @@ kitt::lwr_command_t command(int n, double value) {
   return m;
 }
 
-kitt::teach_command_t setParams(const std::string& name, double value) {
+// A SET_PARAMS of the controller's parameter fi and the learner's eta, both set to @p value. Each
+// injected command has a sequence of its own: a copy with the same sequence would be a resend,
+// answered again and not counted again (TEACH_REPLY).
+kitt::teach_command_t setParams(int32_t sequence, double value) {
   kitt::teach_command_t m{};
-  m.sequence = 0;
+  m.sequence = sequence;
   m.command = kitt::teach_command_t::SET_PARAMS;
-  m.num_params = 1;
-  m.param_names = {name};
-  m.param_values = {value};
+  m.num_params = 2;
+  m.param_names = {"fi", "eta"};
+  m.param_values = {value, value};
   return m;
 }
 
@@ -146,8 +149,8 @@ class Garbage {
                                   [](int) { return encode(command(8, 0.1)); },
                                   [](int) { return encode(command(7, kNan)); }),
         spec<kitt::teach_command_t>(channels::kTeachCommand,
-                                    [](int) { return encode(setParams("fi", 5.0)); }, {},
-                                    [](int) { return encode(setParams("eta", kNan)); }),
+                                    [](int n) { return encode(setParams(1'000'000 + n, 5.0)); }, {},
+                                    [](int n) { return encode(setParams(1'000'000 + n, kNan)); }),
         spec<kitt::demonstration_t>(channels::kDemonstration, [=](int n) { return demo(n, 50, false); },
                                     [=](int n) { return demo(n, 3, false); },
                                     [=](int n) { return demo(n, 50, true); }),

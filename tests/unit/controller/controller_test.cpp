@@ -357,23 +357,43 @@ TEST_F(ControllerTest, CommandsAreBoundedByVelocityAndPositionLimits) {
   EXPECT_GT(controller_->counters().limited_steps, 0);
 }
 
-TEST_F(ControllerTest, SetParamsAppliesValidAndRejectsUnknownOrInconsistent) {
+// SET_PARAMS sets the controller's names all or nothing and leaves the others (the learner's, or
+// no one's: kitt-teach reports those) alone; a refusal names the parameter, its value and limit.
+TEST_F(ControllerTest, SetParamsAppliesItsOwnNamesAndRefusesInconsistentOnes) {
   make();
-  EXPECT_EQ(applyCommand(*controller_, testing::setParams(1, {{"fi", 3.0}, {"fs", 30.0}})), CommandResult::kOk);
+  std::string why;
+  EXPECT_EQ(applyCommand(*controller_, testing::setParams(1, {{"fi", 3.0}, {"fs", 30.0}}), &why), CommandResult::kOk);
   EXPECT_EQ(controller_->params().fi, 3.0);
   EXPECT_EQ(controller_->params().fs, 30.0);
+  EXPECT_NE(why.find("fi = 3"), std::string::npos) << why;
   EXPECT_EQ(controller_->lastCommandSequence(), 1);
-  EXPECT_EQ(applyCommand(*controller_, testing::setParams(2, {{"fi", 4.0}, {"bogus", 1.0}})), CommandResult::kBadParam);
-  EXPECT_EQ(controller_->params().fi, 3.0);  // nothing applied
-  EXPECT_EQ(applyCommand(*controller_, testing::setParams(3, {{"fs", 2.0}})), CommandResult::kBadParam);
-  EXPECT_EQ(applyCommand(*controller_, testing::setParams(4, {{"ttc_pole", -1.0}})), CommandResult::kBadParam);
-  EXPECT_EQ(applyCommand(*controller_, testing::setParams(5, {{"contact_threshold_3", 0.9}})), CommandResult::kOk);
+  EXPECT_EQ(applyCommand(*controller_, testing::setParams(2, {{"fi", 4.0}, {"eta", 0.3}})), CommandResult::kOk);
+  EXPECT_EQ(controller_->params().fi, 4.0);
+  EXPECT_EQ(ownParams(controller_->params(), {CommandKind::kSetParams, 2, "", {{"fi", 4.0}, {"eta", 0.3}}}),
+            std::vector<std::string>{"fi"});
+  EXPECT_EQ(applyCommand(*controller_, testing::setParams(3, {{"eta", 0.3}}), &why), CommandResult::kIgnored);
+  EXPECT_EQ(applyCommand(*controller_, testing::setParams(4, {{"fs", 2.0}}), &why), CommandResult::kBadParam);
+  EXPECT_NE(why.find("'fs' = 2: expected fs >= fi"), std::string::npos) << why;
+  EXPECT_EQ(controller_->params().fs, 30.0);  // nothing applied
+  EXPECT_EQ(applyCommand(*controller_, testing::setParams(5, {{"ttc_pole", -1.0}, {"fi", 1.0}}), &why), CommandResult::kBadParam);
+  EXPECT_NE(why.find("'ttc_pole' = -1: expected a finite value > 0"), std::string::npos) << why;
+  EXPECT_EQ(controller_->params().fi, 4.0);  // all or nothing
+  EXPECT_EQ(applyCommand(*controller_, testing::setParams(6, {{"touch_targets", 0.5}}), &why), CommandResult::kBadParam);
+  EXPECT_NE(why.find("'touch_targets' = 0.5: expected 0 or 1"), std::string::npos) << why;
+  EXPECT_EQ(applyCommand(*controller_, testing::setParams(7, {{"contact_threshold_3", 0.9}})), CommandResult::kOk);
   EXPECT_EQ(controller_->params().force.torque_threshold(3), 0.9);
-  EXPECT_EQ(applyCommand(*controller_, testing::setParams(6, {{"contact_threshold_9", 0.9}})), CommandResult::kBadParam);
-  EXPECT_EQ(controller_->counters().rejected_commands, 4);
-  EXPECT_EQ(controller_->lastCommandSequence(), 5);
-  // EXECUTE without an "ee" primitive is rejected.
-  EXPECT_EQ(applyCommand(*controller_, testing::command(T::EXECUTE, 8)), CommandResult::kRejected);
+  // Joint 9 does not exist on the LWR: not a parameter of this controller.
+  EXPECT_EQ(applyCommand(*controller_, testing::setParams(8, {{"contact_threshold_9", 0.9}})), CommandResult::kIgnored);
+  EXPECT_EQ(controller_->counters().rejected_commands, 3);
+  EXPECT_EQ(controller_->lastCommandSequence(), 7);
+  // EXECUTE without an "ee" primitive is refused, and says so.
+  EXPECT_EQ(applyCommand(*controller_, testing::command(T::EXECUTE, 9), &why), CommandResult::kRejected);
+  EXPECT_NE(why.find("no version of primitive 'ee'"), std::string::npos) << why;
+  EXPECT_EQ(applyCommand(*controller_, testing::command(T::EXECUTE, 10, "no_such_primitive"), &why),
+            CommandResult::kRejected);
+  EXPECT_NE(why.find("unknown primitive 'no_such_primitive'"), std::string::npos) << why;
+  EXPECT_EQ(applyCommand(*controller_, testing::command(T::RECORD_START, 11), &why), CommandResult::kRejected);
+  EXPECT_NE(why.find("mode IDLE forbids RECORD_START"), std::string::npos) << why;
 }
 
 TEST_F(ControllerTest, RejectsMalformedPrimitives) {

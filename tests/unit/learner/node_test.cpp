@@ -22,6 +22,10 @@ namespace {
 namespace fs = std::filesystem;
 
 struct Collector {
+  std::vector<kitt::teach_reply_t> replies;
+  void onReply(const lcm::ReceiveBuffer*, const std::string&, const kitt::teach_reply_t* m) {
+    replies.push_back(*m);
+  }
   std::vector<kitt::primitive_t> primitives;
   std::vector<kitt::learner_status_t> statuses;
   void onPrimitive(const lcm::ReceiveBuffer*, const std::string&, const kitt::primitive_t* m) {
@@ -78,6 +82,15 @@ kitt::teach_command_t command(int8_t c, const std::string& primitive, int seq) {
   return m;
 }
 
+kitt::teach_command_t setParams(int seq, const std::vector<std::string>& names,
+                                const std::vector<double>& values) {
+  kitt::teach_command_t m = command(kitt::teach_command_t::SET_PARAMS, "", seq);
+  m.param_names = names;
+  m.param_values = values;
+  m.num_params = static_cast<int32_t>(names.size());
+  return m;
+}
+
 Sequence trajectoryAsSequence(const kitt::primitive_t& p) {
   Sequence s;
   s.x.resize(p.dim, p.num_samples);
@@ -98,6 +111,7 @@ class Node : public ::testing::Test {
     fs::remove_all(store_);
     lcm_.subscribe(channels::kPrimitive, &Collector::onPrimitive, &seen_);
     lcm_.subscribe(channels::kLearnerStatus, &Collector::onStatus, &seen_);
+    lcm_.subscribe(channels::kTeachReply, &Collector::onReply, &seen_);
   }
   void TearDown() override { fs::remove_all(store_); }
 
@@ -360,7 +374,8 @@ TEST_F(Node, DuplicateIdsAreLearnedOnceAndParamsAreChecked) {
   lcm_.publish(channels::kTeachCommand, &bad);
   ASSERT_TRUE(pump(*node, [&] { return seen_.sawEvent("eta = 1.5") && node->idle(); }));
   EXPECT_TRUE(seen_.sawEvent("params: eta 0.800000, states 5"));
-  EXPECT_EQ(seen_.statuses.back().last_command_sequence, 6);
+  // Only a taken command is echoed (6 was refused).
+  EXPECT_EQ(seen_.statuses.back().last_command_sequence, 5);
   const Sequence s = test::pickPlaceDemos(1, 3)[0];
   const auto m = toMessage(s, "same", "link_3", kitt::demonstration_t::KIND_REFINEMENT, 0, 1.0);
   lcm_.publish(channels::kDemonstration, &m);
@@ -377,16 +392,89 @@ TEST_F(Node, DuplicateIdsAreLearnedOnceAndParamsAreChecked) {
   EXPECT_FALSE(fs::is_empty(store_ / "reset"));
 }
 
+// TEACH_REPLY: FIT, RESET and SET_PARAMS answered once each, taken or refused with a reason naming
+// what was refused; a resend gets the same reply and is not acted on twice; the controller's
+// commands are left to the controller; SET_PARAMS takes effect once stored.
+TEST_F(Node, RepliesOncePerCommandAndAnswersResendsWithoutActingTwice) {
+  auto node = start();
+  const size_t before = seen_.replies.size();
+  auto answered = [&](size_t n) {
+    return pump(*node, [&] { return seen_.replies.size() >= before + n && node->idle(); });
+  };
+  const auto early = command(kitt::teach_command_t::FIT, "ee", 20);
+  lcm_.publish(channels::kTeachCommand, &early);
+  ASSERT_TRUE(answered(1));
+  EXPECT_EQ(seen_.replies.back().receiver, "learner");
+  EXPECT_EQ(seen_.replies.back().result, kitt::teach_reply_t::REFUSED);
+  EXPECT_EQ(seen_.replies.back().reason, "no batch demonstrations of primitive 'ee' stored");
+  const auto reset = command(kitt::teach_command_t::RESET, "no_such_primitive", 21);
+  lcm_.publish(channels::kTeachCommand, &reset);
+  ASSERT_TRUE(answered(2));
+  EXPECT_EQ(seen_.replies.back().result, kitt::teach_reply_t::REFUSED);
+  EXPECT_NE(seen_.replies.back().reason.find("unknown primitive 'no_such_primitive'"),
+            std::string::npos);
+  // Controller commands: no reply from the learner.
+  const auto home = command(kitt::teach_command_t::HOME, "", 22);
+  lcm_.publish(channels::kTeachCommand, &home);
+  const kitt::teach_command_t set = setParams(23, {"fi", "states"}, {6.0, 0.5});
+  lcm_.publish(channels::kTeachCommand, &set);
+  ASSERT_TRUE(answered(3));
+  EXPECT_EQ(seen_.replies.back().sequence, 23);
+  EXPECT_EQ(seen_.replies.back().result, kitt::teach_reply_t::REFUSED);
+  EXPECT_NE(seen_.replies.back().reason.find("states = 0.5"), std::string::npos);
+  EXPECT_NE(seen_.replies.back().reason.find("expected an integer 1..100"), std::string::npos);
+  EXPECT_EQ(seen_.replies.back().params, std::vector<std::string>{"states"});
+  const kitt::teach_command_t only_controller = setParams(24, {"fi"}, {6.0});
+  lcm_.publish(channels::kTeachCommand, &only_controller);
+  ASSERT_TRUE(answered(4));
+  EXPECT_EQ(seen_.replies.back().result, kitt::teach_reply_t::IGNORED);
+  EXPECT_EQ(seen_.statuses.back().last_command_sequence, -1);  // nothing taken yet
+  // Five batch demonstrations, then FIT: taken; three copies of it: the same reply, one fit.
+  const std::vector<Sequence> demos = test::pickPlaceDemos(5, 7);
+  for (size_t k = 0; k < demos.size(); ++k) {
+    const auto m = toMessage(demos[k], "ee-batch-" + std::to_string(k), "ee",
+                             kitt::demonstration_t::KIND_BATCH);
+    lcm_.publish(channels::kDemonstration, &m);
+  }
+  const auto fit = command(kitt::teach_command_t::FIT, "ee", 25);
+  for (int k = 0; k < 3; ++k) lcm_.publish(channels::kTeachCommand, &fit);
+  ASSERT_TRUE(pump(*node, [&] { return seen_.version("ee", 1) != nullptr && node->idle(); }));
+  ASSERT_EQ(seen_.replies.size(), before + 7);
+  for (size_t k = before + 4; k < before + 7; ++k) {
+    EXPECT_EQ(seen_.replies[k].sequence, 25);
+    EXPECT_EQ(seen_.replies[k].result, kitt::teach_reply_t::TAKEN);
+    EXPECT_EQ(seen_.replies[k].reason, "fit ee queued");
+  }
+  EXPECT_EQ(node->repeatedCommands(), 2);
+  EXPECT_EQ(seen_.version("ee", 2), nullptr);
+  EXPECT_FALSE(fs::exists(store_ / "models" / "ee" / "v000002.json"));
+  EXPECT_EQ(seen_.statuses.back().last_command_sequence, 25);
+  // SET_PARAMS that cannot be stored (params.json is a folder): refused, not in effect.
+  fs::create_directories(store_ / "params.json" / "blocked");
+  const kitt::teach_command_t states = setParams(26, {"states"}, {5.0});
+  lcm_.publish(channels::kTeachCommand, &states);
+  ASSERT_TRUE(answered(8));
+  EXPECT_EQ(seen_.replies.back().result, kitt::teach_reply_t::REFUSED);
+  EXPECT_EQ(seen_.replies.back().reason.rfind("not stored: ", 0), 0u) << seen_.replies.back().reason;
+  EXPECT_EQ(seen_.statuses.back().last_command_sequence, 25);
+  fs::remove_all(store_ / "params.json");
+  // SET_PARAMS taken: its names listed, stored, in effect (states still 7).
+  const kitt::teach_command_t eta = setParams(27, {"eta", "fi"}, {0.25, 6.0});
+  lcm_.publish(channels::kTeachCommand, &eta);
+  ASSERT_TRUE(answered(9));
+  EXPECT_EQ(seen_.replies.back().result, kitt::teach_reply_t::TAKEN);
+  EXPECT_EQ(seen_.replies.back().params, std::vector<std::string>{"eta"});
+  EXPECT_EQ(seen_.replies.back().reason, "params: eta 0.250000, states 7, mixtures 1, splice on");
+  EXPECT_NE(readFile(store_ / "params.json").find("0.25"), std::string::npos);
+}
+
 // SET_PARAMS splice 0: the refined version's reference is the new model's own generation (the
 // paper's mechanism without the splice), and the setting is stored; a value other than 0 or 1
 // is refused.
 TEST_F(Node, WithoutTheSpliceTheReferenceIsTheModelsGeneration) {
   auto node = start();
   fitBatch(*node);
-  kitt::teach_command_t set = command(kitt::teach_command_t::SET_PARAMS, "", 20);
-  set.param_names = {"splice"};
-  set.param_values = {0.0};
-  set.num_params = 1;
+  const kitt::teach_command_t set = setParams(20, {"splice"}, {0.0});
   lcm_.publish(channels::kTeachCommand, &set);
   kitt::teach_command_t bad = set;
   bad.sequence = 21;

@@ -81,8 +81,10 @@ enum class StepStatus : uint8_t {
 enum class CommandResult : uint8_t {
   kOk = 0,
   kRejected,  ///< not possible now (e.g. EXECUTE without an "ee" primitive), counted
-  kBadParam,  ///< SET_PARAMS with an unknown name or invalid value (nothing applied), counted
-  kIgnored,   ///< a command for other receivers (FIT, RESET)
+  kBadParam,  ///< SET_PARAMS with an invalid value of a controller parameter (nothing applied),
+              ///< counted
+  kIgnored,   ///< a command for other receivers (FIT, RESET; SET_PARAMS naming no controller
+              ///< parameter)
 };
 
 /// Operator command kinds (values = teach_command_t's constants; the codec checks them).
@@ -237,9 +239,23 @@ struct ControllerState {
 StepStatus step(const ControllerParams& params, const ControllerInput& input,
                 ControllerState& state, ControllerOutput& output);
 
-/// Take an operator command; SET_PARAMS changes @p params (all or nothing). Not RT-safe.
+/// Take an operator command. SET_PARAMS sets the names that are controller parameters (all or
+/// nothing among them) and leaves the other names to the other receivers (the learner's eta,
+/// states, ...; kitt-teach reports a name no receiver took). When @p reason is not null it
+/// receives why a command was refused, naming what was refused (the primitive or link, the
+/// parameter with its value and limit, the mode that forbids the command), or what a taken
+/// SET_PARAMS set. Not RT-safe.
 CommandResult applyCommand(ControllerParams& params, ControllerState& state,
-                           const TeachCommand& command);
+                           const TeachCommand& command, std::string* reason = nullptr);
+
+/// The names among @p command's (SET_PARAMS) that are parameters of a controller with
+/// @p params, in the command's order.
+std::vector<std::string> ownParams(const ControllerParams& params, const TeachCommand& command);
+
+/// Mode name as in TTC_STATUS ("IDLE", "TEACH", "WAIT_GRASP", ...).
+const char* modeName(Mode mode);
+/// Command name as in teach_command_t ("TEACH", "RECORD_START", ...; "unknown" otherwise).
+const char* commandName(CommandKind kind);
 
 /// Store a primitive version (already checked by the codec); used from the next execution on.
 /// Returns false (and counts) when it is longer than max_record_time or empty. Not RT-safe.
@@ -277,8 +293,8 @@ class Controller {
     return controller::step(params_, ControllerInput{nullptr, utime}, state_, out);
   }
   /// Not RT-safe.
-  CommandResult applyCommand(const TeachCommand& command) {
-    return controller::applyCommand(params_, state_, command);
+  CommandResult applyCommand(const TeachCommand& command, std::string* reason = nullptr) {
+    return controller::applyCommand(params_, state_, command, reason);
   }
   /// Not RT-safe.
   bool setPrimitive(PrimitiveTrajectory primitive) {

@@ -6,6 +6,7 @@
 ///
 /// RT-safe: no (strings and vectors are built); these run between steps.
 
+#include <string>
 #include <vector>
 
 #include "kitt/controller/controller.hpp"
@@ -36,8 +37,9 @@ void encodeDemonstration(const controller::Demonstration& demo, kitt::demonstrat
 namespace kitt::controller {
 
 /// decodeTeachCommand + Controller::applyCommand; a command that does not decode is counted and
-/// answered kBadParam (SET_PARAMS) or kRejected.
-CommandResult applyCommand(Controller& controller, const kitt::teach_command_t& msg);
+/// answered kBadParam (SET_PARAMS) or kRejected. @p reason as in controller::applyCommand.
+CommandResult applyCommand(Controller& controller, const kitt::teach_command_t& msg,
+                           std::string* reason = nullptr);
 
 /// decodePrimitive + Controller::setPrimitive; a primitive that does not decode is counted.
 bool setPrimitive(Controller& controller, const kitt::primitive_t& msg);

@@ -2,7 +2,10 @@
 /// @file
 /// ControllerNode: the LCM edge of kitt-controller. Subscribes LWR_STATUS, PRIMITIVE and
 /// TEACH_COMMAND; publishes one LWR_COMMAND per LWR_STATUS (utime echoed), TTC_STATUS (every
-/// status_decimation steps) and DEMONSTRATION (after a recording or a corrected execution).
+/// status_decimation steps), DEMONSTRATION (after a recording or a corrected execution) and
+/// TEACH_REPLY (receiver "controller": one reply per command, every command but the learner's
+/// FIT and RESET; a resend gets the same reply again and is not acted on twice:
+/// kitt/codec/teach_reply.hpp).
 ///
 /// Real-time contract:
 ///  1. Clock owner: the status source (kitt-sim or kitt-fri). The node is event driven: each
@@ -41,12 +44,14 @@
 
 #include <lcm/lcm-cpp.hpp>
 
+#include "kitt/codec/teach_reply.hpp"
 #include "kitt/controller/controller.hpp"
 #include "kitt/demonstration_t.hpp"
 #include "kitt/lwr_command_t.hpp"
 #include "kitt/lwr_status_t.hpp"
 #include "kitt/primitive_t.hpp"
 #include "kitt/teach_command_t.hpp"
+#include "kitt/teach_reply_t.hpp"
 #include "kitt/ttc_status_t.hpp"
 
 namespace kitt::controller {
@@ -63,6 +68,8 @@ struct NodeStats {
   int64_t demonstrations_published = 0;
   int64_t primitives_received = 0;
   int64_t commands_received = 0;
+  int64_t repeated_commands = 0;  ///< resends of a command already answered (answered again)
+  int64_t replies_published = 0;  ///< first replies (not counting the repeated ones)
   int64_t handler_errors = 0;   ///< exceptions caught in a non-RT handler (e.g. bad_alloc)
 };
 
@@ -73,6 +80,9 @@ class ControllerNode {
   ~ControllerNode();
   ControllerNode(const ControllerNode&) = delete;
   ControllerNode& operator=(const ControllerNode&) = delete;
+
+  /// The receiver name in TEACH_REPLY.
+  static constexpr const char* kReceiver = "controller";
 
   const NodeStats& stats() const { return stats_; }
   const ControllerOutput& lastOutput() const { return out_; }
@@ -99,6 +109,7 @@ class ControllerNode {
   kitt::ttc_status_t ttc_msg_;
   kitt::primitive_t primitive_msg_;
   kitt::teach_command_t teach_msg_;
+  codec::ReplyLog replies_;
   core::RobotStatus status_;
   ControllerOutput out_;
   std::vector<uint8_t> buffer_;

@@ -103,4 +103,10 @@ SetParamResult setParam(ControllerParams& params, const std::string& name, doubl
 /// True when @p params is valid (the live counterpart of validate(), no throw).
 bool validLive(const ControllerParams& params, int num_joints);
 
+/// The first problem of @p params as describeParam() words it, or "" when they are valid.
+std::string liveProblem(const ControllerParams& params, int num_joints);
+
+/// The limit a SET_PARAMS value of @p name failed in setParam() (kInvalidValue), in words.
+std::string setParamLimit(const std::string& name);
+
 }  // namespace kitt::controller

@@ -19,6 +19,8 @@ inline constexpr const char* kSimWorld = "SIM_WORLD";
 inline constexpr const char* kSimGate = "SIM_GATE";
 /// kitt::teach_command_t, event, tools/operator -> controller, learner.
 inline constexpr const char* kTeachCommand = "TEACH_COMMAND";
+/// kitt::teach_reply_t, event, controller, learner -> tools/operator (one per command).
+inline constexpr const char* kTeachReply = "TEACH_REPLY";
 /// kitt::ttc_status_t, 1 kHz or decimated, controller.
 inline constexpr const char* kTtcStatus = "TTC_STATUS";
 /// kitt::demonstration_t, event, controller -> learner.

@@ -11,7 +11,13 @@
 ///
 /// Channels: subscribes DEMONSTRATION (demonstration_t) and TEACH_COMMAND (teach_command_t,
 /// raw subscriptions decoded into members, so a malformed message is counted, not printed);
-/// publishes PRIMITIVE (primitive_t) and LEARNER_STATUS (learner_status_t).
+/// publishes PRIMITIVE (primitive_t), LEARNER_STATUS (learner_status_t) and TEACH_REPLY
+/// (teach_reply_t, receiver "learner"): one reply per FIT, RESET and SET_PARAMS, a resend gets
+/// the same reply again and is not acted on twice (kitt/codec/teach_reply.hpp). FIT is refused
+/// without a stored batch demonstration of the primitive, RESET of a primitive with nothing
+/// stored; SET_PARAMS sets eta, states, mixtures, splice all or nothing (the other names are the
+/// controller's), and takes effect only once params.json is written. LEARNER_STATUS's
+/// last_command_sequence is the last command taken.
 ///
 /// Decisions (learner/README.md): a REFINEMENT for a primitive without a model fits version 1
 /// from that demonstration alone; a REFINEMENT whose base_version is older than the newest
@@ -34,7 +40,9 @@
 #include <set>
 #include <string>
 #include <thread>
+#include <vector>
 
+#include "kitt/codec/teach_reply.hpp"
 #include "kitt/demonstration_t.hpp"
 #include "kitt/learner/generation.hpp"
 #include "kitt/learner/model_file.hpp"
@@ -42,6 +50,7 @@
 #include "kitt/learner_status_t.hpp"
 #include "kitt/primitive_t.hpp"
 #include "kitt/teach_command_t.hpp"
+#include "kitt/teach_reply_t.hpp"
 
 namespace kitt::learner {
 
@@ -85,14 +94,20 @@ class LearnerNode {
   /// True when nothing is queued, running or waiting to be published.
   bool idle() const;
 
+  /// The receiver name in TEACH_REPLY.
+  static constexpr const char* kReceiver = "learner";
+
   /// Counters (for tests and status).
   int rejectedMessages() const { return rejected_messages_; }
+  /// Resends of a command already answered (answered again, not acted on).
+  int repeatedCommands() const { return repeated_commands_; }
   int publishedPrimitives() const { return published_primitives_; }
 
  private:
   struct PrimitiveStatus {
     int version = 0;
     int demonstrations = 0;
+    int batch = 0;  ///< of which batch demonstrations
     int queued = 0;
     double last_update_duration = 0.0;
     double log_likelihood = 0.0;
@@ -115,6 +130,13 @@ class LearnerNode {
   void onTeachCommand(const lcm::ReceiveBuffer* rbuf, const std::string& channel);
   void handleDemonstration(const lcm::ReceiveBuffer* rbuf);
   void handleTeachCommand(const lcm::ReceiveBuffer* rbuf);
+  struct Answer {
+    int8_t result = kitt::teach_reply_t::REFUSED;
+    std::string reason;
+    std::vector<std::string> params;
+  };
+  /// Acts on a FIT, RESET or SET_PARAMS; throws when the store cannot keep it.
+  Answer takeCommand(const kitt::teach_command_t& command);
   void enqueue(Job job);
   void event(const std::string& primitive, const std::string& text, bool error);
   void publishStatus(const std::string& event_text);
@@ -145,6 +167,8 @@ class LearnerNode {
   lcm::Subscription* sub_command_ = nullptr;
   lcm::Subscription* sub_status_ = nullptr;
   int rejected_messages_ = 0;
+  int repeated_commands_ = 0;
+  codec::ReplyLog replies_;
   int published_primitives_ = 0;
   std::deque<std::string> pending_events_;
 
