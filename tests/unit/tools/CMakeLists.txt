@@ -12,3 +12,6 @@ set_tests_properties(tools_report_test PROPERTIES LABELS unit TIMEOUT 180
 add_test(NAME scenarios_generated_test
   COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/scenarios_generated_test.sh ${CMAKE_SOURCE_DIR})
 set_tests_properties(scenarios_generated_test PROPERTIES LABELS unit TIMEOUT 60)
+
+# kitt-teach: its core (words, replies, exit codes, status text) and its node on memq://.
+kitt_add_test(NAME tools_teach_test LABEL unit SOURCES teach_test.cpp LIBS kitt::teach)

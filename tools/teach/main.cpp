@@ -1,0 +1,58 @@
+// kitt-teach: the operator's tool. One command at a time with its reply (TEACH_REPLY).
+
+#include <CLI/CLI.hpp>
+#include <lcm/lcm-cpp.hpp>
+
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <exception>
+#include <string>
+#include <vector>
+
+#include "teach.hpp"
+#include "teach_node.hpp"
+
+int main(int argc, char** argv) {
+  using namespace kitt::teach;
+  CLI::App app{"kitt-teach: send one operator command to kitt (controller, learner) and wait for "
+               "its reply, or report who is alive"};
+  app.footer(commandHelp());
+  const char* env_url = std::getenv("LCM_DEFAULT_URL");
+  std::string url = env_url != nullptr ? env_url : "";
+  double timeout_s = 2.0;
+  app.add_option("--lcm-url", url, "LCM URL (default $LCM_DEFAULT_URL)");
+  app.add_option("--timeout", timeout_s, "seconds to wait for the replies (resending meanwhile)")
+      ->capture_default_str();
+  app.prefix_command();
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    const int code = app.exit(e);
+    return code == 0 ? 0 : kExitUsage;
+  }
+  if (!std::isfinite(timeout_s) || timeout_s <= 0.0 || timeout_s > 3600.0) {
+    std::fprintf(stderr, "kitt-teach: --timeout %g s: expected 0 < timeout <= 3600\n", timeout_s);
+    return kExitUsage;
+  }
+  const Parsed parsed = parseCommand(app.remaining());
+  if (!parsed.request) {
+    std::fprintf(stderr, "kitt-teach: %s\n%s", parsed.error.c_str(), commandHelp());
+    return kExitUsage;
+  }
+  try {
+    lcm::LCM lcm(url);
+    if (!lcm.good()) {
+      std::fprintf(stderr, "kitt-teach: cannot open the LCM bus '%s'\n", url.c_str());
+      return 1;
+    }
+    TeachNode node(lcm);
+    const Outcome o = node.run(*parsed.request, newSequence(), timeout_s);
+    std::fputs(o.out.c_str(), stdout);
+    std::fputs(o.err.c_str(), stderr);
+    return o.exit_code;
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "kitt-teach: %s\n", e.what());
+    return 1;
+  }
+}
