@@ -16,6 +16,7 @@ kitt_lcm_types(
     ttc_status_t.lcm
     demonstration_t.lcm
     primitive_t.lcm
+    primitive_request_t.lcm
     learner_primitive_status_t.lcm
     learner_status_t.lcm)
 add_library(kitt::lcmtypes ALIAS kitt_lcmtypes)

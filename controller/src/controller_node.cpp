@@ -38,14 +38,18 @@ ControllerNode::ControllerNode(lcm::LCM& lcm, Controller& controller)
   sub_status_ = lcm_.subscribe(channels::kLwrStatus, &ControllerNode::onStatus, this);
   sub_primitive_ = lcm_.subscribe(channels::kPrimitive, &ControllerNode::onPrimitive, this);
   sub_command_ = lcm_.subscribe(channels::kTeachCommand, &ControllerNode::onTeachCommand, this);
+  sub_learner_ = lcm_.subscribe(channels::kLearnerStatus, &ControllerNode::onLearnerStatus, this);
   // Keep only recent statuses under udpm if the loop ever falls behind.
   sub_status_->setQueueCapacity(4);
+  // A (re)started controller has no primitive: ask the learner for its newest versions.
+  requestPrimitives("start");
 }
 
 ControllerNode::~ControllerNode() {
   lcm_.unsubscribe(sub_status_);
   lcm_.unsubscribe(sub_primitive_);
   lcm_.unsubscribe(sub_command_);
+  lcm_.unsubscribe(sub_learner_);
 }
 
 template <typename Msg>
@@ -158,7 +162,53 @@ void ControllerNode::onPrimitive(const lcm::ReceiveBuffer* rbuf, const std::stri
       return;
     }
     ++stats_.primitives_received;
-    setPrimitive(controller_, primitive_msg_);
+    if (!setPrimitive(controller_, primitive_msg_)) {
+      // Not asked for again: the learner would only send the same version.
+      int& rejected = rejected_versions_[primitive_msg_.name];
+      rejected = std::max(rejected, primitive_msg_.version);
+    }
+  } catch (const std::exception&) {
+    ++stats_.handler_errors;
+  }
+}
+
+void ControllerNode::requestPrimitives(const std::string& reason) {
+  kitt::primitive_request_t request;
+  request.utime = std::max<int64_t>(0, controller_.state().last_utime);
+  request.requester = kReceiver;
+  request.reason = reason;
+  publish(channels::kPrimitiveRequest, request);
+  last_request_utime_ = controller_.state().last_utime;
+  ++stats_.primitive_requests;
+}
+
+void ControllerNode::onLearnerStatus(const lcm::ReceiveBuffer* rbuf,
+                                     const std::string& /*channel*/) {
+  try {
+    // Another process's status, not an input of the controller: a bad one is skipped, not
+    // counted in rejected_inputs.
+    if (learner_msg_.decode(rbuf->data, 0, static_cast<int>(rbuf->data_size)) < 0) return;
+    std::string missing;
+    for (const kitt::learner_primitive_status_t& p : learner_msg_.primitives) {
+      if (p.version <= 0) continue;
+      const auto rejected = rejected_versions_.find(p.name);
+      if (rejected != rejected_versions_.end() && rejected->second >= p.version) continue;
+      int have = 0;
+      for (const PrimitiveTrajectory& t : controller_.state().library) {
+        if (t.name == p.name) have = t.version;
+      }
+      if (have < p.version) {
+        missing = p.name + " v" + std::to_string(p.version);
+        break;
+      }
+    }
+    if (missing.empty()) return;
+    // At most once per second of robot time (LEARNER_STATUS also comes after every event).
+    const int64_t now = controller_.state().last_utime;
+    if (now >= 0 && last_request_utime_ >= 0 && now - last_request_utime_ < kRequestPeriodUs) {
+      return;
+    }
+    requestPrimitives("LEARNER_STATUS lists " + missing);
   } catch (const std::exception&) {
     ++stats_.handler_errors;
   }

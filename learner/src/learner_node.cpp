@@ -139,7 +139,10 @@ LearnerNode::LearnerNode(lcm::LCM& lcm, LearnerNodeConfig config)
                                                        : "; no valid version left"));
     }
     if (m) {
-      status_[m->name].version = m->version;
+      // LEARNER_STATUS shows the version once it is served (republished by the first polls):
+      // a controller that compares it with what it has then never asks for a version that is
+      // on its way.
+      status_[m->name];
       models_[m->name] = std::move(*m);
     }
   }
@@ -188,6 +191,8 @@ LearnerNode::LearnerNode(lcm::LCM& lcm, LearnerNodeConfig config)
   sub_demonstration_ =
       lcm_.subscribe(channels::kDemonstration, &LearnerNode::onDemonstration, this);
   sub_command_ = lcm_.subscribe(channels::kTeachCommand, &LearnerNode::onTeachCommand, this);
+  sub_request_ =
+      lcm_.subscribe(channels::kPrimitiveRequest, &LearnerNode::onPrimitiveRequest, this);
   // Only the robot's clock is taken from the status (its utime, without decoding the arrays).
   sub_status_ = lcm_.subscribe(channels::kLwrStatus, &LearnerNode::onStatus, this);
   sub_status_->setQueueCapacity(4);
@@ -195,7 +200,7 @@ LearnerNode::LearnerNode(lcm::LCM& lcm, LearnerNodeConfig config)
 }
 
 LearnerNode::~LearnerNode() {
-  for (lcm::Subscription* sub : {sub_demonstration_, sub_command_, sub_status_}) {
+  for (lcm::Subscription* sub : {sub_demonstration_, sub_command_, sub_status_, sub_request_}) {
     if (sub != nullptr) lcm_.unsubscribe(sub);
   }
   {
@@ -232,6 +237,44 @@ void LearnerNode::onTeachCommand(const lcm::ReceiveBuffer* rbuf, const std::stri
   } catch (const std::exception& e) {
     ++rejected_messages_;
     event("", std::string("TEACH_COMMAND not taken: ") + e.what(), true);
+  }
+}
+
+void LearnerNode::onPrimitiveRequest(const lcm::ReceiveBuffer* rbuf, const std::string&) {
+  try {
+    kitt::primitive_request_t request;
+    if (request.decode(rbuf->data, 0, static_cast<int>(rbuf->data_size)) < 0) {
+      ++rejected_messages_;
+      event("", "rejected an undecodable PRIMITIVE_REQUEST", true);
+      return;
+    }
+    // The newest version of every primitive, published again by poll() (generated on the
+    // worker, as at start); one queued republication per primitive at a time.
+    std::vector<std::string> names;
+    {
+      std::lock_guard<std::mutex> lock(mutex_);
+      for (const auto& [name, st] : status_) {
+        if (st.version <= 0) continue;
+        const bool queued = std::any_of(jobs_.begin(), jobs_.end(), [&](const Job& j) {
+          return j.kind == Job::Kind::kPublish && j.primitive == name;
+        });
+        if (queued) continue;
+        Job publish;
+        publish.kind = Job::Kind::kPublish;
+        publish.primitive = name;
+        jobs_.push_back(publish);
+        names.push_back(name);
+      }
+    }
+    wake_.notify_one();
+    std::string list;
+    for (const std::string& n : names) list += (list.empty() ? "" : ", ") + n;
+    event("", "republishing " + (list.empty() ? std::string("nothing") : list) + " for " +
+                  request.requester + " (" + request.reason + ")",
+          false);
+  } catch (const std::exception& e) {
+    ++rejected_messages_;
+    event("", std::string("PRIMITIVE_REQUEST not taken: ") + e.what(), true);
   }
 }
 
@@ -514,7 +557,12 @@ LearnerNode::Result LearnerNode::runJob(const Job& job) {
       Result r;
       r.primitive = job.primitive;
       r.counts_as_job = false;
-      const PrimitiveModel& m = models_.at(job.primitive);
+      const auto it = models_.find(job.primitive);
+      if (it == models_.end()) {  // reset since the request
+        r.event = job.primitive + " not republished: reset";
+        return r;
+      }
+      const PrimitiveModel& m = it->second;
       GenerationRequest request;
       request.method = m.method;
       request.sample_period = config_.sample_period;

@@ -21,6 +21,10 @@ namespace kitt::controller {
 namespace {
 
 struct Peer {
+  void onRequest(const lcm::ReceiveBuffer*, const std::string&, const kitt::primitive_request_t* m) {
+    requests.push_back(*m);
+  }
+  std::vector<kitt::primitive_request_t> requests;
   void onReply(const lcm::ReceiveBuffer*, const std::string&, const kitt::teach_reply_t* m) {
     replies.push_back(*m);
   }
@@ -45,6 +49,7 @@ class NodeTest : public ::testing::Test {
     lcm_.subscribe(channels::kLwrCommand, &Peer::onCommand, &peer_);
     lcm_.subscribe(channels::kTtcStatus, &Peer::onTtc, &peer_);
     lcm_.subscribe(channels::kTeachReply, &Peer::onReply, &peer_);
+    lcm_.subscribe(channels::kPrimitiveRequest, &Peer::onRequest, &peer_);
     status_.resize(7);
     status_.q << 0.0, 0.85, 0.0, -1.6, 0.0, 0.7, 0.0;
   }
@@ -239,6 +244,65 @@ TEST_F(NodeTest, RepliesOncePerCommandAndAnswersResendsWithoutActingTwice) {
   send(statusMsg(3000));
   EXPECT_EQ(peer_.ttc.back().mode, kitt::ttc_status_t::MODE_IDLE);
   EXPECT_EQ(peer_.ttc.back().last_command_sequence, 17);
+}
+
+// A (re)started controller asks for the primitives, and asks again when LEARNER_STATUS lists a
+// version it does not have, at most once per second of robot time.
+TEST_F(NodeTest, AsksForPrimitivesAtStartAndWhenTheLearnerHasNewerOnes) {
+  {
+    // memq delivers to the subscriptions of the time of publication: a node built now.
+    Controller restarted(model_, defaultParams(7));
+    const ControllerNode node(lcm_, restarted);
+    drain();
+    ASSERT_EQ(peer_.requests.size(), 1u);
+    EXPECT_EQ(peer_.requests[0].requester, "controller");
+    EXPECT_EQ(peer_.requests[0].reason, "start");
+    EXPECT_EQ(peer_.requests[0].utime, 0);
+  }
+  peer_.requests.clear();
+  kitt::learner_status_t learner{};
+  kitt::learner_primitive_status_t ee{};
+  ee.name = "ee";
+  ee.version = 2;
+  learner.primitives = {ee};
+  learner.num_primitives = 1;
+  auto learnerSays = [&] {
+    lcm_.publish(channels::kLearnerStatus, &learner);
+    drain();
+  };
+  send(statusMsg(1000));
+  learnerSays();
+  ASSERT_EQ(peer_.requests.size(), 1u);
+  EXPECT_EQ(peer_.requests[0].reason, "LEARNER_STATUS lists ee v2");
+  EXPECT_EQ(peer_.requests[0].utime, 1000);
+  send(statusMsg(900'000));
+  learnerSays();
+  EXPECT_EQ(peer_.requests.size(), 1u);  // within a second of the last request
+  send(statusMsg(1'100'000));
+  learnerSays();
+  EXPECT_EQ(peer_.requests.size(), 2u);
+  // v2 received: up to date, no more requests.
+  core::KinematicData data(model_);
+  core::forwardKinematics(model_, data, status_.q);
+  const core::Vector3 a = core::tipPose(model_, data).translation();
+  const kitt::primitive_t p = testing::linePrimitive(a, a + core::Vector3(0.0, 0.01, 0.0), 0.5, "ee", 2);
+  lcm_.publish(channels::kPrimitive, &p);
+  send(statusMsg(3'000'000));
+  learnerSays();
+  EXPECT_EQ(peer_.requests.size(), 2u);
+  // A version the controller rejected is not asked for again.
+  kitt::primitive_t bad = testing::linePrimitive(a, a + core::Vector3(0.0, 0.01, 0.0), 0.5, "link_4", 1);
+  bad.dim = 2;
+  lcm_.publish(channels::kPrimitive, &bad);
+  kitt::learner_primitive_status_t elbow{};
+  elbow.name = "link_4";
+  elbow.version = 1;
+  learner.primitives = {ee, elbow};
+  learner.num_primitives = 2;
+  send(statusMsg(5'000'000));
+  learnerSays();
+  EXPECT_EQ(peer_.requests.size(), 2u);
+  EXPECT_EQ(node_.stats().primitive_requests, 3);  // with its own start request
 }
 
 TEST_F(NodeTest, TakesPrimitivesAndExecutes) {

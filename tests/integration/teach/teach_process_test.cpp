@@ -4,7 +4,11 @@
 //  - `status` names the controller and the learner (and the simulator);
 //  - `execute no_such_primitive` exits 3 and names the primitive;
 //  - `home` is taken (exit 0);
-//  - after kill -9 of the controller, `stop` exits 4 (no reply within its timeout).
+//  - `fit ee` (five batch demonstrations on the bus, as the controller would send them) is taken
+//    and `primitives` lists ee v1;
+//  - after kill -9 of the controller, `stop` exits 4 (no reply within its timeout);
+//  - after restarting it (it asks the learner for the primitives: PRIMITIVE_REQUEST), `stop`,
+//    `home`, `stop` and `execute ee` of the version fitted before the kill are taken.
 // Every wait is a deadline on something observable (the bus, the child's exit), never a sleep.
 
 #include <gtest/gtest.h>
@@ -16,6 +20,8 @@
 #include <string>
 #include <vector>
 
+#include "fault_support.hpp"
+#include "kitt/core/channels.hpp"
 #include "kitt/harness/bus_monitor.hpp"
 #include "kitt/harness/child.hpp"
 #include "kitt/harness/netns.hpp"
@@ -131,7 +137,7 @@ class TeachProcess : public ::testing::Test {
   int teach_runs_ = 0;
 };
 
-TEST_F(TeachProcess, StatusRefusalHomeAndNoReplyFromAKilledController) {
+TEST_F(TeachProcess, StatusRefusalHomeFitNoReplyFromAKilledControllerAndARestart) {
   ASSERT_NO_FATAL_FAILURE(startSim());
   ASSERT_NO_FATAL_FAILURE(startController());
   ASSERT_NO_FATAL_FAILURE(startLearner());
@@ -155,6 +161,40 @@ TEST_F(TeachProcess, StatusRefusalHomeAndNoReplyFromAKilledController) {
   EXPECT_TRUE(waitFor([&] { return bus_->ttc.mode == kitt::ttc_status_t::MODE_HOME; }, 10.0))
       << "HOME taken but the controller is not homing\n" << logs();
 
+  // Five batch demonstrations of "ee" from the flange (resent until the learner stored all five:
+  // udpm may drop one; a repeated id is ignored), then FIT with kitt-teach.
+  const double start[3] = {bus_->ttc.ee_position_measured[0], bus_->ttc.ee_position_measured[1],
+                           bus_->ttc.ee_position_measured[2]};
+  auto stored = [&] {
+    for (const auto& p : bus_->learner.primitives) {
+      if (p.name == "ee") return p.num_demonstrations;
+    }
+    return 0;
+  };
+  for (int attempt = 0; attempt < 5 && stored() < 5; ++attempt) {
+    for (int k = 0; k < 5; ++k) {
+      const kitt::demonstration_t d =
+          faults::batchDemonstration("ee-batch-" + std::to_string(k), k, 300, start);
+      lcm_->publish(channels::kDemonstration, &d);
+    }
+    waitFor([&] { return stored() >= 5; }, 5.0);
+  }
+  ASSERT_EQ(stored(), 5) << logs();
+  const ToolRun fit = teach({"fit", "ee"}, 5.0);
+  EXPECT_EQ(fit.exit_code, 0) << fit.output;
+  EXPECT_NE(fit.output.find("learner took FIT: fit ee queued"), std::string::npos) << fit.output;
+  auto published = [&](size_t from) {
+    for (size_t k = from; k < bus_->primitives.size(); ++k) {
+      if (bus_->primitives[k].name == "ee" && bus_->primitives[k].version == 1) return true;
+    }
+    return false;
+  };
+  ASSERT_TRUE(waitFor([&] { return published(0); }, 60.0)) << "no ee v1\n" << logs();
+  const ToolRun primitives = teach({"primitives"}, 5.0);
+  EXPECT_EQ(primitives.exit_code, 0) << primitives.output;
+  EXPECT_NE(primitives.output.find("ee v1: 5 demonstrations, queue 0"), std::string::npos)
+      << primitives.output;
+
   controller_->kill9();
   ASSERT_FALSE(controller_->running());
   const ToolRun stop = teach({"stop"}, 1.0);
@@ -166,6 +206,22 @@ TEST_F(TeachProcess, StatusRefusalHomeAndNoReplyFromAKilledController) {
   EXPECT_LT(stop.wall_s, 1.0 + 10.0);
   EXPECT_TRUE(sim_->running()) << logs();
   EXPECT_TRUE(learner_->running()) << logs();
+
+  // Restarted: it asks for the primitives and the learner republishes ee v1 (seen on the bus).
+  const size_t before_restart = bus_->primitives.size();
+  ASSERT_NO_FATAL_FAILURE(startController());
+  ASSERT_TRUE(waitFor([&] { return published(before_restart); }, 10.0))
+      << "ee v1 not republished for the restarted controller\n" << logs();
+  for (const char* word : {"stop", "home", "stop"}) {
+    const ToolRun r = teach({word}, 5.0);
+    EXPECT_EQ(r.exit_code, 0) << word << ": " << r.output;
+  }
+  const ToolRun execute = teach({"execute", "ee"}, 5.0);
+  EXPECT_EQ(execute.exit_code, 0) << execute.output;
+  EXPECT_NE(execute.output.find("controller took EXECUTE: executing ee v1"), std::string::npos)
+      << execute.output;
+  EXPECT_TRUE(waitFor([&] { return bus_->ttc.mode == kitt::ttc_status_t::MODE_EXECUTE; }, 10.0))
+      << logs();
 }
 
 }  // namespace

@@ -468,6 +468,24 @@ TEST_F(Node, RepliesOncePerCommandAndAnswersResendsWithoutActingTwice) {
   EXPECT_NE(readFile(store_ / "params.json").find("0.25"), std::string::npos);
 }
 
+// PRIMITIVE_REQUEST (a restarted controller's): the newest version of every primitive again.
+TEST_F(Node, RepublishesTheNewestVersionsOnRequest) {
+  auto node = start();
+  fitBatch(*node);
+  const size_t published = seen_.primitives.size();
+  kitt::primitive_request_t request{};
+  request.requester = "controller";
+  request.reason = "start";
+  lcm_.publish(channels::kPrimitiveRequest, &request);
+  ASSERT_TRUE(pump(*node, [&] { return seen_.primitives.size() > published && node->idle(); }));
+  ASSERT_EQ(seen_.primitives.size(), published + 1);
+  const kitt::primitive_t& again = seen_.primitives.back();
+  EXPECT_EQ(again.name, "ee");
+  EXPECT_EQ(again.version, 1);
+  EXPECT_EQ(again.position, seen_.version("ee", 1)->position);
+  EXPECT_TRUE(seen_.sawEvent("republishing ee for controller (start)"));
+}
+
 // SET_PARAMS splice 0: the refined version's reference is the new model's own generation (the
 // paper's mechanism without the splice), and the setting is stored; a value other than 0 or 1
 // is refused.

@@ -5,7 +5,10 @@
 /// status_decimation steps), DEMONSTRATION (after a recording or a corrected execution) and
 /// TEACH_REPLY (receiver "controller": one reply per command, every command but the learner's
 /// FIT and RESET; a resend gets the same reply again and is not acted on twice:
-/// kitt/codec/teach_reply.hpp).
+/// kitt/codec/teach_reply.hpp). Primitives after a (re)start: PRIMITIVE_REQUEST when the node is
+/// built and whenever LEARNER_STATUS lists a version newer than the one it has (at most once per
+/// second of robot time; versions it rejected are not asked for again); the learner
+/// republishes its newest versions.
 ///
 /// Real-time contract:
 ///  1. Clock owner: the status source (kitt-sim or kitt-fri). The node is event driven: each
@@ -39,6 +42,7 @@
 
 #include <chrono>
 #include <cstdint>
+#include <map>
 #include <string>
 #include <vector>
 
@@ -47,8 +51,10 @@
 #include "kitt/codec/teach_reply.hpp"
 #include "kitt/controller/controller.hpp"
 #include "kitt/demonstration_t.hpp"
+#include "kitt/learner_status_t.hpp"
 #include "kitt/lwr_command_t.hpp"
 #include "kitt/lwr_status_t.hpp"
+#include "kitt/primitive_request_t.hpp"
 #include "kitt/primitive_t.hpp"
 #include "kitt/teach_command_t.hpp"
 #include "kitt/teach_reply_t.hpp"
@@ -70,6 +76,7 @@ struct NodeStats {
   int64_t commands_received = 0;
   int64_t repeated_commands = 0;  ///< resends of a command already answered (answered again)
   int64_t replies_published = 0;  ///< first replies (not counting the repeated ones)
+  int64_t primitive_requests = 0; ///< PRIMITIVE_REQUESTs sent
   int64_t handler_errors = 0;   ///< exceptions caught in a non-RT handler (e.g. bad_alloc)
 };
 
@@ -92,6 +99,8 @@ class ControllerNode {
   bool answered(int64_t utime) const { return has_answered_ && utime == answered_utime_; }
   void onPrimitive(const lcm::ReceiveBuffer* rbuf, const std::string& channel);
   void onTeachCommand(const lcm::ReceiveBuffer* rbuf, const std::string& channel);
+  void onLearnerStatus(const lcm::ReceiveBuffer* rbuf, const std::string& channel);
+  void requestPrimitives(const std::string& reason);
   void publishStatus();
   void publishDemonstrations();
   template <typename Msg>
@@ -103,6 +112,11 @@ class ControllerNode {
   lcm::Subscription* sub_status_ = nullptr;
   lcm::Subscription* sub_primitive_ = nullptr;
   lcm::Subscription* sub_command_ = nullptr;
+  lcm::Subscription* sub_learner_ = nullptr;
+  static constexpr int64_t kRequestPeriodUs = 1'000'000;
+  int64_t last_request_utime_ = -1;             // robot clock of the last request (-1: none)
+  std::map<std::string, int> rejected_versions_;  // newest version rejected, per primitive
+  kitt::learner_status_t learner_msg_;
 
   kitt::lwr_status_t status_msg_;
   kitt::lwr_command_t command_msg_;

@@ -27,6 +27,8 @@ inline constexpr const char* kTtcStatus = "TTC_STATUS";
 inline constexpr const char* kDemonstration = "DEMONSTRATION";
 /// kitt::primitive_t, event, learner -> controller.
 inline constexpr const char* kPrimitive = "PRIMITIVE";
+/// kitt::primitive_request_t, event, controller -> learner (republish the newest versions).
+inline constexpr const char* kPrimitiveRequest = "PRIMITIVE_REQUEST";
 /// kitt::learner_status_t, 1 Hz + events, learner.
 inline constexpr const char* kLearnerStatus = "LEARNER_STATUS";
 

@@ -17,7 +17,8 @@
 /// without a stored batch demonstration of the primitive, RESET of a primitive with nothing
 /// stored; SET_PARAMS sets eta, states, mixtures, splice all or nothing (the other names are the
 /// controller's), and takes effect only once params.json is written. LEARNER_STATUS's
-/// last_command_sequence is the last command taken.
+/// last_command_sequence is the last command taken. PRIMITIVE_REQUEST (primitive_request_t, a
+/// restarted controller's): the newest version of every primitive is published again.
 ///
 /// Decisions (learner/README.md): a REFINEMENT for a primitive without a model fits version 1
 /// from that demonstration alone; a REFINEMENT whose base_version is older than the newest
@@ -48,6 +49,7 @@
 #include "kitt/learner/model_file.hpp"
 #include "kitt/learner/store.hpp"
 #include "kitt/learner_status_t.hpp"
+#include "kitt/primitive_request_t.hpp"
 #include "kitt/primitive_t.hpp"
 #include "kitt/teach_command_t.hpp"
 #include "kitt/teach_reply_t.hpp"
@@ -128,6 +130,7 @@ class LearnerNode {
   void onStatus(const lcm::ReceiveBuffer* rbuf, const std::string& channel);
   void onDemonstration(const lcm::ReceiveBuffer* rbuf, const std::string& channel);
   void onTeachCommand(const lcm::ReceiveBuffer* rbuf, const std::string& channel);
+  void onPrimitiveRequest(const lcm::ReceiveBuffer* rbuf, const std::string& channel);
   void handleDemonstration(const lcm::ReceiveBuffer* rbuf);
   void handleTeachCommand(const lcm::ReceiveBuffer* rbuf);
   struct Answer {
@@ -166,6 +169,7 @@ class LearnerNode {
   lcm::Subscription* sub_demonstration_ = nullptr;
   lcm::Subscription* sub_command_ = nullptr;
   lcm::Subscription* sub_status_ = nullptr;
+  lcm::Subscription* sub_request_ = nullptr;
   int rejected_messages_ = 0;
   int repeated_commands_ = 0;
   codec::ReplyLog replies_;
