@@ -15,6 +15,7 @@
 #include <lcm/lcm-cpp.hpp>
 
 #include <chrono>
+#include <cstdio>
 #include <filesystem>
 #include <memory>
 #include <string>
@@ -105,6 +106,12 @@ class TeachProcess : public ::testing::Test {
         << "no LEARNER_STATUS from kitt-learner\n" << logs();
   }
 
+  std::string learnerEvents(size_t from) {
+    std::string s = "learner events:\n";
+    for (size_t k = from; k < bus_->learner_events.size(); ++k) s += "  " + bus_->learner_events[k] + "\n";
+    return s;
+  }
+
   // kitt-teach WORDS with --timeout @p timeout_s; the bus is handled meanwhile.
   ToolRun teach(const std::vector<std::string>& words, double timeout_s) {
     std::vector<std::string> argv = {test::binDir() + "/kitt-teach", "--lcm-url", url_,
@@ -135,6 +142,7 @@ class TeachProcess : public ::testing::Test {
   std::unique_ptr<Child> learner_;
   int controller_starts_ = 0;
   int teach_runs_ = 0;
+  int execute_retries_ = 0;
 };
 
 TEST_F(TeachProcess, StatusRefusalHomeFitNoReplyFromAKilledControllerAndARestart) {
@@ -207,19 +215,44 @@ TEST_F(TeachProcess, StatusRefusalHomeFitNoReplyFromAKilledControllerAndARestart
   EXPECT_TRUE(sim_->running()) << logs();
   EXPECT_TRUE(learner_->running()) << logs();
 
-  // Restarted: it asks for the primitives and the learner republishes ee v1 (seen on the bus).
-  const size_t before_restart = bus_->primitives.size();
+  // Restarted: it asks for the primitives and the learner republishes ee v1. Seen on the bus by
+  // the learner's event or the PRIMITIVE itself (this monitor, over udpm, may miss one of them).
+  const size_t primitives_before = bus_->primitives.size();
+  const size_t events_before = bus_->learner_events.size();
+  auto republished = [&] {
+    for (size_t k = events_before; k < bus_->learner_events.size(); ++k) {
+      if (bus_->learner_events[k].find("republishing ee for controller") != std::string::npos) {
+        return true;
+      }
+    }
+    return published(primitives_before);
+  };
   ASSERT_NO_FATAL_FAILURE(startController());
-  ASSERT_TRUE(waitFor([&] { return published(before_restart); }, 10.0))
-      << "ee v1 not republished for the restarted controller\n" << logs();
+  ASSERT_TRUE(waitFor(republished, 20.0))
+      << "ee v1 not republished for the restarted controller\n" << learnerEvents(events_before)
+      << logs();
   for (const char* word : {"stop", "home", "stop"}) {
     const ToolRun r = teach({word}, 5.0);
     EXPECT_EQ(r.exit_code, 0) << word << ": " << r.output;
   }
-  const ToolRun execute = teach({"execute", "ee"}, 5.0);
-  EXPECT_EQ(execute.exit_code, 0) << execute.output;
+  // EXECUTE of the version fitted before the kill. Should the restarted controller have lost the
+  // republished PRIMITIVE on udpm, it asks again at the next LEARNER_STATUS (1 Hz): the operator
+  // may then have to repeat it once, after a second.
+  ToolRun execute = teach({"execute", "ee"}, 5.0);
+  for (int attempt = 0; attempt < 3 && execute.exit_code == 3 &&
+                        execute.output.find("no version of primitive 'ee' received yet") !=
+                            std::string::npos;
+       ++attempt) {
+    const int64_t statuses = bus_->learner_statuses;
+    waitFor([&] { return bus_->learner_statuses >= statuses + 2; }, 5.0);
+    execute = teach({"execute", "ee"}, 5.0);
+    ++execute_retries_;
+  }
+  EXPECT_EQ(execute.exit_code, 0) << execute.output << learnerEvents(events_before);
   EXPECT_NE(execute.output.find("controller took EXECUTE: executing ee v1"), std::string::npos)
       << execute.output;
+  RecordProperty("execute_retries", execute_retries_);
+  std::printf("execute after the restart: %d repetitions\n", execute_retries_);
   EXPECT_TRUE(waitFor([&] { return bus_->ttc.mode == kitt::ttc_status_t::MODE_EXECUTE; }, 10.0))
       << logs();
 }
