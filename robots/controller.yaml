@@ -36,6 +36,11 @@ max_dt: 0.005
 step_budget: 0.0002
 # Publish TTC_STATUS every this many steps.
 status_decimation: 1
+# Driver holds: the driver's set-point (LWR_STATUS joint_position_commanded) farther than this
+# from the previous command (rad, any joint) for this long (s) stops what runs (mode HELD) and
+# restarts the command from the measured position; 0 turns it off.
+setpoint_tolerance: 0.02
+setpoint_hold_time: 0.05
 # Approach to a primitive's start (m/s, s) and homing (rad/s, s).
 approach_speed: 0.05
 approach_min_time: 1.0

@@ -32,6 +32,7 @@ const char* modeName(Mode mode) {
     case Mode::kHome: return "HOME";
     case Mode::kImpedance: return "IMPEDANCE";
     case Mode::kFault: return "FAULT";
+    case Mode::kHeld: return "HELD";
   }
   return "unknown";
 }
@@ -82,10 +83,16 @@ CommandResult applyCommand(ControllerParams& params, ControllerState& s,
                     s.mode == Mode::kHome || s.recording;
   const char* const kNoStatus = "no valid LWR_STATUS received yet";
   say("");
+  // A driver that holds away from the command would hold a new motion too.
+  const bool held = s.mode == Mode::kHeld && s.setpoint_away;
+  const std::string held_reason =
+      "mode HELD: the driver holds the arm (its set-point " +
+      std::to_string(s.setpoint_distance) + " rad from the command); wait until it follows";
   switch (command.kind) {
     case CommandKind::kTeach: {
       if (!s.initialized) return reject(kNoStatus);
       if (busy) return reject(forbiddenBy(s, command.kind));
+      if (held) return reject(held_reason);
       detail::holdOrientation(s);
       s.mode = Mode::kTeach;
       s.phase = Phase::kNone;
@@ -126,6 +133,7 @@ CommandResult applyCommand(ControllerParams& params, ControllerState& s,
     case CommandKind::kExecute: {
       if (!s.initialized) return reject(kNoStatus);
       if (busy) return reject(forbiddenBy(s, command.kind));
+      if (held) return reject(held_reason);
       if (!command.primitive.empty() && command.primitive != "ee") {
         return reject("unknown primitive '" + command.primitive +
                       "' (EXECUTE runs \"ee\" with the newest null-space primitive)");
@@ -173,6 +181,7 @@ CommandResult applyCommand(ControllerParams& params, ControllerState& s,
     case CommandKind::kHome: {
       if (!s.initialized) return reject(kNoStatus);
       if (busy) return reject(forbiddenBy(s, command.kind));
+      if (held) return reject(held_reason);
       s.home_from = s.q_cmd;
       const double distance = (params.home - s.q_cmd).cwiseAbs().maxCoeff();
       s.home_T = std::max(params.home_min_time, 1.875 * distance / params.home_speed);

@@ -383,6 +383,35 @@ void fillOutput(const ControllerState& s, ControllerOutput& out) {
   out.demonstrations_ready = s.pending != PendingKind::kNone;
 }
 
+// The driver's set-point against the command it answers (the previous one): a driver that holds
+// (stale commands, a start guard, a fallback to monitor mode, kitt-fri's not_engaged) keeps its
+// set-point while the command moves on. After setpoint_hold_time away, stop what runs (mode
+// HELD) and restart from the measured position, as at start-up; while it stays away the command
+// follows the measured arm, so a driver that waits for commands near its held position takes
+// them again. Not in impedance mode (no position command). RT-safe: yes.
+void holdRecovery(const ControllerParams& p, ControllerState& s, const core::RobotStatus& status,
+                  double dt) {
+  if (p.setpoint_tolerance <= 0.0 || s.mode == Mode::kImpedance) {
+    s.setpoint_away = false;
+    s.setpoint_away_time = 0.0;
+    return;
+  }
+  s.setpoint_distance = (status.q_cmd - s.q_cmd).cwiseAbs().maxCoeff();
+  s.setpoint_away = s.setpoint_distance > p.setpoint_tolerance;
+  s.setpoint_away_time = s.setpoint_away ? s.setpoint_away_time + dt : 0.0;
+  const bool enter = s.setpoint_away && s.mode != Mode::kHeld &&
+                     s.setpoint_away_time >= p.setpoint_hold_time;
+  if (enter) ++s.counters.driver_holds;
+  if (enter || (s.mode == Mode::kHeld && s.setpoint_away)) {
+    s.recording = false;
+    s.q_cmd = status.q;
+    s.tasks.qdot.setZero(s.n);
+    s.tasks.qdot_prev.setZero(s.n);
+    enterIdle(s);
+    s.mode = Mode::kHeld;
+  }
+}
+
 // A status that failed validation: hold the last command.
 StepStatus holdStep(ControllerState& s, int64_t utime, ControllerOutput& out) {
   ++s.counters.rejected_inputs;
@@ -437,6 +466,7 @@ StepStatus step(const ControllerParams& p, const ControllerInput& input, Control
   }
   s.last_utime = status.utime;
   s.q_msr = status.q;
+  holdRecovery(p, s, status, dt);
 
   updateKinematics(*s.model, p, s.q_cmd, status, ts);
   s.x_d = core::tipPose(*s.model, ts.data_cmd).translation();
@@ -447,6 +477,7 @@ StepStatus step(const ControllerParams& p, const ControllerInput& input, Control
   switch (s.mode) {
     case Mode::kIdle:
     case Mode::kFault:
+    case Mode::kHeld:
       holdVelocity(p, s);
       ts.ttc.step(kStackEe, dt);
       ts.desired = kStackEe;

@@ -97,13 +97,14 @@ int main(int argc, char** argv) {
     std::fprintf(stderr,
                  "kitt-controller: %lld statuses, %lld commands, %lld rejected inputs, %lld "
                  "undecodable, %lld rejected commands, %lld limited steps, %lld overruns, max "
-                 "step %.1f us, %lld demonstrations\n",
+                 "step %.1f us, %lld demonstrations, %lld driver holds\n",
                  static_cast<long long>(s.statuses), static_cast<long long>(s.commands_published),
                  static_cast<long long>(c.rejected_inputs), static_cast<long long>(s.undecodable),
                  static_cast<long long>(c.rejected_commands),
                  static_cast<long long>(c.limited_steps), static_cast<long long>(s.overruns),
                  static_cast<double>(s.max_step_ns) * 1e-3,
-                 static_cast<long long>(s.demonstrations_published));
+                 static_cast<long long>(s.demonstrations_published),
+                 static_cast<long long>(c.driver_holds));
   } catch (const std::exception& e) {
     std::fprintf(stderr, "kitt-controller: %s\n", e.what());
     return 1;

@@ -54,6 +54,8 @@ bool forEachCheck(const ControllerParams& p, int n, F&& fail) {
             positive("max_record_time", p.max_record_time) &&
             (p.max_record_time / p.record_period <= 1e6 ||
              fail("max_record_time", p.max_record_time, "at most 1e6 samples")) &&
+            nonnegative("setpoint_tolerance", p.setpoint_tolerance) &&
+            nonnegative("setpoint_hold_time", p.setpoint_hold_time) &&
             nonnegative("impedance_stiffness", p.impedance_stiffness) &&
             nonnegative("impedance_damping_ratio", p.impedance_damping_ratio) &&
             nonnegative("impedance_rot_stiffness", p.impedance_rot_stiffness) &&
@@ -130,6 +132,8 @@ SetParamResult setParam(ControllerParams& p, const std::string& name, double v) 
       {"touch_release_time", &ControllerParams::touch_release_time},
       {"min_correction_time", &ControllerParams::min_correction_time},
       {"approach_speed", &ControllerParams::approach_speed},
+      {"setpoint_tolerance", &ControllerParams::setpoint_tolerance},
+      {"setpoint_hold_time", &ControllerParams::setpoint_hold_time},
       {"impedance_stiffness", &ControllerParams::impedance_stiffness},
       {"impedance_damping_ratio", &ControllerParams::impedance_damping_ratio},
       {"impedance_rot_stiffness", &ControllerParams::impedance_rot_stiffness},

@@ -62,8 +62,10 @@ class NodeTest : public ::testing::Test {
     lcm_.publish(channels::kLwrStatus, &m);
     drain();
   }
+  // A driver that follows: its set-point is where the arm stands.
   kitt::lwr_status_t statusMsg(int64_t utime) {
     status_.utime = utime;
+    status_.q_cmd = status_.q;
     kitt::lwr_status_t m;
     codec::encodeStatus(status_, m);
     return m;

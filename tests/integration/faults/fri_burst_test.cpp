@@ -11,8 +11,9 @@
 // the driver holds, the KRC's set-point stays where it is and the arm only settles onto it;
 // bursts the link quality rides through leave the
 // motion going (the execution ends at the primitive's end); a burst that drops the KRC to
-// monitor mode ends with the driver following again or holding (commands far from the hold),
-// never with a jump.
+// monitor mode ends with the controller seeing the hold (mode HELD: the KRC's set-point stayed
+// away from its command), the driver following again, never with a jump, and a second EXECUTE
+// running to its end without a restart.
 
 #include <gtest/gtest.h>
 #include <lcm/lcm-cpp.hpp>
@@ -192,10 +193,12 @@ TEST_P(FriBurst, DriverCountsAndTheMotionContinuesOrHoldsSafely) {
   const fri::Counters after = node_->state().counters;
   const int64_t fallbacks = krc_->stats().fallbacks - fallbacks_before;
 
-  // Until the execution ends (the controller's clock is the status utime: it runs on while the
-  // driver holds), then 0.3 s more.
-  ASSERT_TRUE(runUntil([&] { return ttc_.last.mode == kitt::ttc_status_t::MODE_IDLE; }, 5000))
-      << "the execution did not end";
+  // Until the execution ends, or the controller saw the driver hold (its set-point, LWR_STATUS
+  // joint_position_commanded, stayed away from the command: mode HELD), then 0.3 s more.
+  ASSERT_TRUE(runUntil([&] {
+    return ttc_.last.mode == kitt::ttc_status_t::MODE_IDLE ||
+           ttc_.last.mode == kitt::ttc_status_t::MODE_HELD;
+  }, 5000)) << "the execution did not end";
   for (int i = 0; i < 300; ++i) cycle();
 
   const fri::Counters& c = node_->state().counters;
@@ -260,14 +263,36 @@ TEST_P(FriBurst, DriverCountsAndTheMotionContinuesOrHoldsSafely) {
     EXPECT_LT(end_error, 2e-3);
   } else {
     EXPECT_GE(fallbacks, 1);
-    // Back in command mode once the link is clean; then following, or holding because the
-    // controller's commands are far from where the arm was held (no lunge).
-    EXPECT_TRUE(commanding());
-    const fri::HoldReason r = node_->state().hold_reason;
-    EXPECT_TRUE(r == fri::HoldReason::kNone || r == fri::HoldReason::kNotEngaged) << fri::toString(r);
-    if (r == fri::HoldReason::kNotEngaged) {
-      EXPECT_GT(c.commands_far, 0);
+    // Back in command mode once the link is clean. The controller saw the hold (the KRC's
+    // set-point stayed while its command moved on), stopped the execution and restarted from the
+    // measured arm, so kitt-fri follows again (before: not_engaged for good, the commands
+    // 0.45 rad from the hold, until the controller was restarted).
+    EXPECT_EQ(ttc_.last.mode, kitt::ttc_status_t::MODE_HELD);
+    EXPECT_GE(controller_->counters().driver_holds, 1);
+    // The KRC returns to command mode on its own schedule (seconds after the link is clean).
+    const bool following = runUntil([&] {
+      return commanding() && node_->state().hold_reason == fri::HoldReason::kNone;
+    }, 10000);
+    EXPECT_TRUE(following) << "kitt-fri still holds: " << fri::toString(node_->state().hold_reason)
+                           << ", commands far " << node_->state().counters.commands_far;
+    // And takes commands again, without a restart: EXECUTE runs the primitive to its end.
+    const int64_t far = c.commands_far;
+    sendCommand(lcm_, 2, kitt::teach_command_t::EXECUTE, "ee");
+    ASSERT_TRUE(runUntil([&] { return ttc_.last.mode == kitt::ttc_status_t::MODE_EXECUTE; }, 100));
+    ASSERT_TRUE(runUntil([&] { return ttc_.last.mode == kitt::ttc_status_t::MODE_IDLE; }, 10000))
+        << "the second execution did not end: mode " << int(ttc_.last.mode);
+    for (int i = 0; i < 300; ++i) cycle();
+    double again_error = 0.0;
+    for (int d = 0; d < 3; ++d) {
+      again_error = std::max(again_error, std::fabs(ttc_.last.ee_position_measured[d] - to[d]));
     }
+    std::printf("%s: after the hold, EXECUTE again: flange %.2f mm from the primitive's end, "
+                "driver %s, driver holds seen by the controller %lld\n",
+                burst.name, again_error * 1e3, fri::toString(node_->state().hold_reason),
+                static_cast<long long>(controller_->counters().driver_holds));
+    EXPECT_LT(again_error, 2e-3);
+    EXPECT_EQ(node_->state().hold_reason, fri::HoldReason::kNone);
+    EXPECT_EQ(node_->state().counters.commands_far, far);
   }
 }
 

@@ -90,6 +90,64 @@ TEST_F(ControllerTest, TracksAPrimitiveWithoutPush) {
   EXPECT_FALSE(out_.demonstrations_ready);  // no interaction, nothing to refine
 }
 
+// A driver that holds (its set-point stays while the command moves on): after setpoint_hold_time
+// with the set-point beyond setpoint_tolerance, the execution stops (HELD, counted), the command
+// restarts from the measured position (no jump), and once the driver follows again the next
+// EXECUTE runs to its end, without a restart of anything.
+TEST_F(ControllerTest, ADriverHoldStopsTheExecutionAndCommandsGoOnAfterIt) {
+  make();
+  const ControllerParams& p = controller_->params();
+  executeLine(core::Vector3(0.05, 0.12, 0.0), 3.0);
+  run(0.5);
+  ASSERT_EQ(controller_->mode(), Mode::kExecute);
+  plant_->hold(true);
+  const core::JointVector held = plant_->status().q;
+  int steps = 0;
+  double away_at_detection = 0.0;
+  while (controller_->mode() == Mode::kExecute && steps < 3000) {
+    away_at_detection = (out_.command.q - held).cwiseAbs().maxCoeff();
+    stepOnce();
+    ++steps;
+  }
+  ASSERT_EQ(controller_->mode(), Mode::kHeld) << steps << " steps";
+  EXPECT_EQ(controller_->counters().driver_holds, 1);
+  // Detected once the command was setpoint_tolerance away, setpoint_hold_time later (1 ms steps).
+  EXPECT_GT(away_at_detection, p.setpoint_tolerance);
+  EXPECT_LT(away_at_detection, p.setpoint_tolerance + 0.01);
+  // The command restarted from the measured (held) arm: no jump when the driver takes it.
+  EXPECT_EQ(out_.command.q, held);
+  run(0.2);
+  EXPECT_EQ(controller_->mode(), Mode::kHeld);  // says so until the next command
+  EXPECT_EQ(out_.command.q, held);
+  EXPECT_EQ(controller_->counters().driver_holds, 1);
+  plant_->hold(false);
+  run(0.1);
+  EXPECT_EQ(controller_->mode(), Mode::kHeld);
+  // Commands are taken again: the primitive from where the arm is, to its end.
+  ASSERT_EQ(applyCommand(*controller_, testing::command(T::EXECUTE, 2)), CommandResult::kOk);
+  int executing = 0;
+  while (controller_->mode() != Mode::kIdle && executing < 10000) {
+    stepOnce();
+    ++executing;
+  }
+  EXPECT_EQ(controller_->mode(), Mode::kIdle);
+  EXPECT_LT(out_.ee_error, 1e-4);
+  EXPECT_EQ(controller_->counters().driver_holds, 1);
+}
+
+// Off with setpoint_tolerance = 0: the execution runs on (the pre-issue-16 behaviour).
+TEST_F(ControllerTest, WithoutTheSetpointCheckADriverHoldIsNotSeen) {
+  ControllerParams p = defaultParams(7);
+  p.setpoint_tolerance = 0.0;
+  make(p);
+  executeLine(core::Vector3(0.05, 0.12, 0.0), 3.0);
+  run(0.5);
+  plant_->hold(true);
+  run(1.0);
+  EXPECT_EQ(controller_->mode(), Mode::kExecute);
+  EXPECT_EQ(controller_->counters().driver_holds, 0);
+}
+
 TEST_F(ControllerTest, ApproachesTheStartFirst) {
   make();
   const core::Vector3 a = plant_->flange() + core::Vector3(0.0, 0.05, 0.0);

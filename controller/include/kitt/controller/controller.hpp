@@ -67,6 +67,7 @@ enum class Mode : int8_t {
   kHome = 5,
   kImpedance = 6,
   kFault = 7,
+  kHeld = 8,  ///< the driver's set-point stayed away from the command (holdRecovery in step())
 };
 
 /// Outcome of a step.
@@ -165,6 +166,7 @@ struct ControllerCounters {
   int64_t rejected_commands = 0; ///< TEACH_COMMANDs rejected (incl. bad params)
   int64_t rejected_primitives = 0;
   int64_t limited_steps = 0;
+  int64_t driver_holds = 0;      ///< times the driver's set-point stayed away (mode HELD)
 };
 
 /// Execution phase of a primitive.
@@ -233,6 +235,12 @@ struct ControllerState {
 
   ControllerCounters counters;
   int32_t last_sequence = 0;
+  // The driver's set-point vs the command (LWR_STATUS joint_position_commanded): its distance
+  // at the last step (rad, max over joints), whether it is beyond setpoint_tolerance, and for
+  // how long it has been, s.
+  double setpoint_distance = 0.0;
+  bool setpoint_away = false;
+  double setpoint_away_time = 0.0;
 };
 
 /// One control step. RT-safe: yes.

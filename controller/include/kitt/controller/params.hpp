@@ -66,6 +66,13 @@ struct ControllerParams {
   // Recording period of demonstrations, s, and longest recording, s.
   double record_period = 0.01;
   double max_record_time = 120.0;
+  // Driver holds: when the driver's set-point (LWR_STATUS joint_position_commanded) is farther
+  // than setpoint_tolerance (rad, any joint) from the controller's previous command for
+  // setpoint_hold_time (s), what runs is stopped (mode HELD) and the command restarts from the
+  // measured position. One cycle of lag at the velocity limit is ~2e-3 rad; kitt-fri engages
+  // only within 0.05 rad. 0 turns the check off.
+  double setpoint_tolerance = 0.02;
+  double setpoint_hold_time = 0.05;
   // Cartesian impedance comparison mode: stiffness N/m, damping ratio (D = 2 ratio sqrt(S),
   // unit mass, paper Fig. 6), rotational stiffness Nm/rad and damping Nm s/rad, joint damping
   // Nm s/rad. The rotational and joint damping act on the wrist joints directly, whose link
@@ -95,7 +102,8 @@ enum class SetParamResult { kOk, kUnknownName, kInvalidValue };
 /// validateLive afterwards). Names: fi, fs, hysteresis, c, ic_deadband, ic_time_constant, k_ee, k_ori, k_ns,
 /// k_hold, ik_eps, ttc_pole, force_eps, residual_margin, contact_threshold (all joints),
 /// contact_threshold_<j> (joint j, 0-based), velocity_scale, max_acceleration,
-/// status_decimation, touch_targets, touch_release_time, approach_speed, impedance_stiffness,
+/// status_decimation, touch_targets, touch_release_time, approach_speed, setpoint_tolerance,
+/// setpoint_hold_time, impedance_stiffness,
 /// impedance_damping_ratio, impedance_rot_stiffness. The TTC order cannot change live.
 /// RT-safe: no (string compares), but does not allocate.
 SetParamResult setParam(ControllerParams& params, const std::string& name, double value);

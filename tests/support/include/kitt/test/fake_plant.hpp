@@ -63,9 +63,14 @@ class FakePlant {
     return status_;
   }
 
+  /// While held, commands are ignored: the arm and the set-point stay (a driver's hold).
+  void hold(bool on) { held_ = on; }
+
   /// Apply a position command and advance 1 ms.
   void apply(const core::JointCommand& command) {
-    if (command.has_position) {
+    if (held_) {
+      status_.qd.setZero(model_.numJoints());
+    } else if (command.has_position) {
       status_.qd = (command.q - status_.q) / 1e-3;
       status_.q = command.q;
       status_.q_cmd = command.q;
@@ -89,6 +94,7 @@ class FakePlant {
   core::Jacobian3 J_;
   int body_ = 0;
   core::Vector3 f_ = core::Vector3::Zero();
+  bool held_ = false;
 };
 
 inline kitt::teach_command_t command(int8_t type, int32_t sequence,
