@@ -78,9 +78,10 @@ std::map<std::string, kitt::teach_reply_t> firstReplies(
 }
 
 const char* modeWord(int8_t mode) {
-  static const char* const kModes[] = {"IDLE",    "TEACH", "WAIT_GRASP", "WAIT_RELEASE",
-                                       "EXECUTE", "HOME",  "IMPEDANCE",  "FAULT"};
-  return mode >= 0 && mode < 8 ? kModes[mode] : "unknown";
+  static const char* const kModes[] = {"IDLE",    "TEACH",     "WAIT_GRASP", "WAIT_RELEASE",
+                                       "EXECUTE", "HOME",      "IMPEDANCE",  "FAULT",
+                                       "HELD (the driver held the arm)"};
+  return mode >= 0 && mode <= kitt::ttc_status_t::MODE_HELD ? kModes[mode] : "unknown";
 }
 
 }  // namespace

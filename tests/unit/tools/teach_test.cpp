@@ -163,6 +163,9 @@ TEST(TeachStatus, NamesWhoIsAliveAndWhoIsSilent) {
   const Outcome all = describeStatus(bus, 2.0);
   EXPECT_NE(all.out.find("learner: idle; primitives ee v3"), std::string::npos) << all.out;
   EXPECT_NE(all.out.find("driver: FRI off, quality unacceptable; holding (not_engaged)"), std::string::npos) << all.out;
+  bus.controller->mode = kitt::ttc_status_t::MODE_HELD;
+  EXPECT_NE(describeStatus(bus, 2.0).out.find("controller: mode HELD (the driver held the arm)"),
+            std::string::npos);
   const Outcome prims = describePrimitives(bus, 2.0);
   EXPECT_EQ(prims.exit_code, kExitTaken);
   EXPECT_EQ(prims.out.rfind("ee v3: 5 demonstrations, queue 0", 0), 0u) << prims.out;
