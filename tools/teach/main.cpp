@@ -10,6 +10,7 @@
 #include <string>
 #include <vector>
 
+#include "session.hpp"
 #include "teach.hpp"
 #include "teach_node.hpp"
 
@@ -35,8 +36,10 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "kitt-teach: --timeout %g s: expected 0 < timeout <= 3600\n", timeout_s);
     return kExitUsage;
   }
-  const Parsed parsed = parseCommand(app.remaining());
-  if (!parsed.request) {
+  const std::vector<std::string> words = app.remaining();
+  const bool session = words.size() == 1 && words[0] == "session";
+  const Parsed parsed = session ? Parsed{} : parseCommand(words);
+  if (!session && !parsed.request) {
     std::fprintf(stderr, "kitt-teach: %s\n%s", parsed.error.c_str(), commandHelp());
     return kExitUsage;
   }
@@ -47,6 +50,7 @@ int main(int argc, char** argv) {
       return 1;
     }
     TeachNode node(lcm);
+    if (session) return runSession(node, timeout_s);
     const Outcome o = node.run(*parsed.request, newSequence(), timeout_s);
     std::fputs(o.out.c_str(), stdout);
     std::fputs(o.err.c_str(), stderr);

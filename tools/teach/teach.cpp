@@ -77,14 +77,15 @@ std::map<std::string, kitt::teach_reply_t> firstReplies(
   return first;
 }
 
-const char* modeWord(int8_t mode) {
-  static const char* const kModes[] = {"IDLE",    "TEACH",     "WAIT_GRASP", "WAIT_RELEASE",
-                                       "EXECUTE", "HOME",      "IMPEDANCE",  "FAULT",
-                                       "HELD (the driver held the arm)"};
-  return mode >= 0 && mode <= kitt::ttc_status_t::MODE_HELD ? kModes[mode] : "unknown";
-}
+
 
 }  // namespace
+
+const char* modeName(int8_t mode) {
+  static const char* const kModes[] = {"IDLE",    "TEACH", "WAIT_GRASP", "WAIT_RELEASE",
+                                       "EXECUTE", "HOME",  "IMPEDANCE",  "FAULT", "HELD"};
+  return mode >= 0 && mode <= kitt::ttc_status_t::MODE_HELD ? kModes[mode] : "unknown";
+}
 
 const char* commandHelp() {
   return "commands:\n"
@@ -100,6 +101,8 @@ const char* commandHelp() {
          "  clear                     forget the grasp and release positions\n"
          "  set NAME=VALUE...         set parameters (controller: fi, fs, c, k_ee, ...; learner: eta, states, ...)\n"
          "  reset NAME                the learner forgets NAME (its files are kept)\n"
+         "  session                   an interactive console with these commands (STOP: space on an\n"
+         "                            empty line, Ctrl-C, or stop; leaving sends STOP)\n"
          "exit codes: 0 taken, 2 usage, 3 refused (reason on stderr), 4 no reply in time\n";
 }
 
@@ -266,7 +269,8 @@ Outcome describeStatus(const BusSnapshot& bus, double listened_s) {
   const std::string silent = "not heard in " + fmt(-1, listened_s) + " s";
   if (bus.controller) {
     const kitt::ttc_status_t& c = *bus.controller;
-    s << "controller: mode " << modeWord(c.mode);
+    s << "controller: mode " << modeName(c.mode)
+      << (c.mode == kitt::ttc_status_t::MODE_HELD ? " (the driver held the arm)" : "");
     if (!c.primitive.empty()) {
       s << " " << c.primitive << " v" << c.primitive_version << " at "
         << fmt(2, c.execution_time) << " s";

@@ -47,6 +47,9 @@ struct Parsed {
   std::string error;               ///< why the words are not a command
 };
 
+/// TTC_STATUS mode name ("IDLE", "EXECUTE", "HELD", ...; "unknown" out of range).
+const char* modeName(int8_t mode);
+
 /// The commands and their words, for --help.
 const char* commandHelp();
 

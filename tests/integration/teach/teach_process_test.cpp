@@ -2,6 +2,8 @@
 // kitt-learner over udpm in a private network namespace (this test joins it to watch the bus),
 // kitt-teach run as the operator would run it:
 //  - `status` names the controller and the learner (and the simulator);
+//  - `kitt-teach session` with its lines from a pipe shows a status line, the refusal of
+//    `execute no_such_primitive`, a usage error, and sends STOP when its input ends;
 //  - `execute no_such_primitive` exits 3 and names the primitive;
 //  - `home` is taken (exit 0);
 //  - `fit ee` (five batch demonstrations on the bus, as the controller would send them) is taken
@@ -156,6 +158,19 @@ TEST_F(TeachProcess, StatusRefusalHomeFitNoReplyFromAKilledControllerAndARestart
   EXPECT_NE(status.output.find("learner: idle; primitives none"), std::string::npos)
       << status.output;
   EXPECT_NE(status.output.find("simulator: FRI"), std::string::npos) << status.output;
+
+  // The console, its lines from a pipe: a status line, the refusal, and STOP when it leaves.
+  const harness::CommandResult session = harness::runCommand(
+      "printf 'execute no_such_primitive\\nbogus words\\n' | " + test::binDir() +
+      "/kitt-teach --lcm-url '" + url_ + "' --timeout 5 session 2>&1");
+  std::printf("kitt-teach session:\n%s", session.output.c_str());
+  EXPECT_EQ(session.exit_code, 0) << session.output;
+  EXPECT_NE(session.output.find("[controller IDLE"), std::string::npos) << session.output;
+  EXPECT_NE(session.output.find("controller refused EXECUTE: unknown primitive 'no_such_primitive'"),
+            std::string::npos)
+      << session.output;
+  EXPECT_NE(session.output.find("unknown command 'bogus'"), std::string::npos) << session.output;
+  EXPECT_NE(session.output.find("leaving: STOP taken"), std::string::npos) << session.output;
 
   const ToolRun refused = teach({"execute", "no_such_primitive"}, 5.0);
   EXPECT_EQ(refused.exit_code, 3) << refused.output;

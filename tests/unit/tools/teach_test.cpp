@@ -10,6 +10,7 @@
 
 #include "kitt/core/channels.hpp"
 #include "kitt/teach_command_t.hpp"
+#include "session.hpp"
 #include "teach.hpp"
 #include "teach_node.hpp"
 
@@ -169,6 +170,36 @@ TEST(TeachStatus, NamesWhoIsAliveAndWhoIsSilent) {
   const Outcome prims = describePrimitives(bus, 2.0);
   EXPECT_EQ(prims.exit_code, kExitTaken);
   EXPECT_EQ(prims.out.rfind("ee v3: 5 demonstrations, queue 0", 0), 0u) << prims.out;
+}
+
+TEST(TeachSession, StatusLineAndQuitWords) {
+  BusSnapshot bus;
+  EXPECT_EQ(statusLine(bus), "controller silent | learner silent | driver silent");
+  kitt::ttc_status_t c{};
+  c.mode = kitt::ttc_status_t::MODE_EXECUTE;
+  c.primitive = "ee";
+  c.primitive_version = 2;
+  c.execution_time = 1.25;
+  c.force_norm = 3.14;
+  c.contact_link = "link_4";
+  bus.controller = c;
+  kitt::learner_status_t l{};
+  kitt::learner_primitive_status_t p{};
+  p.name = "ee";
+  p.version = 2;
+  l.primitives = {p};
+  bus.learner = l;
+  kitt::lwr_fri_state_t f{};
+  f.holding = true;
+  f.hold_reason = "not_engaged";
+  bus.fri = f;
+  EXPECT_EQ(statusLine(bus),
+            "controller EXECUTE ee v2 1.2 s, |f_e| 3.1 N on link_4 | learner idle, ee v2 | driver "
+            "holding (not_engaged)");
+  EXPECT_TRUE(isQuit("quit"));
+  EXPECT_TRUE(isQuit("  exit "));
+  EXPECT_FALSE(isQuit("quit now"));
+  EXPECT_FALSE(isQuit("stop"));
 }
 
 // A receiver on the same memq bus that drops the first two copies of each command and answers
