@@ -12,9 +12,11 @@ kitt_lcm_types(
     sim_world_t.lcm
     sim_gate_t.lcm
     teach_command_t.lcm
+    teach_reply_t.lcm
     ttc_status_t.lcm
     demonstration_t.lcm
     primitive_t.lcm
+    primitive_request_t.lcm
     learner_primitive_status_t.lcm
     learner_status_t.lcm)
 add_library(kitt::lcmtypes ALIAS kitt_lcmtypes)

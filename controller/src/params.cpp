@@ -54,6 +54,8 @@ bool forEachCheck(const ControllerParams& p, int n, F&& fail) {
             positive("max_record_time", p.max_record_time) &&
             (p.max_record_time / p.record_period <= 1e6 ||
              fail("max_record_time", p.max_record_time, "at most 1e6 samples")) &&
+            nonnegative("setpoint_tolerance", p.setpoint_tolerance) &&
+            nonnegative("setpoint_hold_time", p.setpoint_hold_time) &&
             nonnegative("impedance_stiffness", p.impedance_stiffness) &&
             nonnegative("impedance_damping_ratio", p.impedance_damping_ratio) &&
             nonnegative("impedance_rot_stiffness", p.impedance_rot_stiffness) &&
@@ -92,6 +94,21 @@ bool validLive(const ControllerParams& params, int num_joints) {
                       [](const char*, double, const char*) -> bool { return false; });
 }
 
+std::string liveProblem(const ControllerParams& params, int num_joints) {
+  std::string problem;
+  forEachCheck(params, num_joints, [&](const char* field, double value, const char* limit) {
+    problem = describeParam(field, value, limit);
+    return false;
+  });
+  return problem;
+}
+
+std::string setParamLimit(const std::string& name) {
+  if (name == "status_decimation") return "an integer 1..1e6";
+  if (name == "touch_targets") return "0 or 1";
+  return "a finite value";
+}
+
 SetParamResult setParam(ControllerParams& p, const std::string& name, double v) {
   if (!std::isfinite(v)) return SetParamResult::kInvalidValue;
   struct Entry {
@@ -115,6 +132,8 @@ SetParamResult setParam(ControllerParams& p, const std::string& name, double v) 
       {"touch_release_time", &ControllerParams::touch_release_time},
       {"min_correction_time", &ControllerParams::min_correction_time},
       {"approach_speed", &ControllerParams::approach_speed},
+      {"setpoint_tolerance", &ControllerParams::setpoint_tolerance},
+      {"setpoint_hold_time", &ControllerParams::setpoint_hold_time},
       {"impedance_stiffness", &ControllerParams::impedance_stiffness},
       {"impedance_damping_ratio", &ControllerParams::impedance_damping_ratio},
       {"impedance_rot_stiffness", &ControllerParams::impedance_rot_stiffness},

@@ -90,6 +90,64 @@ TEST_F(ControllerTest, TracksAPrimitiveWithoutPush) {
   EXPECT_FALSE(out_.demonstrations_ready);  // no interaction, nothing to refine
 }
 
+// A driver that holds (its set-point stays while the command moves on): after setpoint_hold_time
+// with the set-point beyond setpoint_tolerance, the execution stops (HELD, counted), the command
+// restarts from the measured position (no jump), and once the driver follows again the next
+// EXECUTE runs to its end, without a restart of anything.
+TEST_F(ControllerTest, ADriverHoldStopsTheExecutionAndCommandsGoOnAfterIt) {
+  make();
+  const ControllerParams& p = controller_->params();
+  executeLine(core::Vector3(0.05, 0.12, 0.0), 3.0);
+  run(0.5);
+  ASSERT_EQ(controller_->mode(), Mode::kExecute);
+  plant_->hold(true);
+  const core::JointVector held = plant_->status().q;
+  int steps = 0;
+  double away_at_detection = 0.0;
+  while (controller_->mode() == Mode::kExecute && steps < 3000) {
+    away_at_detection = (out_.command.q - held).cwiseAbs().maxCoeff();
+    stepOnce();
+    ++steps;
+  }
+  ASSERT_EQ(controller_->mode(), Mode::kHeld) << steps << " steps";
+  EXPECT_EQ(controller_->counters().driver_holds, 1);
+  // Detected once the command was setpoint_tolerance away, setpoint_hold_time later (1 ms steps).
+  EXPECT_GT(away_at_detection, p.setpoint_tolerance);
+  EXPECT_LT(away_at_detection, p.setpoint_tolerance + 0.01);
+  // The command restarted from the measured (held) arm: no jump when the driver takes it.
+  EXPECT_EQ(out_.command.q, held);
+  run(0.2);
+  EXPECT_EQ(controller_->mode(), Mode::kHeld);  // says so until the next command
+  EXPECT_EQ(out_.command.q, held);
+  EXPECT_EQ(controller_->counters().driver_holds, 1);
+  plant_->hold(false);
+  run(0.1);
+  EXPECT_EQ(controller_->mode(), Mode::kHeld);
+  // Commands are taken again: the primitive from where the arm is, to its end.
+  ASSERT_EQ(applyCommand(*controller_, testing::command(T::EXECUTE, 2)), CommandResult::kOk);
+  int executing = 0;
+  while (controller_->mode() != Mode::kIdle && executing < 10000) {
+    stepOnce();
+    ++executing;
+  }
+  EXPECT_EQ(controller_->mode(), Mode::kIdle);
+  EXPECT_LT(out_.ee_error, 1e-4);
+  EXPECT_EQ(controller_->counters().driver_holds, 1);
+}
+
+// Off with setpoint_tolerance = 0: the execution runs on (the pre-issue-16 behaviour).
+TEST_F(ControllerTest, WithoutTheSetpointCheckADriverHoldIsNotSeen) {
+  ControllerParams p = defaultParams(7);
+  p.setpoint_tolerance = 0.0;
+  make(p);
+  executeLine(core::Vector3(0.05, 0.12, 0.0), 3.0);
+  run(0.5);
+  plant_->hold(true);
+  run(1.0);
+  EXPECT_EQ(controller_->mode(), Mode::kExecute);
+  EXPECT_EQ(controller_->counters().driver_holds, 0);
+}
+
 TEST_F(ControllerTest, ApproachesTheStartFirst) {
   make();
   const core::Vector3 a = plant_->flange() + core::Vector3(0.0, 0.05, 0.0);
@@ -357,23 +415,43 @@ TEST_F(ControllerTest, CommandsAreBoundedByVelocityAndPositionLimits) {
   EXPECT_GT(controller_->counters().limited_steps, 0);
 }
 
-TEST_F(ControllerTest, SetParamsAppliesValidAndRejectsUnknownOrInconsistent) {
+// SET_PARAMS sets the controller's names all or nothing and leaves the others (the learner's, or
+// no one's: kitt-teach reports those) alone; a refusal names the parameter, its value and limit.
+TEST_F(ControllerTest, SetParamsAppliesItsOwnNamesAndRefusesInconsistentOnes) {
   make();
-  EXPECT_EQ(applyCommand(*controller_, testing::setParams(1, {{"fi", 3.0}, {"fs", 30.0}})), CommandResult::kOk);
+  std::string why;
+  EXPECT_EQ(applyCommand(*controller_, testing::setParams(1, {{"fi", 3.0}, {"fs", 30.0}}), &why), CommandResult::kOk);
   EXPECT_EQ(controller_->params().fi, 3.0);
   EXPECT_EQ(controller_->params().fs, 30.0);
+  EXPECT_NE(why.find("fi = 3"), std::string::npos) << why;
   EXPECT_EQ(controller_->lastCommandSequence(), 1);
-  EXPECT_EQ(applyCommand(*controller_, testing::setParams(2, {{"fi", 4.0}, {"bogus", 1.0}})), CommandResult::kBadParam);
-  EXPECT_EQ(controller_->params().fi, 3.0);  // nothing applied
-  EXPECT_EQ(applyCommand(*controller_, testing::setParams(3, {{"fs", 2.0}})), CommandResult::kBadParam);
-  EXPECT_EQ(applyCommand(*controller_, testing::setParams(4, {{"ttc_pole", -1.0}})), CommandResult::kBadParam);
-  EXPECT_EQ(applyCommand(*controller_, testing::setParams(5, {{"contact_threshold_3", 0.9}})), CommandResult::kOk);
+  EXPECT_EQ(applyCommand(*controller_, testing::setParams(2, {{"fi", 4.0}, {"eta", 0.3}})), CommandResult::kOk);
+  EXPECT_EQ(controller_->params().fi, 4.0);
+  EXPECT_EQ(ownParams(controller_->params(), {CommandKind::kSetParams, 2, "", {{"fi", 4.0}, {"eta", 0.3}}}),
+            std::vector<std::string>{"fi"});
+  EXPECT_EQ(applyCommand(*controller_, testing::setParams(3, {{"eta", 0.3}}), &why), CommandResult::kIgnored);
+  EXPECT_EQ(applyCommand(*controller_, testing::setParams(4, {{"fs", 2.0}}), &why), CommandResult::kBadParam);
+  EXPECT_NE(why.find("'fs' = 2: expected fs >= fi"), std::string::npos) << why;
+  EXPECT_EQ(controller_->params().fs, 30.0);  // nothing applied
+  EXPECT_EQ(applyCommand(*controller_, testing::setParams(5, {{"ttc_pole", -1.0}, {"fi", 1.0}}), &why), CommandResult::kBadParam);
+  EXPECT_NE(why.find("'ttc_pole' = -1: expected a finite value > 0"), std::string::npos) << why;
+  EXPECT_EQ(controller_->params().fi, 4.0);  // all or nothing
+  EXPECT_EQ(applyCommand(*controller_, testing::setParams(6, {{"touch_targets", 0.5}}), &why), CommandResult::kBadParam);
+  EXPECT_NE(why.find("'touch_targets' = 0.5: expected 0 or 1"), std::string::npos) << why;
+  EXPECT_EQ(applyCommand(*controller_, testing::setParams(7, {{"contact_threshold_3", 0.9}})), CommandResult::kOk);
   EXPECT_EQ(controller_->params().force.torque_threshold(3), 0.9);
-  EXPECT_EQ(applyCommand(*controller_, testing::setParams(6, {{"contact_threshold_9", 0.9}})), CommandResult::kBadParam);
-  EXPECT_EQ(controller_->counters().rejected_commands, 4);
-  EXPECT_EQ(controller_->lastCommandSequence(), 5);
-  // EXECUTE without an "ee" primitive is rejected.
-  EXPECT_EQ(applyCommand(*controller_, testing::command(T::EXECUTE, 8)), CommandResult::kRejected);
+  // Joint 9 does not exist on the LWR: not a parameter of this controller.
+  EXPECT_EQ(applyCommand(*controller_, testing::setParams(8, {{"contact_threshold_9", 0.9}})), CommandResult::kIgnored);
+  EXPECT_EQ(controller_->counters().rejected_commands, 3);
+  EXPECT_EQ(controller_->lastCommandSequence(), 7);
+  // EXECUTE without an "ee" primitive is refused, and says so.
+  EXPECT_EQ(applyCommand(*controller_, testing::command(T::EXECUTE, 9), &why), CommandResult::kRejected);
+  EXPECT_NE(why.find("no version of primitive 'ee'"), std::string::npos) << why;
+  EXPECT_EQ(applyCommand(*controller_, testing::command(T::EXECUTE, 10, "no_such_primitive"), &why),
+            CommandResult::kRejected);
+  EXPECT_NE(why.find("unknown primitive 'no_such_primitive'"), std::string::npos) << why;
+  EXPECT_EQ(applyCommand(*controller_, testing::command(T::RECORD_START, 11), &why), CommandResult::kRejected);
+  EXPECT_NE(why.find("mode IDLE forbids RECORD_START"), std::string::npos) << why;
 }
 
 TEST_F(ControllerTest, RejectsMalformedPrimitives) {

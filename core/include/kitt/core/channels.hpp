@@ -19,12 +19,16 @@ inline constexpr const char* kSimWorld = "SIM_WORLD";
 inline constexpr const char* kSimGate = "SIM_GATE";
 /// kitt::teach_command_t, event, tools/operator -> controller, learner.
 inline constexpr const char* kTeachCommand = "TEACH_COMMAND";
+/// kitt::teach_reply_t, event, controller, learner -> tools/operator (one per command).
+inline constexpr const char* kTeachReply = "TEACH_REPLY";
 /// kitt::ttc_status_t, 1 kHz or decimated, controller.
 inline constexpr const char* kTtcStatus = "TTC_STATUS";
 /// kitt::demonstration_t, event, controller -> learner.
 inline constexpr const char* kDemonstration = "DEMONSTRATION";
 /// kitt::primitive_t, event, learner -> controller.
 inline constexpr const char* kPrimitive = "PRIMITIVE";
+/// kitt::primitive_request_t, event, controller -> learner (republish the newest versions).
+inline constexpr const char* kPrimitiveRequest = "PRIMITIVE_REQUEST";
 /// kitt::learner_status_t, 1 Hz + events, learner.
 inline constexpr const char* kLearnerStatus = "LEARNER_STATUS";
 
