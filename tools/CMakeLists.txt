@@ -39,3 +39,6 @@ configure_file(report/kitt-logcut.in ${CMAKE_BINARY_DIR}/bin/kitt-logcut @ONLY
 
 # kitt-log2model: the learner re-run over session logs (tools/log2model/README.md).
 add_subdirectory(log2model)
+
+# kitt-console: the web console (tools/console/README.md); skipped without CivetWeb or npm.
+add_subdirectory(console)

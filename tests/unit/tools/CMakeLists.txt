@@ -12,3 +12,7 @@ set_tests_properties(tools_report_test PROPERTIES LABELS unit TIMEOUT 180
 add_test(NAME scenarios_generated_test
   COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/scenarios_generated_test.sh ${CMAKE_SOURCE_DIR})
 set_tests_properties(scenarios_generated_test PROPERTIES LABELS unit TIMEOUT 60)
+
+# kitt-console's core: inbox, decimation, decoding, validation and JSON (no LCM, no sockets).
+kitt_add_test(NAME tools_console_core_test LABEL unit SOURCES console_core_test.cpp
+  LIBS kitt::console_core)
