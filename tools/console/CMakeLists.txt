@@ -1,10 +1,81 @@
 # kitt-console (tools/console/README.md): the bridge from the bus to the browser and its page.
 #
 # kitt_console_core: the logic without I/O (inbox, model, JSON, decimation); always built, with
-# its unit tests.
+# its unit tests. kitt-console itself needs CivetWeb (Debian libcivetweb-dev) and npm at
+# configure time (the page is bundled at build time from the npm packages pinned by
+# web/package-lock.json); without either it is skipped with one configure message, and nothing
+# else depends on it.
 add_library(kitt_console_core STATIC console_core.cpp)
 add_library(kitt::console_core ALIAS kitt_console_core)
 target_include_directories(kitt_console_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(kitt_console_core PUBLIC kitt::lcmtypes nlohmann_json::nlohmann_json
   PRIVATE kitt::codec kitt::core kitt::options)
 
+# Debian's civetweb-config.cmake cannot be used: it also imports the civetweb executable of
+# another package (/usr/bin/civetweb) and fails when that is not installed. The header and the
+# library are enough.
+find_path(KITT_CIVETWEB_INCLUDE_DIR civetweb.h)
+find_library(KITT_CIVETWEB_LIBRARY civetweb)
+set(civetweb_FOUND OFF)
+if(KITT_CIVETWEB_INCLUDE_DIR AND KITT_CIVETWEB_LIBRARY)
+  set(civetweb_FOUND ON)
+  add_library(kitt_civetweb INTERFACE)
+  target_include_directories(kitt_civetweb SYSTEM INTERFACE ${KITT_CIVETWEB_INCLUDE_DIR})
+  target_link_libraries(kitt_civetweb INTERFACE ${KITT_CIVETWEB_LIBRARY} ${CMAKE_DL_LIBS})
+endif()
+find_program(KITT_NPM npm)
+if(NOT civetweb_FOUND OR NOT KITT_NPM)
+  set(missing "")
+  if(NOT civetweb_FOUND)
+    list(APPEND missing "CivetWeb (libcivetweb-dev)")
+  endif()
+  if(NOT KITT_NPM)
+    list(APPEND missing "npm")
+  endif()
+  list(JOIN missing " and " missing)
+  message(STATUS "kitt: kitt-console is skipped: ${missing} not found (./kitt deps installs them); everything else builds")
+  return()
+endif()
+
+# The page: npm ci (node_modules in the build tree, the versions of package-lock.json), then
+# esbuild bundles src/ into web/dist/. Nothing is fetched when the console runs.
+set(web_src ${CMAKE_CURRENT_SOURCE_DIR}/web)
+set(web_build ${CMAKE_CURRENT_BINARY_DIR}/web)
+set(KITT_CONSOLE_WEB_DIR ${web_build}/dist)
+set(web_sources ${web_src}/src/main.js ${web_src}/src/scene.js ${web_src}/src/plots.js
+  ${web_src}/src/panels.js)
+set(web_static ${web_src}/src/index.html ${web_src}/src/style.css ${web_src}/src/favicon.svg)
+add_custom_command(
+  OUTPUT ${web_build}/node_modules/.package-lock.json
+  COMMAND ${CMAKE_COMMAND} -E make_directory ${web_build}
+  COMMAND ${CMAKE_COMMAND} -E copy ${web_src}/package.json ${web_src}/package-lock.json ${web_build}
+  COMMAND ${KITT_NPM} ci --no-audit --no-fund --loglevel=error
+  DEPENDS ${web_src}/package.json ${web_src}/package-lock.json
+  WORKING_DIRECTORY ${web_build}
+  COMMENT "npm ci: kitt-console's npm packages (package-lock.json) into the build tree"
+  VERBATIM)
+add_custom_command(
+  OUTPUT ${KITT_CONSOLE_WEB_DIR}/console.js ${KITT_CONSOLE_WEB_DIR}/index.html
+  COMMAND ${CMAKE_COMMAND} -E make_directory ${KITT_CONSOLE_WEB_DIR}
+  COMMAND ${CMAKE_COMMAND} -E env NODE_PATH=${web_build}/node_modules
+          ${web_build}/node_modules/.bin/esbuild ${web_src}/src/main.js --bundle --format=esm
+          --minify --sourcemap --target=es2020 --log-level=warning
+          --outfile=${KITT_CONSOLE_WEB_DIR}/console.js
+  COMMAND ${CMAKE_COMMAND} -E copy ${web_static} ${KITT_CONSOLE_WEB_DIR}
+  DEPENDS ${web_build}/node_modules/.package-lock.json ${web_sources} ${web_static}
+  COMMENT "esbuild: kitt-console's page into ${KITT_CONSOLE_WEB_DIR}"
+  VERBATIM)
+add_custom_target(kitt_console_web ALL
+  DEPENDS ${KITT_CONSOLE_WEB_DIR}/console.js ${KITT_CONSOLE_WEB_DIR}/index.html)
+
+add_library(kitt_console_node STATIC console_node.cpp)
+add_library(kitt::console_node ALIAS kitt_console_node)
+target_link_libraries(kitt_console_node PUBLIC kitt::console_core PkgConfig::LCM
+  kitt_civetweb Threads::Threads PRIVATE kitt::core kitt::options)
+
+add_executable(kitt-console main.cpp)
+target_link_libraries(kitt-console PRIVATE kitt::console_node kitt::sim CLI11::CLI11
+  kitt::options)
+target_compile_definitions(kitt-console PRIVATE KITT_SOURCE_DIR="${CMAKE_SOURCE_DIR}"
+  KITT_CONSOLE_WEB_DIR="${KITT_CONSOLE_WEB_DIR}")
+add_dependencies(kitt-console kitt_console_web)

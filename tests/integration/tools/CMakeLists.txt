@@ -25,3 +25,11 @@ add_test(NAME tools_logplayer_learner
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/logplayer_learner.sh ${CMAKE_BINARY_DIR}/bin
           ${CMAKE_SOURCE_DIR}/tests/data/replay/batch.lcmlog)
 set_tests_properties(tools_logplayer_learner PROPERTIES LABELS integration TIMEOUT 120)
+
+# kitt-console as a process (udpm in a private network namespace; root, as in CI): /api/state,
+# the WebSocket stream, bad input, command-line errors. Only where kitt-console is built.
+if(TARGET kitt-console)
+  kitt_add_test(NAME tools_console_test LABEL integration SOURCES console_test.cpp
+    LIBS kitt::harness kitt_civetweb TIMEOUT 120)
+  add_dependencies(tools_console_test kitt-console)
+endif()

@@ -1,0 +1,111 @@
+#pragma once
+/// @file
+/// kitt-console's edge: the LCM bus in, an HTTP + WebSocket server (CivetWeb) out.
+///
+/// Threads:
+/// - the LCM thread handles the bus and only copies each message into the BusInbox (the latest
+///   state per channel, the events in a bounded queue): it never waits for a browser, so a slow
+///   or stalled browser costs frames, never bus messages;
+/// - the streamer thread (run()) drains the inbox at the frame rate, decodes and validates
+///   (ConsoleModel), sends every event and the decimated state to each WebSocket client, and keeps
+///   the JSON of GET /api/state;
+/// - CivetWeb's worker threads serve the page, the URDF and /api/state, and take what browsers
+///   send (STOP and HOME are published on TEACH_COMMAND; anything else is counted and ignored).
+/// Not real-time: a monitor, off the control path.
+
+#include <atomic>
+#include <cstdint>
+#include <memory>
+#include <mutex>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include <lcm/lcm-cpp.hpp>
+
+#include "console_core.hpp"
+
+struct mg_context;
+struct mg_connection;
+
+namespace kitt::console {
+
+struct ConsoleConfig {
+  std::string lcm_url;             ///< the bus ("" = LCM's default / $LCM_DEFAULT_URL)
+  std::string bind = "127.0.0.1";  ///< IPv4 address the server listens on
+  int port = 8765;                 ///< TCP port, 1..65535
+  std::string urdf_path;           ///< the robot's URDF, served to the page
+  std::vector<std::string> joint_names;  ///< the chain's joints, base to tip (LWR_STATUS order)
+  std::string web_dir;             ///< the bundled page (index.html, console.js, ...)
+  double rate_hz = 60.0;           ///< state frames per second of wall time, 1..1000
+  size_t event_capacity = 1024;    ///< events queued at most between two frames
+};
+
+class ConsoleNode {
+ public:
+  /// Opens the bus and starts the server. @throws core::ConfigError with one clear line: bad
+  /// port or rate, a missing page bundle or URDF, a bus that does not open, a port in use.
+  explicit ConsoleNode(const ConsoleConfig& config);
+  ConsoleNode(const ConsoleNode&) = delete;
+  ConsoleNode& operator=(const ConsoleNode&) = delete;
+  /// Stops the server and the LCM thread.
+  ~ConsoleNode();
+
+  /// The page's address ("http://127.0.0.1:8765/").
+  std::string url() const;
+
+  /// Streams until @p stop becomes true.
+  void run(const std::atomic<bool>& stop);
+
+  // CivetWeb's callbacks (public for the C trampolines; not an API).
+  int onApiState(mg_connection* conn);
+  int onRobotFile(mg_connection* conn);
+  int onWsConnect(const mg_connection* conn);
+  void onWsReady(mg_connection* conn);
+  int onWsData(mg_connection* conn, int bits, char* data, size_t len);
+  void onWsClose(const mg_connection* conn);
+
+ private:
+  struct Client {
+    mg_connection* conn = nullptr;
+    bool greeted = false;
+    bool failed = false;
+  };
+  void lcmLoop();
+  void onLcm(const lcm::ReceiveBuffer* rbuf, const std::string& channel);
+  void tick(double now_s, Decimator& decimator, int64_t& world_sent);
+  void broadcast(const std::string& text);
+  void publishCommand(int8_t command);
+  nlohmann::json counters() const;
+
+  ConsoleConfig config_;
+  std::string urdf_dir_;
+  std::string urdf_name_;
+  BusInbox inbox_;
+  ConsoleModel model_;
+  std::unique_ptr<lcm::LCM> lcm_;
+  std::atomic<bool> lcm_stop_{false};
+  std::thread lcm_thread_;
+  mg_context* ctx_ = nullptr;
+
+  mutable std::mutex clients_mutex_;
+  std::vector<Client> clients_;
+
+  mutable std::mutex state_mutex_;
+  std::string state_json_;
+  double api_refreshed_s_ = -1e300;  // wall time of the last refresh of state_json_, s
+
+  std::mutex publish_mutex_;
+  int32_t sequence_ = 0;
+
+  std::atomic<int64_t> ws_messages_{0};
+  std::atomic<int64_t> ws_rejected_{0};
+  std::atomic<int64_t> commands_sent_{0};
+  std::atomic<int64_t> frames_sent_{0};
+  std::atomic<int64_t> frames_failed_{0};
+  std::atomic<int64_t> clients_total_{0};
+  std::atomic<int64_t> clients_now_{0};
+  std::atomic<int64_t> robot_utime_{-1};  // µs of the latest LWR_STATUS shown
+};
+
+}  // namespace kitt::console

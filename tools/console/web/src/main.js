@@ -1,0 +1,128 @@
+// kitt-console's page: one WebSocket (/ws) from the bridge; messages "hello", "state", "world",
+// "event" (tools/console/README.md). window.kittConsole exposes what the page received, for
+// scripts and the browser test.
+
+import { ArmScene } from './scene.js';
+import { Plots } from './plots.js';
+import { addEvent, showContact, showDriver, showLearner } from './panels.js';
+
+const kc = {
+  connected: false,
+  robotLoaded: false,
+  lastUtime: -1,          // µs of the latest LWR_STATUS shown
+  jointNames: [],
+  jointPositions: [],     // rad, as received
+  frames: 0,              // state frames received
+  events: 0,              // events received
+  errors: [],             // what went wrong on the page
+  modelJointAngles: () => (scene ? scene.jointAngles(kc.jointNames) : []),
+  send: (obj) => { if (ws && ws.readyState === WebSocket.OPEN) ws.send(JSON.stringify(obj)); },
+};
+window.kittConsole = kc;
+
+let scene = null;
+let plots = null;
+let ws = null;
+let pendingState = null;
+
+function fail(what, err) {
+  const text = `${what}: ${err && err.message ? err.message : err}`;
+  kc.errors.push(text);
+  console.error(text);
+}
+
+try {
+  scene = new ArmScene(document.getElementById('view'));
+} catch (e) {
+  fail('3-D view (WebGL)', e);
+}
+try {
+  plots = new Plots();
+} catch (e) {
+  fail('plots', e);
+}
+
+function applyState(s) {
+  kc.frames += 1;
+  kc.lastUtime = s.utime;
+  kc.jointNames = s.joint_names;
+  kc.jointPositions = s.joint_position;
+  document.getElementById('mode').textContent = s.mode || '-';
+  document.getElementById('utime').textContent = s.utime >= 0 ? (s.utime * 1e-6).toFixed(3) : '-';
+  const c = s.controller;
+  document.getElementById('primitive').textContent =
+    c && c.primitive ? `${c.primitive} v${c.primitive_version} at ${c.execution_time.toFixed(2)} s` : '-';
+  if (scene && kc.robotLoaded) {
+    if (s.joint_position.length) scene.setJoints(s.joint_names, s.joint_position);
+    scene.setGhost(s.joint_names, s.command ? s.command.joint_position : null);
+    scene.setContact(c);
+  } else {
+    pendingState = s;
+  }
+  if (plots) plots.onState(s);
+  showDriver(s.driver);
+  showContact(c);
+  showLearner(s.learner);
+}
+
+function applyEvent(ev) {
+  kc.events += 1;
+  if (scene && ev.channel === 'PRIMITIVE') scene.addPrimitive(ev);
+  if (scene && ev.channel === 'DEMONSTRATION') scene.addDemonstration(ev);
+  if (plots && ev.channel === 'TEACH_COMMAND' && ev.command === 'SET_PARAMS') plots.setParams(ev.param_names, ev.param_values);
+  addEvent(ev);
+}
+
+async function onHello(h) {
+  if (scene && !kc.robotLoaded) {
+    try {
+      await scene.loadRobot(h.robot.urdf);
+      kc.robotLoaded = true;
+    } catch (e) {
+      fail(`robot ${h.robot.urdf}`, e);
+    }
+  }
+  for (const versions of Object.values(h.primitives)) versions.forEach((v) => scene && scene.addPrimitive(v));
+  for (const d of h.demonstrations) if (scene) scene.addDemonstration(d);
+  for (const ev of h.events) addEvent(ev);
+  if (h.world && scene) scene.setWorld(h.world);
+  applyState(pendingState && pendingState.utime > h.state.utime ? pendingState : h.state);
+  pendingState = null;
+}
+
+function connect() {
+  const conn = document.getElementById('connection');
+  ws = new WebSocket(`ws://${location.host}/ws`);
+  ws.onopen = () => { kc.connected = true; conn.textContent = 'live'; conn.className = 'ok'; };
+  ws.onclose = () => {
+    kc.connected = false;
+    conn.textContent = 'disconnected, retrying';
+    conn.className = 'bad';
+    setTimeout(connect, 1000);
+  };
+  ws.onmessage = (m) => {
+    let msg;
+    try {
+      msg = JSON.parse(m.data);
+    } catch (e) {
+      fail('message', e);
+      return;
+    }
+    if (msg.type === 'hello') onHello(msg);
+    else if (msg.type === 'state') applyState(msg);
+    else if (msg.type === 'world') { if (scene) scene.setWorld(msg); }
+    else if (msg.type === 'event') applyEvent(msg);
+  };
+}
+
+function command(name) {
+  kc.send({ command: name });
+  document.getElementById('command-note').textContent = `${name} sent; replies: pending (TEACH_REPLY)`;
+}
+document.getElementById('stop').addEventListener('click', () => command('STOP'));
+document.getElementById('home').addEventListener('click', () => command('HOME'));
+window.addEventListener('keydown', (e) => {
+  if (e.key === 'Escape' || e.key === ' ') { e.preventDefault(); command('STOP'); }
+});
+
+connect();
