@@ -146,7 +146,7 @@ export class ArmScene {
 
   setGhost(names, q) {
     if (!this.ghost) return;
-    this.ghost.visible = q && q.length === names.length;
+    this.ghost.visible = !!q && q.length === names.length;
     if (this.ghost.visible) names.forEach((n, i) => this.ghost.setJointValue(n, q[i]));
   }
 

@@ -1,0 +1,60 @@
+// kitt-console in a real browser (Debian's chromium, headless, WebGL through SwiftShader),
+// driven by puppeteer-core: the page loads with no console errors, gets a WebGL context, and
+// its 3-D model shows the joint angles of the LWR_STATUS with the given utime.
+// Usage: node console_browser_check.cjs URL UTIME JOINTS_JSON TIMEOUT_MS [SCREENSHOT.png]
+// Exit 0 when all holds; 1 with the reason (and what the page had) otherwise.
+const puppeteer = require('puppeteer-core');
+
+const [url, utimeArg, jointsArg, timeoutArg, screenshot] = process.argv.slice(2);
+const utime = Number(utimeArg);
+const joints = JSON.parse(jointsArg);
+const timeout = Number(timeoutArg);
+const kTolerance = 1e-9;  // rad: the angles are copied, not computed
+
+function fail(why, extra) {
+  console.log(`FAIL: ${why}`);
+  if (extra) console.log(JSON.stringify(extra));
+  process.exitCode = 1;
+}
+
+(async () => {
+  const browser = await puppeteer.launch({
+    executablePath: process.env.KITT_CHROMIUM || '/usr/bin/chromium',
+    headless: true,
+    args: ['--no-sandbox', '--use-angle=swiftshader', '--enable-unsafe-swiftshader',
+           '--window-size=1280,800'],
+  });
+  try {
+    const page = await browser.newPage();
+    await page.setViewport({ width: 1280, height: 800 });
+    const errors = [];
+    page.on('console', (m) => { if (m.type() === 'error') errors.push(m.text()); });
+    page.on('pageerror', (e) => errors.push(String(e)));
+    await page.goto(url, { waitUntil: 'load', timeout });
+    const webgl = await page.evaluate(() => !!document.createElement('canvas').getContext('webgl2'));
+    if (!webgl) { fail('no WebGL 2 context (SwiftShader flags?)'); return; }
+    let shown = true;
+    try {
+      await page.waitForFunction((u, q, tol) => {
+        const k = window.kittConsole;
+        if (!k || !k.robotLoaded || k.lastUtime !== u) return false;
+        const a = k.modelJointAngles();
+        return a.length === q.length && a.every((x, i) => Math.abs(x - q[i]) <= tol);
+      }, { timeout, polling: 50 }, utime, joints, kTolerance);
+    } catch (e) {
+      shown = false;
+    }
+    const seen = await page.evaluate(() => {
+      const k = window.kittConsole;
+      return k ? { connected: k.connected, robotLoaded: k.robotLoaded, lastUtime: k.lastUtime,
+                   frames: k.frames, modelJointAngles: k.modelJointAngles(), errors: k.errors }
+               : null;
+    });
+    if (screenshot) await page.screenshot({ path: screenshot });
+    if (!shown) { fail(`the page did not show utime ${utime} with the fed joint angles within ${timeout} ms`, seen); return; }
+    if (errors.length || seen.errors.length) { fail('errors on the page', { console: errors, page: seen.errors }); return; }
+    console.log(`OK: utime ${seen.lastUtime}, ${seen.frames} state frames, model joint angles ${JSON.stringify(seen.modelJointAngles)}`);
+  } finally {
+    await browser.close();
+  }
+})().catch((e) => { fail(String(e)); });
