@@ -10,6 +10,7 @@ const utime = Number(utimeArg);
 const joints = JSON.parse(jointsArg);
 const timeout = Number(timeoutArg);
 const kTolerance = 1e-9;  // rad: the angles are copied, not computed
+const kLoadTimeout = 60000;  // ms for the page to load (a loaded machine); TIMEOUT_MS is for the state
 
 function fail(why, extra) {
   console.log(`FAIL: ${why}`);
@@ -30,7 +31,7 @@ function fail(why, extra) {
     const errors = [];
     page.on('console', (m) => { if (m.type() === 'error') errors.push(m.text()); });
     page.on('pageerror', (e) => errors.push(String(e)));
-    await page.goto(url, { waitUntil: 'load', timeout });
+    await page.goto(url, { waitUntil: 'load', timeout: kLoadTimeout });
     const webgl = await page.evaluate(() => !!document.createElement('canvas').getContext('webgl2'));
     if (!webgl) { fail('no WebGL 2 context (SwiftShader flags?)'); return; }
     let shown = true;

@@ -124,19 +124,28 @@ TEST_F(ConsoleExecutable, StreamsOverWebSocketAndCountsBadInput) {
   const kitt::lwr_status_t good = lwrStatus(5000, jointsFor(5));
   const kitt::lwr_status_t six = lwrStatus(6000, std::vector<double>(6, 0.0));
   const std::vector<uint8_t> garbage = {0xde, 0xad, 0xbe, 0xef, 1, 2, 3};
-  // A good status, a 6-joint status and garbage on LWR_STATUS, until the console has shown the
-  // good one and rejected both others.
   json state;
-  const bool counted = pollUntil(*lcm_, 10.0, [&] {
-    lcm_->publish("LWR_STATUS", &good);
-    lcm_->publish("LWR_STATUS", &six);
-    lcm_->publish("LWR_STATUS", garbage.data(), static_cast<unsigned>(garbage.size()));
+  auto rejected = [&] { return state["counters"]["rejected"].value("LWR_STATUS", int64_t{0}); };
+  // One kind of message at a time (the console keeps only the latest state message of a
+  // channel): the good status until shown, then a 6-joint status and then garbage, each until
+  // the console has rejected it.
+  ASSERT_TRUE(pollUntil(*lcm_, 10.0, [&] {
     lcm_->publish("LWR_STATUS", &good);
     state = apiState(kPort);
-    return !state.is_null() && state["utime"] == good.utime &&
-           state["counters"]["rejected"].value("LWR_STATUS", 0) >= 2;
-  });
-  ASSERT_TRUE(counted) << state.dump() << "\n" << console.child().output();
+    return !state.is_null() && state["utime"] == good.utime;
+  })) << state.dump() << "\n" << console.child().output();
+  ASSERT_TRUE(pollUntil(*lcm_, 10.0, [&] {
+    lcm_->publish("LWR_STATUS", &six);
+    state = apiState(kPort);
+    return !state.is_null() && rejected() >= 1;
+  })) << state.dump();
+  const int64_t after_six = rejected();
+  ASSERT_TRUE(pollUntil(*lcm_, 10.0, [&] {
+    lcm_->publish("LWR_STATUS", garbage.data(), static_cast<unsigned>(garbage.size()));
+    state = apiState(kPort);
+    return !state.is_null() && rejected() > after_six;
+  })) << state.dump();
+  EXPECT_EQ(state["utime"], good.utime);  // neither changed the state
   EXPECT_EQ(state["joint_position"][3].get<double>(), good.joint_position_measured[3]);
 
   // Garbage from a browser: counted, ignored; STOP: published on TEACH_COMMAND.

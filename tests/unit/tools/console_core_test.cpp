@@ -95,7 +95,7 @@ TEST(BusInbox, AFullEventQueueDropsTheOldestAndCountsIt) {
   EXPECT_EQ(events.front().data[0], 2);
   EXPECT_EQ(events.back().data[0], 4);
   EXPECT_EQ(inbox.counters().events_dropped, 2);
-  EXPECT_THROW(BusInbox(0), std::invalid_argument);
+  EXPECT_THROW({ const BusInbox none(0); }, std::invalid_argument);
 }
 
 TEST(Decimator, AtMostOneFramePerPeriodAndOnlyForANewState) {
@@ -105,8 +105,9 @@ TEST(Decimator, AtMostOneFramePerPeriodAndOnlyForANewState) {
   EXPECT_TRUE(d.due(10.0 + 1.0 / 60.0, 2));
   EXPECT_FALSE(d.due(11.0, 2));          // nothing new
   EXPECT_TRUE(d.due(11.0, 3));
-  EXPECT_THROW(Decimator(0.0), std::invalid_argument);
-  EXPECT_THROW(Decimator(std::numeric_limits<double>::quiet_NaN()), std::invalid_argument);
+  EXPECT_THROW({ const Decimator zero(0.0); }, std::invalid_argument);
+  EXPECT_THROW({ const Decimator nan(std::numeric_limits<double>::quiet_NaN()); },
+               std::invalid_argument);
 }
 
 TEST(ConsoleModel, StateHasTheUtimeAndJointsOfTheLatestStatus) {
