@@ -52,3 +52,9 @@ if(TARGET kitt-console)
     message(STATUS "kitt: tools_console_browser_test is not added: no chromium or node (./kitt test installs chromium)")
   endif()
 endif()
+
+# Without npm kitt-console is skipped with one configure message and the rest builds
+# (a fresh configure in a temporary tree, ninja's dry run).
+add_test(NAME tools_console_skipped_without_npm
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/console_skipped.sh ${CMAKE_SOURCE_DIR})
+set_tests_properties(tools_console_skipped_without_npm PROPERTIES LABELS integration TIMEOUT 120)
