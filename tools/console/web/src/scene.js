@@ -76,9 +76,17 @@ export class ArmScene {
 
     new ResizeObserver(() => this.resize()).observe(container);
     this.resize();
+    // Drawn only when something changed (a new state, the camera moved): an idle console
+    // costs the browser nothing.
+    this.dirty = true;
+    this.controls.addEventListener('change', () => { this.dirty = true; });
+    this.frames = 0;
     const loop = () => {
-      this.renderer.render(this.scene, this.camera);
-      this.frames = (this.frames || 0) + 1;
+      if (this.dirty) {
+        this.dirty = false;
+        this.renderer.render(this.scene, this.camera);
+        this.frames += 1;
+      }
       requestAnimationFrame(loop);
     };
     requestAnimationFrame(loop);
@@ -90,6 +98,7 @@ export class ArmScene {
     this.renderer.setSize(w, h, false);
     this.camera.aspect = w / h;
     this.camera.updateProjectionMatrix();
+    this.dirty = true;
   }
 
   // Loads the URDF served at @p url (meshes relative to it); resolves when the arm is in the
@@ -99,7 +108,8 @@ export class ArmScene {
     if (!response.ok) throw new Error(`GET ${url}: ${response.status}`);
     const text = await response.text();
     const base = url.substring(0, url.lastIndexOf('/'));
-    const loader = new URDFLoader();
+    // Meshes load after parse(): draw again when they are in.
+    const loader = new URDFLoader(new THREE.LoadingManager(() => { this.dirty = true; }));
     loader.packages = base;
     loader.workingPath = base + '/';
     this.robot = loader.parse(text);
@@ -116,6 +126,7 @@ export class ArmScene {
     this.ghost.visible = false;
     this.world.add(this.robot);
     this.world.add(this.ghost);
+    this.dirty = true;
   }
 
   addCapsules(robot, materialFor) {
@@ -141,11 +152,13 @@ export class ArmScene {
 
   setJoints(names, q) {
     if (!this.robot) return;
+    this.dirty = true;
     names.forEach((n, i) => { if (i < q.length) this.robot.setJointValue(n, q[i]); });
   }
 
   setGhost(names, q) {
     if (!this.ghost) return;
+    this.dirty = true;
     this.ghost.visible = !!q && q.length === names.length;
     if (this.ghost.visible) names.forEach((n, i) => this.ghost.setJointValue(n, q[i]));
   }
@@ -157,6 +170,7 @@ export class ArmScene {
   }
 
   setContact(controller) {
+    this.dirty = true;
     const link = controller ? controller.contact_link : '';
     if (link !== this.contactLink) {
       const old = this.linkMaterials.get(this.contactLink);
@@ -177,6 +191,7 @@ export class ArmScene {
   }
 
   setWorld(world) {
+    this.dirty = true;
     const key = JSON.stringify(world.obstacles);
     if (key !== this.obstacleKey) {
       this.obstacleKey = key;
@@ -202,6 +217,7 @@ export class ArmScene {
 
   // A primitive version's reference path; earlier versions of the same primitive fade.
   addPrimitive(ev, keep = 4) {
+    this.dirty = true;
     if (!ev.path || ev.path.length < 2) return;
     const lines = this.paths.get(ev.name) || [];
     const line = new THREE.Line(new THREE.BufferGeometry().setFromPoints(ev.path.map((p) => new THREE.Vector3(...p))),
@@ -214,6 +230,7 @@ export class ArmScene {
   }
 
   addDemonstration(ev, keep = 12) {
+    this.dirty = true;
     if (!ev.path || ev.path.length < 2) return;
     const line = new THREE.Line(new THREE.BufferGeometry().setFromPoints(ev.path.map((p) => new THREE.Vector3(...p))),
                                 new THREE.LineBasicMaterial({ color: ev.kind === 'refinement' ? 0xe67e22 : 0x95a5a6,
