@@ -4,15 +4,26 @@
 # multicast is not available and we are root), one LCM log per scenario; kitt-report then writes
 # the figures and the summary.
 set -euo pipefail
-build="${1:?usage: demo.sh BUILD_DIR}"
+build="${1:?usage: demo.sh BUILD_DIR [--console] [kitt-session options]}"
 shift
+# --console: kitt-console on port KITT_CONSOLE_PORT (default 8765) for the whole session, on
+# kitt-session's lossless relay bus (reachable from this machine's browser).
+args=()
+for a in "$@"; do
+  if [[ "$a" == "--console" ]]; then
+    [[ -x "$build/bin/kitt-console" ]] || { echo "kitt demo: --console: $build/bin/kitt-console is not built (npm missing at configure?)" >&2; exit 1; }
+    args+=(--console "${KITT_CONSOLE_PORT:-8765}")
+  else
+    args+=("$a")
+  fi
+done
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 run="${KITT_RUN_DIR:-$root/logs/$(date +%Y%m%d-%H%M%S)}"
 scenarios=(batch ee-refine elbow-refine thresholds impedance)
 files=()
 for s in "${scenarios[@]}"; do files+=("$root/scenarios/$s.yaml"); done
 start=$(date +%s)
-"$build/bin/kitt-session" --run-dir "$run" "$@" "${files[@]}"
+"$build/bin/kitt-session" --run-dir "$run" "${args[@]}" "${files[@]}"
 logs=()
 for s in "${scenarios[@]}"; do logs+=("$run/$s.lcmlog"); done
 "$build/bin/kitt-report" --out "$run/report" "${logs[@]}"

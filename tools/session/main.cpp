@@ -10,10 +10,12 @@
 #include <exception>
 #include <filesystem>
 #include <memory>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
 #include "kitt/harness/bus_relay.hpp"
+#include "kitt/harness/child.hpp"
 #include "kitt/harness/netns.hpp"
 #include "session.hpp"
 
@@ -48,6 +50,7 @@ int main(int argc, char** argv) {
   bool netns = false;
   bool no_logger = false;
   bool relay = false;
+  int console_port = 0;
   app.add_option("scenarios", scenarios, "scenario files, run in order")->required();
   app.add_option("--lcm-url", url, "LCM bus (default: $LCM_DEFAULT_URL, else udpm ttl=0)");
   app.add_option("--run-dir", run_dir, "where logs go (default: logs/<timestamp>)");
@@ -61,7 +64,13 @@ int main(int argc, char** argv) {
                "run the bus on a lossless relay in this process (LCM tcpq on 127.0.0.1) instead "
                "of --lcm-url: every process receives every message, so the logs are complete "
                "(lcm-spy on udpm cannot watch such a session)");
+  app.add_option("--console", console_port,
+                 "also run kitt-console on this port of 127.0.0.1 for the whole session (on the "
+                 "lossless relay, --relay, unless --netns: the page must be reachable from this "
+                 "machine's browser)")
+      ->check(CLI::Range(1, 65535));
   CLI11_PARSE(app, argc, argv);
+  if (console_port > 0 && !netns) relay = true;
 
   try {
     const std::vector<std::string> self(argv, argv + argc);
@@ -96,6 +105,24 @@ int main(int argc, char** argv) {
     if (run_dir.empty()) run_dir = (fs::path(source_dir) / "logs" / timestamp()).string();
     if (store_dir.empty()) store_dir = (fs::path(run_dir) / "store").string();
     kitt::tools::SessionOptions options{source_dir, bin_dir, run_dir, store_dir, url, !no_logger};
+    kitt::harness::Child console;
+    if (console_port > 0) {
+      fs::create_directories(run_dir);
+      const std::string log = (fs::path(run_dir) / "kitt-console.log").string();
+      console.start("kitt-console",
+                    {(fs::path(bin_dir) / "kitt-console").string(), "--lcm-url", url, "--port",
+                     std::to_string(console_port)},
+                    log);
+      // A console that cannot start (port in use) ends at once: say so instead of running
+      // the session without it.
+      if (console.waitExit(1.0)) {
+        throw std::runtime_error("kitt-console ended (" + console.describeExit() + "):\n" +
+                                 kitt::harness::ProcessGroup::tail(log, 5));
+      }
+      std::printf("kitt-session: kitt-console at http://127.0.0.1:%d/ (log %s)\n", console_port,
+                  log.c_str());
+      std::fflush(stdout);
+    }
     const auto t0 = std::chrono::steady_clock::now();
     for (const auto& spec : specs) {
       std::printf("[%s] %s\n", spec.name.c_str(), spec.description.c_str());
