@@ -196,7 +196,7 @@ void ConsoleModel::remember(const json& event) {
 IngestResult ConsoleModel::ingest(const std::string& channel, const uint8_t* data, size_t size,
                                   std::vector<json>& events) {
   if (!isStateChannel(channel) && !isEventChannel(channel)) return IngestResult::kIgnored;
-  ++received_[channel];
+  ++decoded_[channel];
   const int n = static_cast<int>(joint_names_.size());
 
   if (channel == channels::kLwrStatus) {
@@ -410,7 +410,7 @@ json ConsoleModel::state() const {
             {"driver", driver_.empty() ? json(nullptr) : driver_},
             {"learner", learner_.empty() ? json(nullptr) : learner_}};
   json counters = extra_counters_;
-  counters["received"] = received_;
+  counters["decoded"] = decoded_;
   counters["rejected"] = rejected_;
   s["counters"] = counters;
   return s;

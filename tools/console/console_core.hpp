@@ -142,7 +142,8 @@ class ConsoleModel {
   int64_t stateVersion() const { return state_version_; }
   /// Bumped on every SIM_WORLD taken.
   int64_t worldVersion() const { return world_version_; }
-  /// Rejected messages per channel since start.
+  /// Rejected messages per channel since start (state "counters": "decoded" counts the
+  /// messages taken per channel, "rejected" those refused).
   const std::map<std::string, int64_t>& rejectedByChannel() const { return rejected_; }
   /// Counters the node adds to the state (inbox, WebSocket), shown under "counters".
   void setExtraCounters(nlohmann::json counters) { extra_counters_ = std::move(counters); }
@@ -166,7 +167,7 @@ class ConsoleModel {
   std::map<std::string, std::deque<nlohmann::json>> primitives_;  // name -> newest versions
   std::deque<nlohmann::json> demonstrations_;
   std::deque<nlohmann::json> recent_events_;
-  std::map<std::string, int64_t> received_;
+  std::map<std::string, int64_t> decoded_;   // messages taken from the inbox, per channel
   std::map<std::string, int64_t> rejected_;
   nlohmann::json extra_counters_ = nlohmann::json::object();
 };

@@ -1,13 +1,16 @@
 // kitt-console in a real browser (Debian's chromium, headless, WebGL through SwiftShader),
 // driven by puppeteer-core: the page loads with no console errors, gets a WebGL context, and
-// its 3-D model shows the joint angles of the LWR_STATUS with the given utime.
-// Usage: node console_browser_check.cjs URL UTIME JOINTS_JSON TIMEOUT_MS [SCREENSHOT.png]
+// its 3-D model shows the joint angles of the LWR_STATUS with the given utime and, when CONTACT
+// is given ({"link", "force", "point"} of a TTC_STATUS, world frame), the contact link
+// highlighted and the f_e arrow at the contact point along the force.
+// Usage: node console_browser_check.cjs URL UTIME JOINTS_JSON CONTACT_JSON|null TIMEOUT_MS [SCREENSHOT.png]
 // Exit 0 when all holds; 1 with the reason (and what the page had) otherwise.
 const puppeteer = require('puppeteer-core');
 
-const [url, utimeArg, jointsArg, timeoutArg, screenshot] = process.argv.slice(2);
+const [url, utimeArg, jointsArg, contactArg, timeoutArg, screenshot] = process.argv.slice(2);
 const utime = Number(utimeArg);
 const joints = JSON.parse(jointsArg);
+const contact = JSON.parse(contactArg);
 const timeout = Number(timeoutArg);
 const kTolerance = 1e-9;  // rad: the angles are copied, not computed
 const kLoadTimeout = 60000;  // ms for the page to load (a loaded machine); TIMEOUT_MS is for the state
@@ -36,25 +39,32 @@ function fail(why, extra) {
     if (!webgl) { fail('no WebGL 2 context (SwiftShader flags?)'); return; }
     let shown = true;
     try {
-      await page.waitForFunction((u, q, tol) => {
+      await page.waitForFunction((u, q, c, tol) => {
         const k = window.kittConsole;
         if (!k || !k.robotLoaded || k.lastUtime !== u) return false;
         const a = k.modelJointAngles();
-        return a.length === q.length && a.every((x, i) => Math.abs(x - q[i]) <= tol);
-      }, { timeout, polling: 50 }, utime, joints, kTolerance);
+        if (a.length !== q.length || !a.every((x, i) => Math.abs(x - q[i]) <= tol)) return false;
+        if (!c) return true;
+        const s = k.contact();
+        const n = Math.hypot(...c.force);
+        const near = (v, w) => v.length === w.length && v.every((x, i) => Math.abs(x - w[i]) <= 1e-6);
+        return s.link === c.link && s.arrowVisible && near(s.arrowOrigin, c.point) &&
+               near(s.arrowDirection, c.force.map((f) => f / n));
+      }, { timeout, polling: 50 }, utime, joints, contact, kTolerance);
     } catch (e) {
       shown = false;
     }
     const seen = await page.evaluate(() => {
       const k = window.kittConsole;
       return k ? { connected: k.connected, robotLoaded: k.robotLoaded, lastUtime: k.lastUtime,
-                   frames: k.frames, modelJointAngles: k.modelJointAngles(), errors: k.errors }
+                   frames: k.frames, modelJointAngles: k.modelJointAngles(), contact: k.contact(),
+                   errors: k.errors }
                : null;
     });
     if (screenshot) await page.screenshot({ path: screenshot });
-    if (!shown) { fail(`the page did not show utime ${utime} with the fed joint angles within ${timeout} ms`, seen); return; }
+    if (!shown) { fail(`the page did not show utime ${utime} with the fed joint angles${contact ? ' and contact' : ''} within ${timeout} ms`, seen); return; }
     if (errors.length || seen.errors.length) { fail('errors on the page', { console: errors, page: seen.errors }); return; }
-    console.log(`OK: utime ${seen.lastUtime}, ${seen.frames} state frames, model joint angles ${JSON.stringify(seen.modelJointAngles)}`);
+    console.log(`OK: utime ${seen.lastUtime}, ${seen.frames} state frames, model joint angles ${JSON.stringify(seen.modelJointAngles)}, contact ${JSON.stringify(seen.contact)}`);
   } finally {
     await browser.close();
   }

@@ -1,17 +1,20 @@
 // kitt-console's page in Debian's headless chromium (WebGL through SwiftShader), driven by
-// console_browser_check.cjs (puppeteer-core): with LWR_STATUS fed to the console, the page's 3-D
-// model shows the fed joint angles and the page reports the fed utime, with no console errors;
-// with nothing fed, the same check fails. udpm in a private network namespace (root, as in CI).
+// console_browser_check.cjs (puppeteer-core): with LWR_STATUS and TTC_STATUS fed to the console,
+// the page's 3-D model shows the fed joint angles, the contact link highlighted and the f_e arrow
+// at the contact point along the force, and the page reports the fed utime, with no console
+// errors; with nothing fed, the same check fails. udpm in a private network namespace (root, as in CI).
 
 #include <gtest/gtest.h>
 
 #include <atomic>
+#include <cmath>
 #include <cstdlib>
 #include <string>
 #include <thread>
 #include <vector>
 
 #include "console_test_util.hpp"
+#include "kitt/ttc_status_t.hpp"
 
 namespace {
 
@@ -28,12 +31,12 @@ std::string env(const char* name) {
 
 // Runs the browser check against the console; its exit code and output.
 kitt::harness::CommandResult browserCheck(const ConsoleProcess& console,
-                                          const std::vector<double>& q, int timeout_ms,
-                                          const std::string& screenshot) {
+                                          const std::vector<double>& q, const json& contact,
+                                          int timeout_ms, const std::string& screenshot) {
   const std::string command = env("KITT_NODE") + " " + env("KITT_CONSOLE_BROWSER_CHECK") + " " +
                               console.url() + " " + std::to_string(kUtime) + " '" +
-                              json(q).dump() + "' " + std::to_string(timeout_ms) + " " +
-                              screenshot + " 2>&1";
+                              json(q).dump() + "' '" + contact.dump() + "' " +
+                              std::to_string(timeout_ms) + " " + screenshot + " 2>&1";
   return kitt::harness::runCommand(command);
 }
 
@@ -51,7 +54,25 @@ class ConsoleBrowser : public ::testing::Test {
   const std::vector<double> q_ = {0.3, 0.85, -0.2, -1.6, 0.15, 0.7, -0.4};
 };
 
-TEST_F(ConsoleBrowser, TheModelShowsTheFedJointAngles) {
+// A controller state with a contact on link_4 (world frame).
+kitt::ttc_status_t contactStatus() {
+  kitt::ttc_status_t t{};
+  t.utime = kUtime;
+  t.mode = kitt::ttc_status_t::MODE_EXECUTE;
+  t.num_stacks = 2;
+  t.stack_names = {"[Tee]", "[Tic,Tee]"};
+  t.weights = {0.25, 0.75};
+  t.force_external[0] = 3.0;
+  t.force_external[2] = -12.0;
+  t.force_norm = std::hypot(3.0, 12.0);
+  t.contact_link = "link_4";
+  t.contact_point[0] = -0.3;
+  t.contact_point[1] = 0.1;
+  t.contact_point[2] = 0.6;
+  return t;
+}
+
+TEST_F(ConsoleBrowser, TheModelShowsTheFedJointAnglesAndContact) {
   ConsoleProcess console(kitt::harness::kLoopbackUrl, kPort, "console_browser.log");
   ASSERT_TRUE(console.waitReady(*lcm_, 20.0)) << console.child().output();
   // The status, again and again (udpm may drop one) while the browser check runs; 100 Hz.
@@ -59,13 +80,19 @@ TEST_F(ConsoleBrowser, TheModelShowsTheFedJointAngles) {
   std::thread feeder([&] {
     lcm::LCM lcm(kitt::harness::kLoopbackUrl);
     const kitt::lwr_status_t s = kitt::test::lwrStatus(kUtime, q_);
+    const kitt::ttc_status_t t = contactStatus();
     while (!stop.load()) {
       lcm.publish("LWR_STATUS", &s);
+      lcm.publish("TTC_STATUS", &t);
       lcm.handleTimeout(10);  // the pacing: nothing arrives on this bus for the feeder
     }
   });
   const std::string shot = std::string(::testing::TempDir()) + "/console_browser.png";
-  const auto r = browserCheck(console, q_, 30000, shot);
+  const kitt::ttc_status_t t = contactStatus();
+  const json contact = {{"link", t.contact_link},
+                        {"force", {t.force_external[0], t.force_external[1], t.force_external[2]}},
+                        {"point", {t.contact_point[0], t.contact_point[1], t.contact_point[2]}}};
+  const auto r = browserCheck(console, q_, contact, 30000, shot);
   stop.store(true);
   feeder.join();
   EXPECT_EQ(r.exit_code, 0) << r.output << "\n" << console.child().output();
@@ -75,7 +102,7 @@ TEST_F(ConsoleBrowser, TheModelShowsTheFedJointAngles) {
 TEST_F(ConsoleBrowser, TheCheckFailsWhenTheConsoleSendsNoStatus) {
   ConsoleProcess console(kitt::harness::kLoopbackUrl, kPort, "console_browser_empty.log");
   ASSERT_TRUE(console.waitReady(*lcm_, 20.0)) << console.child().output();
-  const auto r = browserCheck(console, q_, 2000, "");
+  const auto r = browserCheck(console, q_, nullptr, 2000, "");
   EXPECT_EQ(r.exit_code, 1) << r.output;
   EXPECT_NE(r.output.find("FAIL: the page did not show utime 4242000"), std::string::npos)
       << r.output;

@@ -80,7 +80,7 @@ TEST_F(ConsoleExecutable, ApiStateGivesTheFedStatus) {
   EXPECT_EQ(state["joint_names"][0], "joint_a1");
   // Every utime it ever showed is one that was fed (or none yet).
   for (int64_t u : seen) EXPECT_TRUE(u == -1 || fed.count(u) == 1) << u;
-  EXPECT_GE(state["counters"]["received"]["LWR_STATUS"].get<int64_t>(), 1);
+  EXPECT_GE(state["counters"]["decoded"]["LWR_STATUS"].get<int64_t>(), 1);
   EXPECT_TRUE(console.child().running());
 }
 

@@ -15,7 +15,10 @@ const kc = {
   frames: 0,              // state frames received
   events: 0,              // events received
   errors: [],             // what went wrong on the page
+  lastState: null,        // the latest "state" message
   modelJointAngles: () => (scene ? scene.jointAngles(kc.jointNames) : []),
+  // What the 3-D view shows of the contact: the highlighted link, the f_e arrow (world frame).
+  contact: () => (scene ? scene.contactShown() : null),
   send: (obj) => { if (ws && ws.readyState === WebSocket.OPEN) ws.send(JSON.stringify(obj)); },
 };
 window.kittConsole = kc;
@@ -44,6 +47,7 @@ try {
 
 function applyState(s) {
   kc.frames += 1;
+  kc.lastState = s;
   kc.lastUtime = s.utime;
   kc.jointNames = s.joint_names;
   kc.jointPositions = s.joint_position;
