@@ -91,8 +91,11 @@ Decimator::Decimator(double rate_hz) {
 }
 
 bool Decimator::due(double now_s, int64_t version) {
-  if (version == last_version_ || now_s - last_sent_s_ < period_) return false;
-  last_sent_s_ = now_s;
+  if (version == last_version_ || now_s < next_due_s_) return false;
+  // On schedule (within a period of it): the next frame one period after this one was due, so
+  // that ticks that are not a multiple of the period keep the rate. Behind (nothing new for a
+  // while): one period from now.
+  next_due_s_ = now_s - next_due_s_ < period_ ? next_due_s_ + period_ : now_s + period_;
   last_version_ = version;
   return true;
 }

@@ -75,8 +75,9 @@ class BusInbox {
   InboxCounters counters_;
 };
 
-/// Decides when the streamer sends a state frame: at most one per period of wall time, and only
-/// when there is a state not yet sent.
+/// Decides when the streamer sends a state frame: one per period of wall time on a fixed
+/// schedule (at the rate on average, whatever the tick), and only when there is a state not yet
+/// sent.
 class Decimator {
  public:
   /// @param rate_hz frames per second (> 0). @throws std::invalid_argument otherwise.
@@ -88,7 +89,7 @@ class Decimator {
 
  private:
   double period_;
-  double last_sent_s_ = -1e300;
+  double next_due_s_ = -1e300;
   int64_t last_version_ = -1;
 };
 

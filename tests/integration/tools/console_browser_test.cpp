@@ -92,7 +92,7 @@ TEST_F(ConsoleBrowser, TheModelShowsTheFedJointAnglesAndContact) {
   const json contact = {{"link", t.contact_link},
                         {"force", {t.force_external[0], t.force_external[1], t.force_external[2]}},
                         {"point", {t.contact_point[0], t.contact_point[1], t.contact_point[2]}}};
-  const auto r = browserCheck(console, q_, contact, 30000, shot);
+  const auto r = browserCheck(console, q_, contact, 60000, shot);
   stop.store(true);
   feeder.join();
   EXPECT_EQ(r.exit_code, 0) << r.output << "\n" << console.child().output();

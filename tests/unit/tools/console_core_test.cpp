@@ -110,6 +110,22 @@ TEST(Decimator, AtMostOneFramePerPeriodAndOnlyForANewState) {
                std::invalid_argument);
 }
 
+TEST(Decimator, KeepsTheRateWhenTheTicksAreNoMultipleOfThePeriod) {
+  // The streamer ticks at about twice the frame rate: every 8 ms for 60 Hz frames (16.7 ms).
+  // Frames must come at 60 per second, not every third tick (41.7 per second).
+  Decimator d(60.0);
+  int frames = 0;
+  for (int k = 0; k < 1000; ++k) {  // 8 s
+    if (d.due(100.0 + 0.008 * k, k)) ++frames;
+  }
+  EXPECT_GE(frames, 479);
+  EXPECT_LE(frames, 481);
+  // After a pause with nothing new the schedule restarts: no burst of frames to catch up.
+  EXPECT_TRUE(d.due(200.0, 5000));
+  EXPECT_FALSE(d.due(200.008, 5001));
+  EXPECT_TRUE(d.due(200.0168, 5002));
+}
+
 TEST(ConsoleModel, StateHasTheUtimeAndJointsOfTheLatestStatus) {
   ConsoleModel model(names7(), "/robot/lwr4plus.urdf");
   std::vector<json> events;

@@ -25,6 +25,11 @@ function capsuleBetween(a, b, radius, material) {
   return mesh;
 }
 
+// True when @p a and @p b hold the same numbers (a state repeated draws nothing new).
+function sameArray(a, b) {
+  return !!a && !!b && a.length === b.length && a.every((x, i) => x === b[i]);
+}
+
 function hasVisual(link) {
   return link.children.some((c) => c.isURDFVisual && c.children.length > 0);
 }
@@ -151,16 +156,20 @@ export class ArmScene {
   }
 
   setJoints(names, q) {
-    if (!this.robot) return;
+    if (!this.robot || sameArray(q, this.shownJoints)) return;
     this.dirty = true;
+    this.shownJoints = q.slice();
     names.forEach((n, i) => { if (i < q.length) this.robot.setJointValue(n, q[i]); });
   }
 
   setGhost(names, q) {
     if (!this.ghost) return;
+    const visible = !!q && q.length === names.length;
+    if (visible === this.ghost.visible && (!visible || sameArray(q, this.shownGhost))) return;
     this.dirty = true;
-    this.ghost.visible = !!q && q.length === names.length;
-    if (this.ghost.visible) names.forEach((n, i) => this.ghost.setJointValue(n, q[i]));
+    this.ghost.visible = visible;
+    this.shownGhost = visible ? q.slice() : null;
+    if (visible) names.forEach((n, i) => this.ghost.setJointValue(n, q[i]));
   }
 
   // The joint angles the model shows, rad, in the order of @p names.
@@ -170,6 +179,10 @@ export class ArmScene {
   }
 
   setContact(controller) {
+    const key = controller ? JSON.stringify([controller.contact_link, controller.force_external,
+                                             controller.contact_point]) : '';
+    if (key === this.shownContact) return;
+    this.shownContact = key;
     this.dirty = true;
     const link = controller ? controller.contact_link : '';
     if (link !== this.contactLink) {
