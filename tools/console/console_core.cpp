@@ -63,14 +63,23 @@ void BusInbox::post(const std::string& channel, const void* data, size_t size) {
 }
 
 void BusInbox::drain(std::vector<BusMessage>& states, std::vector<BusMessage>& events) {
+  drainStates(states);
+  drainEvents(events);
+}
+
+void BusInbox::drainStates(std::vector<BusMessage>& states) {
   states.clear();
-  events.clear();
   const std::lock_guard<std::mutex> lock(mutex_);
   for (auto& [channel, slot] : latest_) {
     if (!slot.fresh) continue;
     states.push_back(BusMessage{channel, slot.data});
     slot.fresh = false;
   }
+}
+
+void BusInbox::drainEvents(std::vector<BusMessage>& events) {
+  events.clear();
+  const std::lock_guard<std::mutex> lock(mutex_);
   events.assign(std::make_move_iterator(events_.begin()), std::make_move_iterator(events_.end()));
   events_.clear();
 }

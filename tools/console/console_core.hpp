@@ -60,6 +60,11 @@ class BusInbox {
   /// Moves the fresh state messages (one per channel, only those posted since the last drain)
   /// and every queued event into @p states and @p events (both cleared first).
   void drain(std::vector<BusMessage>& states, std::vector<BusMessage>& events);
+  /// Only the fresh state messages (the streamer takes them once per frame: a state replaced
+  /// before then is never decoded).
+  void drainStates(std::vector<BusMessage>& states);
+  /// Only the queued events.
+  void drainEvents(std::vector<BusMessage>& events);
 
   InboxCounters counters() const;
 

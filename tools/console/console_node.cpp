@@ -136,13 +136,20 @@ void ConsoleNode::run(const std::atomic<bool>& stop) {
 }
 
 void ConsoleNode::tick(double now_s, Decimator& decimator, int64_t& world_sent) {
-  std::vector<BusMessage> states;
+  // Events every tick; the state once per frame period (what was replaced in between is
+  // never decoded).
   std::vector<BusMessage> events;
-  inbox_.drain(states, events);
+  inbox_.drainEvents(events);
   std::vector<json> event_json;
-  for (const BusMessage& m : states) model_.ingest(m.channel, m.data.data(), m.data.size(), event_json);
   for (const BusMessage& m : events) model_.ingest(m.channel, m.data.data(), m.data.size(), event_json);
-  robot_utime_.store(model_.utime());
+  // The frame schedule (a new "version" every tick: due once per period).
+  const bool refresh = decimator.due(now_s, ++ticks_);
+  if (refresh) {
+    std::vector<BusMessage> states;
+    inbox_.drainStates(states);
+    for (const BusMessage& m : states) model_.ingest(m.channel, m.data.data(), m.data.size(), event_json);
+    robot_utime_.store(model_.utime());
+  }
 
   {
     // Browsers that connected since the last tick get everything they need first.
@@ -168,9 +175,10 @@ void ConsoleNode::tick(double now_s, Decimator& decimator, int64_t& world_sent) 
   }
   // A frame for the browsers when the state changed; GET /api/state's JSON at the frame rate
   // in any case (its counters move without a new state).
-  const bool frame = decimator.due(now_s, model_.stateVersion());
-  if (frame || now_s - api_refreshed_s_ >= decimator.period()) {
-    api_refreshed_s_ = now_s;
+  if (!refresh) return;
+  const bool frame = model_.stateVersion() != frame_version_;
+  frame_version_ = model_.stateVersion();
+  {
     model_.setExtraCounters(counters());
     std::string text = model_.state().dump();
     if (frame) broadcast(text);

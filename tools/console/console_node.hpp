@@ -6,9 +6,9 @@
 /// - the LCM thread handles the bus and only copies each message into the BusInbox (the latest
 ///   state per channel, the events in a bounded queue): it never waits for a browser, so a slow
 ///   or stalled browser costs frames, never bus messages;
-/// - the streamer thread (run()) drains the inbox at the frame rate, decodes and validates
-///   (ConsoleModel), sends every event and the decimated state to each WebSocket client, and keeps
-///   the JSON of GET /api/state;
+/// - the streamer thread (run()) takes the events from the inbox twice per frame and the state
+///   once per frame, decodes and validates (ConsoleModel), sends every event and the state frames
+///   to each WebSocket client, and keeps the JSON of GET /api/state;
 /// - CivetWeb's worker threads serve the page, the URDF and /api/state, and take what browsers
 ///   send (STOP and HOME are published on TEACH_COMMAND; anything else is counted and ignored).
 /// Not real-time: a monitor, off the control path.
@@ -79,6 +79,8 @@ class ConsoleNode {
   nlohmann::json counters() const;
 
   ConsoleConfig config_;
+  int64_t ticks_ = 0;          // streamer ticks so far
+  int64_t frame_version_ = -1;  // model state version of the last frame sent
   std::string urdf_dir_;
   std::string urdf_name_;
   BusInbox inbox_;
@@ -93,7 +95,6 @@ class ConsoleNode {
 
   mutable std::mutex state_mutex_;
   std::string state_json_;
-  double api_refreshed_s_ = -1e300;  // wall time of the last refresh of state_json_, s
 
   std::mutex publish_mutex_;
   int32_t sequence_ = 0;
