@@ -42,3 +42,6 @@ add_subdirectory(log2model)
 
 # kitt-teach: the operator's tool (tools/teach/).
 add_subdirectory(teach)
+
+# kitt-console: the web console (tools/console/README.md); skipped without CivetWeb or npm.
+add_subdirectory(console)

@@ -25,3 +25,36 @@ add_test(NAME tools_logplayer_learner
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/logplayer_learner.sh ${CMAKE_BINARY_DIR}/bin
           ${CMAKE_SOURCE_DIR}/tests/data/replay/batch.lcmlog)
 set_tests_properties(tools_logplayer_learner PROPERTIES LABELS integration TIMEOUT 120)
+
+# kitt-console as a process (udpm in a private network namespace; root, as in CI): /api/state,
+# the WebSocket stream, bad input, command-line errors. Only where kitt-console is built.
+if(TARGET kitt-console)
+  kitt_add_test(NAME tools_console_test LABEL integration SOURCES console_test.cpp
+    LIBS kitt::harness kitt_civetweb TIMEOUT 120)
+  add_dependencies(tools_console_test kitt-console)
+endif()
+
+# kitt-console's page in Debian's headless chromium, driven by puppeteer-core (from the page's
+# package-lock.json, in the build tree). `./kitt test` installs chromium.
+if(TARGET kitt-console)
+  find_program(KITT_CHROMIUM chromium)
+  find_program(KITT_NODE node)
+  if(KITT_CHROMIUM AND KITT_NODE)
+    kitt_add_test(NAME tools_console_browser_test LABEL integration
+      SOURCES console_browser_test.cpp LIBS kitt::harness kitt_civetweb TIMEOUT 180)
+    add_dependencies(tools_console_browser_test kitt-console)
+    set_property(TEST tools_console_browser_test APPEND PROPERTY ENVIRONMENT
+      "KITT_NODE=${KITT_NODE}"
+      "KITT_CHROMIUM=${KITT_CHROMIUM}"
+      "KITT_CONSOLE_BROWSER_CHECK=${CMAKE_CURRENT_SOURCE_DIR}/console_browser_check.cjs"
+      "NODE_PATH=${CMAKE_BINARY_DIR}/tools/console/web/node_modules")
+  else()
+    message(STATUS "kitt: tools_console_browser_test is not added: no chromium or node (./kitt test installs chromium)")
+  endif()
+endif()
+
+# Without npm kitt-console is skipped with one configure message and the rest builds
+# (a fresh configure in a temporary tree, ninja's dry run).
+add_test(NAME tools_console_skipped_without_npm
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/console_skipped.sh ${CMAKE_SOURCE_DIR})
+set_tests_properties(tools_console_skipped_without_npm PROPERTIES LABELS integration TIMEOUT 120)
