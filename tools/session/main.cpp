@@ -120,6 +120,18 @@ int main(int argc, char** argv) {
         throw std::runtime_error("kitt-console ended (" + console.describeExit() + "):\n" +
                                  kitt::harness::ProcessGroup::tail(log, 5));
       }
+      if (bus_relay != nullptr) {
+        // The console watches the whole session on the relay: each scenario's recording ends
+        // when only it and this process are connected, so it must be connected before them.
+        const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(10);
+        while (bus_relay->clients() < 1) {
+          if (std::chrono::steady_clock::now() > deadline || console.waitExit(0.05)) {
+            throw std::runtime_error("kitt-console did not connect to the session's bus " + url +
+                                     ":\n" + kitt::harness::ProcessGroup::tail(log, 5));
+          }
+        }
+        options.relay_watchers = 1;
+      }
       std::printf("kitt-session: kitt-console at http://127.0.0.1:%d/ (log %s)\n", console_port,
                   log.c_str());
       std::fflush(stdout);

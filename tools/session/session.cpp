@@ -436,11 +436,13 @@ ScenarioResult runScenario(const ScenarioSpec& scenario, const SessionOptions& o
 
   ProcessGroup group;
   // The relay's recording ends once what the stopped processes sent has been relayed: their
-  // connections are gone then, and only this process's remains.
+  // connections are gone then (TCP's end comes after all its data), and only this process's
+  // and the session's watchers' remain.
   auto endRecording = [&] {
     if (options.relay == nullptr) return;
     const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(5);
-    while (options.relay->clients() > 1 && std::chrono::steady_clock::now() < deadline) {
+    while (options.relay->clients() > 1 + options.relay_watchers &&
+           std::chrono::steady_clock::now() < deadline) {
       lcm.handleTimeout(10);
     }
     const harness::RecordingCounters c = options.relay->stopRecording();

@@ -108,6 +108,9 @@ struct SessionOptions {
   /// The bus when it is kitt-session's relay (--relay; lcm_url is then its URL): the relay
   /// records the log itself (BusRelay::startRecording) instead of a kitt-logger process.
   harness::BusRelay* relay = nullptr;
+  /// Clients of the relay besides this process that stay for the whole session (kitt-console):
+  /// a scenario's recording ends once only they and this process are still connected.
+  int relay_watchers = 0;
 };
 
 /// Result of one scenario.
