@@ -1,8 +1,9 @@
 // kitt-console in a real browser (Debian's chromium, headless, WebGL through SwiftShader),
 // driven by puppeteer-core: the page loads with no console errors, gets a WebGL context, and
 // its 3-D model shows the joint angles of the LWR_STATUS with the given utime and, when CONTACT
-// is given ({"link", "force", "point"} of a TTC_STATUS, world frame), the contact link
-// highlighted and the f_e arrow at the contact point along the force.
+// is given ({"link", "force", "point"} of a TTC_STATUS, world frame; "worldText": what the
+// obstacle panel must show of a SIM_WORLD), the contact link highlighted, the f_e arrow at the
+// contact point along the force, and the obstacle's nearest link.
 // Usage: node console_browser_check.cjs URL UTIME JOINTS_JSON CONTACT_JSON|null TIMEOUT_MS [SCREENSHOT.png]
 // Exit 0 when all holds; 1 with the reason (and what the page had) otherwise.
 const puppeteer = require('puppeteer-core');
@@ -48,8 +49,10 @@ function fail(why, extra) {
         const s = k.contact();
         const n = Math.hypot(...c.force);
         const near = (v, w) => v.length === w.length && v.every((x, i) => Math.abs(x - w[i]) <= 1e-6);
+        const world = document.getElementById('world').textContent;
         return s.link === c.link && s.arrowVisible && near(s.arrowOrigin, c.point) &&
-               near(s.arrowDirection, c.force.map((f) => f / n));
+               near(s.arrowDirection, c.force.map((f) => f / n)) &&
+               (!c.worldText || world.includes(c.worldText));
       }, { timeout, polling: 50 }, utime, joints, contact, kTolerance);
     } catch (e) {
       shown = false;
@@ -58,6 +61,7 @@ function fail(why, extra) {
       const k = window.kittConsole;
       return k ? { connected: k.connected, robotLoaded: k.robotLoaded, lastUtime: k.lastUtime,
                    frames: k.frames, modelJointAngles: k.modelJointAngles(), contact: k.contact(),
+                   world: document.getElementById('world').textContent,
                    errors: k.errors }
                : null;
     });

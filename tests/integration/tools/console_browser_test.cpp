@@ -1,8 +1,8 @@
 // kitt-console's page in Debian's headless chromium (WebGL through SwiftShader), driven by
 // console_browser_check.cjs (puppeteer-core): with LWR_STATUS and TTC_STATUS fed to the console,
 // the page's 3-D model shows the fed joint angles, the contact link highlighted and the f_e arrow
-// at the contact point along the force, and the page reports the fed utime, with no console
-// errors; with nothing fed, the same check fails. udpm in a private network namespace (root, as in CI).
+// at the contact point along the force, the obstacle panel the nearest link of a SIM_WORLD, and
+// the page reports the fed utime, with no console errors; with nothing fed, the same check fails. udpm in a private network namespace (root, as in CI).
 
 #include <gtest/gtest.h>
 
@@ -14,6 +14,7 @@
 #include <vector>
 
 #include "console_test_util.hpp"
+#include "kitt/sim_world_t.hpp"
 #include "kitt/ttc_status_t.hpp"
 
 namespace {
@@ -72,6 +73,25 @@ kitt::ttc_status_t contactStatus() {
   return t;
 }
 
+// One obstacle, two links: link_2 is the nearer, 0.12 m.
+kitt::sim_world_t world() {
+  kitt::sim_world_t w{};
+  w.utime = kUtime;
+  kitt::sim_obstacle_t o{};
+  o.name = "box";
+  o.kind = kitt::sim_obstacle_t::KIND_SPHERE;
+  o.p0[0] = o.p1[0] = 0.5;
+  o.p0[2] = o.p1[2] = 0.5;
+  o.radius = 0.1;
+  w.num_obstacles = 1;
+  w.obstacles = {o};
+  w.num_links = 2;
+  w.link_names = {"link_1", "link_2"};
+  w.num_distances = 2;
+  w.link_obstacle_distance = {0.30, 0.12};
+  return w;
+}
+
 TEST_F(ConsoleBrowser, TheModelShowsTheFedJointAnglesAndContact) {
   ConsoleProcess console(kitt::harness::kLoopbackUrl, kPort, "console_browser.log");
   ASSERT_TRUE(console.waitReady(*lcm_, 20.0)) << console.child().output();
@@ -81,9 +101,11 @@ TEST_F(ConsoleBrowser, TheModelShowsTheFedJointAnglesAndContact) {
     lcm::LCM lcm(kitt::harness::kLoopbackUrl);
     const kitt::lwr_status_t s = kitt::test::lwrStatus(kUtime, q_);
     const kitt::ttc_status_t t = contactStatus();
+    const kitt::sim_world_t w = world();
     while (!stop.load()) {
       lcm.publish("LWR_STATUS", &s);
       lcm.publish("TTC_STATUS", &t);
+      lcm.publish("SIM_WORLD", &w);
       lcm.handleTimeout(10);  // the pacing: nothing arrives on this bus for the feeder
     }
   });
@@ -91,7 +113,8 @@ TEST_F(ConsoleBrowser, TheModelShowsTheFedJointAnglesAndContact) {
   const kitt::ttc_status_t t = contactStatus();
   const json contact = {{"link", t.contact_link},
                         {"force", {t.force_external[0], t.force_external[1], t.force_external[2]}},
-                        {"point", {t.contact_point[0], t.contact_point[1], t.contact_point[2]}}};
+                        {"point", {t.contact_point[0], t.contact_point[1], t.contact_point[2]}},
+                        {"worldText", "boxlink_2 0.120 m"}};
   const auto r = browserCheck(console, q_, contact, 60000, shot);
   stop.store(true);
   feeder.join();

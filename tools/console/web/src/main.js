@@ -4,7 +4,7 @@
 
 import { ArmScene } from './scene.js';
 import { Plots } from './plots.js';
-import { addEvent, showContact, showDriver, showLearner } from './panels.js';
+import { addEvent, showContact, showDriver, showLearner, showWorld } from './panels.js';
 
 const kc = {
   connected: false,
@@ -90,6 +90,7 @@ async function onHello(h) {
   for (const d of h.demonstrations) if (scene) scene.addDemonstration(d);
   for (const ev of h.events) addEvent(ev);
   if (h.world && scene) scene.setWorld(h.world);
+  showWorld(h.world);
   applyState(pendingState && pendingState.utime > h.state.utime ? pendingState : h.state);
   pendingState = null;
 }
@@ -114,7 +115,7 @@ function connect() {
     }
     if (msg.type === 'hello') onHello(msg);
     else if (msg.type === 'state') applyState(msg);
-    else if (msg.type === 'world') { if (scene) scene.setWorld(msg); }
+    else if (msg.type === 'world') { if (scene) scene.setWorld(msg); showWorld(msg); }
     else if (msg.type === 'event') applyEvent(msg);
   };
 }

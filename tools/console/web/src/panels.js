@@ -57,6 +57,21 @@ export function showLearner(l) {
   table(el, rows);
 }
 
+// SIM_WORLD: per obstacle, the nearest link and its distance (m; negative: overlapping).
+export function showWorld(w) {
+  const el = document.getElementById('world');
+  if (!w || !w.obstacles.length) { table(el, [['SIM_WORLD', w ? 'no obstacles' : 'none yet']]); return; }
+  const n = w.obstacles.length;
+  table(el, w.obstacles.map((o, j) => {
+    let best = null;
+    w.link_names.forEach((l, i) => {
+      const d = w.link_obstacle_distance[i * n + j];
+      if (best === null || d < best.d) best = { l, d };
+    });
+    return [o.name, best ? `${best.l} ${best.d.toFixed(3)} m` : '-', best && best.d < 0.05 ? 'warn' : ''];
+  }));
+}
+
 function describe(ev) {
   switch (ev.channel) {
     case 'PRIMITIVE': return `PRIMITIVE ${ev.name} v${ev.version} (${ev.generation_method}, ${fmt(ev.duration, 2)} s)`;
