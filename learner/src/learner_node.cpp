@@ -253,8 +253,10 @@ void LearnerNode::onPrimitiveRequest(const lcm::ReceiveBuffer* rbuf, const std::
     std::vector<std::string> names;
     {
       std::lock_guard<std::mutex> lock(mutex_);
-      for (const auto& [name, st] : status_) {
-        if (st.version <= 0) continue;
+      for (const auto& entry : status_) {
+        // Not a structured binding: clang 14 (the asan stage) cannot capture one in a lambda.
+        const std::string& name = entry.first;
+        if (entry.second.version <= 0) continue;
         const bool queued = std::any_of(jobs_.begin(), jobs_.end(), [&](const Job& j) {
           return j.kind == Job::Kind::kPublish && j.primitive == name;
         });
