@@ -4,6 +4,7 @@ add_library(kitt_core STATIC
   src/check.cpp
   src/dynamics.cpp
   src/kinematics.cpp
+  src/operator_params.cpp
   src/robot_state.cpp
   src/urdf_chain.cpp)
 add_library(kitt::core ALIAS kitt_core)

@@ -9,6 +9,7 @@
 #include "kitt/codec/teach_reply.hpp"
 #include "kitt/core/channels.hpp"
 #include "kitt/core/check.hpp"
+#include "kitt/core/operator_params.hpp"
 #include "kitt/learner/refinement.hpp"
 
 namespace kitt::learner {
@@ -404,7 +405,10 @@ LearnerNode::Answer LearnerNode::takeCommand(const kitt::teach_command_t& c) {
     const bool integral = std::isfinite(v) && v == std::floor(v);
     const char* limit = nullptr;
     if (name == "eta") {
-      if (std::isfinite(v) && v >= 0.0 && v <= 1.0) p.eta = v; else limit = "0..1";
+      // The range of core/operator_params (the one the operator tools check against).
+      static const std::string kEtaLimit = core::operatorParamLimit(*core::findOperatorParam("eta"));
+      if (core::checkOperatorParam(name, v).empty()) p.eta = v;
+      else limit = kEtaLimit.c_str();
     } else if (name == "states") {
       if (integral && v >= 1.0 && v <= 100.0) p.states = static_cast<int>(v);
       else limit = "an integer 1..100";

@@ -1,15 +1,16 @@
 # kitt-console (tools/console/README.md): the bridge from the bus to the browser and its page.
 #
-# kitt_console_core: the logic without I/O (inbox, model, JSON, decimation); always built, with
+# kitt_console_core: the logic without I/O (inbox, model, JSON, decimation, the operator panel's
+# commands with kitt-teach's parser and outcomes); always built, with
 # its unit tests. kitt-console itself needs CivetWeb (Debian libcivetweb-dev) and npm at
 # configure time (the page is bundled at build time from the npm packages pinned by
 # web/package-lock.json); without either it is skipped with one configure message, and nothing
 # else depends on it.
-add_library(kitt_console_core STATIC console_core.cpp)
+add_library(kitt_console_core STATIC console_core.cpp operator_desk.cpp)
 add_library(kitt::console_core ALIAS kitt_console_core)
 target_include_directories(kitt_console_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(kitt_console_core PUBLIC kitt::lcmtypes nlohmann_json::nlohmann_json
-  PRIVATE kitt::codec kitt::core kitt::options)
+target_link_libraries(kitt_console_core PUBLIC kitt::lcmtypes kitt::teach_core
+  nlohmann_json::nlohmann_json PRIVATE kitt::codec kitt::core kitt::options)
 
 # Debian's civetweb-config.cmake cannot be used: it also imports the civetweb executable of
 # another package (/usr/bin/civetweb) and fails when that is not installed. The header and the
@@ -49,7 +50,7 @@ set(web_src ${CMAKE_CURRENT_SOURCE_DIR}/web)
 set(web_build ${CMAKE_CURRENT_BINARY_DIR}/web)
 set(KITT_CONSOLE_WEB_DIR ${web_build}/dist)
 set(web_sources ${web_src}/src/main.js ${web_src}/src/scene.js ${web_src}/src/plots.js
-  ${web_src}/src/panels.js)
+  ${web_src}/src/panels.js ${web_src}/src/operator.js)
 set(web_static ${web_src}/src/index.html ${web_src}/src/style.css ${web_src}/src/favicon.svg)
 add_custom_command(
   OUTPUT ${web_build}/node_modules/.package-lock.json
@@ -77,7 +78,7 @@ add_custom_target(kitt_console_web ALL
 add_library(kitt_console_node STATIC console_node.cpp)
 add_library(kitt::console_node ALIAS kitt_console_node)
 target_link_libraries(kitt_console_node PUBLIC kitt::console_core PkgConfig::LCM
-  kitt_civetweb Threads::Threads PRIVATE kitt::core kitt::options)
+  kitt_civetweb Threads::Threads PRIVATE kitt::core kitt::teach kitt::options)
 
 add_executable(kitt-console main.cpp)
 target_link_libraries(kitt-console PRIVATE kitt::console_node kitt::sim CLI11::CLI11

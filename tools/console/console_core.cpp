@@ -1,5 +1,7 @@
 #include "console_core.hpp"
 
+#include "operator_desk.hpp"
+
 #include <algorithm>
 #include <cmath>
 #include <stdexcept>
@@ -32,7 +34,7 @@ bool isStateChannel(const std::string& channel) {
 bool isEventChannel(const std::string& channel) {
   return channel == channels::kTeachCommand || channel == channels::kSimPush ||
          channel == channels::kDemonstration || channel == channels::kPrimitive ||
-         channel == channels::kLearnerStatus;
+         channel == channels::kLearnerStatus || channel == channels::kTeachReply;
 }
 
 // --- BusInbox ---------------------------------------------------------------------------------
@@ -344,6 +346,17 @@ IngestResult ConsoleModel::ingest(const std::string& channel, const uint8_t* dat
                {"primitive", m.primitive},
                {"param_names", m.param_names},
                {"param_values", m.param_values}});
+  } else if (channel == channels::kTeachReply) {
+    kitt::teach_reply_t m;
+    if (!decodeBytes(data, size, m)) return reject(channel);
+    ev.update({{"utime", m.utime},
+               {"sequence", m.sequence},
+               {"command", commandName(m.command)},
+               {"receiver", m.receiver},
+               {"result", m.result == kitt::teach_reply_t::TAKEN     ? "TAKEN"
+                          : m.result == kitt::teach_reply_t::REFUSED ? "REFUSED"
+                                                                     : "IGNORED"},
+               {"reason", m.reason}});
   } else if (channel == channels::kSimPush) {
     kitt::sim_push_t m;
     if (!decodeBytes(data, size, m) || !finite(m.point) || !finite(m.force) ||
@@ -441,7 +454,8 @@ json ConsoleModel::hello() const {
           {"world", world_},
           {"primitives", prims},
           {"demonstrations", std::vector<json>(demonstrations_.begin(), demonstrations_.end())},
-          {"events", std::vector<json>(recent_events_.begin(), recent_events_.end())}};
+          {"events", std::vector<json>(recent_events_.begin(), recent_events_.end())},
+          {"operator_params", operatorParamsJson()}};
 }
 
 }  // namespace kitt::console

@@ -9,6 +9,8 @@
 #include "kitt/core/channels.hpp"
 #include "kitt/core/check.hpp"
 #include "kitt/teach_command_t.hpp"
+#include "kitt/teach_reply_t.hpp"
+#include "teach_node.hpp"
 
 namespace kitt::console {
 
@@ -41,7 +43,8 @@ double wallSeconds() {
 ConsoleNode::ConsoleNode(const ConsoleConfig& config)
     : config_(config),
       inbox_(config.event_capacity),
-      model_(config.joint_names, "/robot/" + fs::path(config.urdf_path).filename().string()) {
+      model_(config.joint_names, "/robot/" + fs::path(config.urdf_path).filename().string()),
+      desk_(teach::newSequence(), config.desk) {
   if (config_.port < 1 || config_.port > 65535) {
     throw ConfigError("kitt-console: --port " + std::to_string(config_.port) +
                       " is not a TCP port (1..65535)");
@@ -142,6 +145,7 @@ void ConsoleNode::tick(double now_s, Decimator& decimator, int64_t& world_sent) 
   inbox_.drainEvents(events);
   std::vector<json> event_json;
   for (const BusMessage& m : events) model_.ingest(m.channel, m.data.data(), m.data.size(), event_json);
+  handleCommands(now_s, events);
   // The frame schedule (a new "version" every tick: due once per period).
   const bool refresh = decimator.due(now_s, ++ticks_);
   if (refresh) {
@@ -214,7 +218,8 @@ json ConsoleNode::counters() const {
           {"ws_rejected", ws_rejected_.load()},
           {"ws_frames_sent", frames_sent_.load()},
           {"ws_frames_failed", frames_failed_.load()},
-          {"commands_sent", commands_sent_.load()}};
+          {"commands_sent", commands_sent_.load()},
+          {"commands_invalid", commands_invalid_.load()}};
 }
 
 int ConsoleNode::onApiState(mg_connection* conn) {
@@ -261,16 +266,12 @@ int ConsoleNode::onWsData(mg_connection* /*conn*/, int bits, char* data, size_t 
   if (opcode == MG_WEBSOCKET_OPCODE_CONNECTION_CLOSE) return 0;
   if (opcode == MG_WEBSOCKET_OPCODE_PING || opcode == MG_WEBSOCKET_OPCODE_PONG) return 1;
   ws_messages_.fetch_add(1);
-  // The one thing a browser may send: {"command": "STOP"} or {"command": "HOME"}.
-  const json msg = json::parse(data, data + len, nullptr, false);
-  const std::string command =
-      msg.is_object() && msg.contains("command") && msg["command"].is_string()
-          ? msg["command"].get<std::string>()
-          : std::string();
-  if (opcode == MG_WEBSOCKET_OPCODE_TEXT && command == "STOP") {
-    publishCommand(kitt::teach_command_t::STOP);
-  } else if (opcode == MG_WEBSOCKET_OPCODE_TEXT && command == "HOME") {
-    publishCommand(kitt::teach_command_t::HOME);
+  // The one thing a browser may send: {"id": ..., "command": "WORDS"} (kitt-teach's words).
+  json msg = json::parse(data, data + len, nullptr, false);
+  if (opcode == MG_WEBSOCKET_OPCODE_TEXT && msg.is_object() && msg.contains("command") &&
+      msg["command"].is_string()) {
+    const std::lock_guard<std::mutex> lock(requests_mutex_);
+    requests_.push_back(std::move(msg));
   } else {
     ws_rejected_.fetch_add(1);
   }
@@ -288,16 +289,24 @@ void ConsoleNode::onWsClose(const mg_connection* conn) {
   clients_now_.store(static_cast<int64_t>(clients_.size()));
 }
 
-void ConsoleNode::publishCommand(int8_t command) {
-  const std::lock_guard<std::mutex> lock(publish_mutex_);
-  kitt::teach_command_t msg;
-  // Publisher's time (informational for the receivers): the robot clock the state shows.
-  msg.utime = robot_utime_.load();
-  msg.sequence = ++sequence_;
-  msg.command = command;
-  msg.num_params = 0;
-  lcm_->publish(channels::kTeachCommand, &msg);
-  commands_sent_.fetch_add(1);
+void ConsoleNode::handleCommands(double now_s, const std::vector<BusMessage>& events) {
+  std::vector<json> requests;
+  {
+    const std::lock_guard<std::mutex> lock(requests_mutex_);
+    requests.swap(requests_);
+  }
+  for (const json& r : requests) broadcast(desk_.submit(r, now_s).dump());
+  for (const BusMessage& m : events) {
+    if (m.channel != channels::kTeachReply) continue;
+    kitt::teach_reply_t reply;
+    if (reply.decode(m.data.data(), 0, static_cast<int>(m.data.size())) >= 0) desk_.onReply(reply);
+  }
+  std::vector<kitt::teach_command_t> to_send;
+  const std::vector<json> finished = desk_.poll(now_s, robot_utime_.load(), to_send);
+  for (const kitt::teach_command_t& c : to_send) lcm_->publish(channels::kTeachCommand, &c);
+  commands_sent_.store(desk_.published());
+  commands_invalid_.store(desk_.invalid());
+  for (const json& f : finished) broadcast(f.dump());
 }
 
 }  // namespace kitt::console

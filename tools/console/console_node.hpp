@@ -10,7 +10,10 @@
 ///   once per frame, decodes and validates (ConsoleModel), sends every event and the state frames
 ///   to each WebSocket client, and keeps the JSON of GET /api/state;
 /// - CivetWeb's worker threads serve the page, the URDF and /api/state, and take what browsers
-///   send (STOP and HOME are published on TEACH_COMMAND; anything else is counted and ignored).
+///   send: a command ({"id", "command": kitt-teach's words}) goes to the streamer, which checks
+///   it, publishes it on TEACH_COMMAND, resends it until the receivers answer on TEACH_REPLY or
+///   the timeout, and sends each outcome to every browser (OperatorDesk); anything else is
+///   counted and ignored.
 /// Not real-time: a monitor, off the control path.
 
 #include <atomic>
@@ -24,6 +27,7 @@
 #include <lcm/lcm-cpp.hpp>
 
 #include "console_core.hpp"
+#include "operator_desk.hpp"
 
 struct mg_context;
 struct mg_connection;
@@ -39,6 +43,7 @@ struct ConsoleConfig {
   std::string web_dir;             ///< the bundled page (index.html, console.js, ...)
   double rate_hz = 60.0;           ///< state frames per second of wall time, 1..1000
   size_t event_capacity = 1024;    ///< events queued at most between two frames
+  DeskConfig desk;                 ///< operator commands: reply timeout, resend period
 };
 
 class ConsoleNode {
@@ -75,7 +80,7 @@ class ConsoleNode {
   void onLcm(const lcm::ReceiveBuffer* rbuf, const std::string& channel);
   void tick(double now_s, Decimator& decimator, int64_t& world_sent);
   void broadcast(const std::string& text);
-  void publishCommand(int8_t command);
+  void handleCommands(double now_s, const std::vector<BusMessage>& events);
   nlohmann::json counters() const;
 
   ConsoleConfig config_;
@@ -96,12 +101,14 @@ class ConsoleNode {
   mutable std::mutex state_mutex_;
   std::string state_json_;
 
-  std::mutex publish_mutex_;
-  int32_t sequence_ = 0;
+  OperatorDesk desk_;  // the streamer thread's
+  std::mutex requests_mutex_;
+  std::vector<nlohmann::json> requests_;  // browsers' commands not yet taken by the streamer
 
   std::atomic<int64_t> ws_messages_{0};
   std::atomic<int64_t> ws_rejected_{0};
-  std::atomic<int64_t> commands_sent_{0};
+  std::atomic<int64_t> commands_sent_{0};     // TEACH_COMMAND messages published (with resends)
+  std::atomic<int64_t> commands_invalid_{0};  // commands not sent (bad words, out of limits)
   std::atomic<int64_t> frames_sent_{0};
   std::atomic<int64_t> frames_failed_{0};
   std::atomic<int64_t> clients_total_{0};

@@ -1,11 +1,15 @@
-# kitt-teach: the operator's tool (tools/teach/README.md). kitt_teach holds the logic (teach.hpp:
-# words -> request, replies -> exit code, pure) and the LCM side (teach_node.hpp); main only
-# parses options.
+# kitt-teach: the operator's tool (tools/teach/README.md). kitt_teach_core holds the logic
+# (teach.hpp: words -> request -> TEACH_COMMAND, replies -> outcome; pure, shared with
+# kitt-console's panel); kitt_teach the LCM side (teach_node.hpp) and the interactive session;
+# main only parses options.
 pkg_check_modules(READLINE REQUIRED IMPORTED_TARGET readline)
-add_library(kitt_teach STATIC teach.cpp teach_node.cpp session.cpp)
+add_library(kitt_teach_core STATIC teach.cpp)
+add_library(kitt::teach_core ALIAS kitt_teach_core)
+target_include_directories(kitt_teach_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(kitt_teach_core PUBLIC kitt::lcmtypes PRIVATE kitt::options)
+add_library(kitt_teach STATIC teach_node.cpp session.cpp)
 add_library(kitt::teach ALIAS kitt_teach)
-target_include_directories(kitt_teach PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(kitt_teach PUBLIC kitt::core kitt::lcmtypes PkgConfig::LCM
+target_link_libraries(kitt_teach PUBLIC kitt::teach_core kitt::core kitt::lcmtypes PkgConfig::LCM
   PRIVATE kitt::codec PkgConfig::READLINE kitt::options)
 add_executable(kitt-teach main.cpp)
 target_link_libraries(kitt-teach PRIVATE kitt::teach CLI11::CLI11 kitt::options)

@@ -182,6 +182,24 @@ Parsed parseCommand(const std::vector<std::string>& words) {
   return usage("unknown command '" + verb + "'");
 }
 
+kitt::teach_command_t commandMessage(const Request& request, int32_t sequence, int64_t utime) {
+  kitt::teach_command_t msg;
+  msg.utime = utime;
+  msg.sequence = sequence;
+  msg.command = request.command;
+  msg.primitive = request.primitive;
+  msg.num_params = static_cast<int32_t>(request.params.size());
+  for (const auto& [name, value] : request.params) {
+    msg.param_names.push_back(name);
+    msg.param_values.push_back(value);
+  }
+  return msg;
+}
+
+bool answers(const kitt::teach_reply_t& reply, int32_t sequence, int8_t command) {
+  return reply.sequence == sequence && reply.command == command;
+}
+
 bool complete(const Request& request, const std::vector<kitt::teach_reply_t>& replies) {
   const auto first = firstReplies(replies);
   return std::all_of(request.receivers.begin(), request.receivers.end(),

@@ -18,6 +18,7 @@
 #include "kitt/learner_status_t.hpp"
 #include "kitt/lwr_fri_state_t.hpp"
 #include "kitt/primitive_t.hpp"
+#include "kitt/teach_command_t.hpp"
 #include "kitt/teach_reply_t.hpp"
 #include "kitt/ttc_status_t.hpp"
 
@@ -57,6 +58,13 @@ const char* commandHelp();
 /// record start|stop NAME, fit NAME, execute NAME [OPTION=VALUE...], stop, home, clear,
 /// set NAME=VALUE..., reset NAME. Values are numbers (strtod, whole word).
 Parsed parseCommand(const std::vector<std::string>& words);
+
+/// The TEACH_COMMAND of a kCommand @p request, with @p sequence and @p utime (µs, the sender's
+/// latest LWR_STATUS). Every resend of the command is this same message.
+kitt::teach_command_t commandMessage(const Request& request, int32_t sequence, int64_t utime);
+
+/// True when @p reply answers the command sent with @p sequence and @p command.
+bool answers(const kitt::teach_reply_t& reply, int32_t sequence, int8_t command);
 
 /// What to print and the exit code.
 struct Outcome {

@@ -47,7 +47,7 @@ TeachNode::~TeachNode() {
 
 void TeachNode::onReply(const lcm::ReceiveBuffer* rbuf, const std::string&) {
   kitt::teach_reply_t r;
-  if (decode(rbuf, r) && r.sequence == sequence_ && r.command == command_) replies_.push_back(r);
+  if (decode(rbuf, r) && answers(r, sequence_, command_)) replies_.push_back(r);
 }
 
 void TeachNode::onTtc(const lcm::ReceiveBuffer* rbuf, const std::string&) {
@@ -96,14 +96,7 @@ Outcome TeachNode::run(const Request& request, int32_t sequence, double timeout_
   if (command) {
     sequence_ = sequence;
     command_ = request.command;
-    msg.sequence = sequence;
-    msg.command = request.command;
-    msg.primitive = request.primitive;
-    msg.num_params = static_cast<int32_t>(request.params.size());
-    for (const auto& [name, value] : request.params) {
-      msg.param_names.push_back(name);
-      msg.param_values.push_back(value);
-    }
+    msg = commandMessage(request, sequence, 0);
   }
   auto done = [&] {
     if (command) return complete(request, replies_);

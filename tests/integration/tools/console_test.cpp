@@ -157,12 +157,30 @@ TEST_F(ConsoleExecutable, StreamsOverWebSocketAndCountsBadInput) {
   ASSERT_GT(mg_websocket_client_write(ws, MG_WEBSOCKET_OPCODE_BINARY, binary, sizeof(binary)), 0);
   const std::string stop = R"({"command": "STOP"})";
   ASSERT_GT(mg_websocket_client_write(ws, MG_WEBSOCKET_OPCODE_TEXT, stop.data(), stop.size()), 0);
+  // Not JSON and binary: garbage, counted; a command the parser does not know: not sent, its
+  // reason sent back; STOP: published (and resent: no receiver answers here) until it is
+  // reported unanswered.
   const bool stopped = pollUntil(*lcm_, 10.0, [&] {
     state = apiState(kPort);
-    return stops.load() >= 1 && !state.is_null() && state["counters"]["ws_rejected"] == 3;
+    return stops.load() >= 1 && !state.is_null() && state["counters"]["ws_rejected"] == 2 &&
+           state["counters"]["commands_invalid"] == 1;
   });
   EXPECT_TRUE(stopped) << "STOP messages seen: " << stops.load() << "\n" << state.dump();
-  EXPECT_EQ(state["counters"]["commands_sent"], 1);
+  EXPECT_GE(state["counters"]["commands_sent"].get<int64_t>(), 1);
+  auto reply = [&](const std::string& status) {
+    const std::lock_guard<std::mutex> lock(inbox.mutex);
+    for (const json& m : inbox.messages) {
+      if (m.is_object() && m.value("type", "") == "reply" && m.value("status", "") == status) return m;
+    }
+    return json();
+  };
+  // The console's timeout is 2 s; 10 s for a loaded machine.
+  EXPECT_TRUE(pollUntil(*lcm_, 10.0, [&] { return !reply("no_reply").is_null(); }));
+  EXPECT_EQ(reply("no_reply").value("text", ""), "STOP");
+  EXPECT_NE(reply("no_reply").value("message", "").find("no reply from controller"), std::string::npos)
+      << reply("no_reply").dump();
+  EXPECT_EQ(reply("invalid").value("message", ""), "unknown command 'format_disk'") << reply("invalid").dump();
+  EXPECT_GE(stops.load(), 2);  // resent while unanswered
   EXPECT_EQ(state["utime"], good.utime);  // the bus and the state unaffected
   lcm_->unsubscribe(sub);
 

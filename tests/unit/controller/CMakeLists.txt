@@ -10,3 +10,6 @@ kitt_add_test(NAME controller_smoothness_test LABEL unit SOURCES transition_smoo
 # Built against the core alone: fails to compile if an LCM header is reachable from it.
 kitt_add_test(NAME controller_core_no_lcm_test LABEL unit SOURCES core_no_lcm_test.cpp
   LIBS kitt::controller_core)
+# core/operator_params (what the operator tools check before sending) = the controller's limits.
+kitt_add_test(NAME controller_operator_params_test LABEL unit SOURCES operator_params_test.cpp
+  LIBS kitt::controller)

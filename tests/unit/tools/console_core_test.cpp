@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "console_core.hpp"
+#include "operator_desk.hpp"
 #include "kitt/core/channels.hpp"
 #include "kitt/learner_status_t.hpp"
 #include "kitt/lwr_status_t.hpp"
@@ -305,3 +306,121 @@ TEST(PathJson, SubsamplesEvenlyAndPadsMissingDimensions) {
 }
 
 }  // namespace
+
+// --- the operator panel (operator_desk.hpp) ---------------------------------------------------
+
+namespace {
+
+using kitt::console::OperatorDesk;
+
+kitt::teach_reply_t answer(const kitt::teach_command_t& c, const std::string& receiver,
+                           int8_t result, const std::string& reason) {
+  kitt::teach_reply_t r;
+  r.sequence = c.sequence;
+  r.command = c.command;
+  r.receiver = receiver;
+  r.result = result;
+  r.reason = reason;
+  r.num_params = 0;
+  return r;
+}
+
+json request(const std::string& id, const std::string& words) {
+  return {{"id", id}, {"command", words}};
+}
+
+}  // namespace
+
+TEST(OperatorDesk, ACommandIsResentUntilItsReceiverAnswersThenTaken) {
+  OperatorDesk desk(100, {2.0, 0.2, 32});
+  const json sent = desk.submit(request("a-1", "STOP"), 10.0);
+  EXPECT_EQ(sent["status"], "sent");
+  EXPECT_EQ(sent["sequence"], 100);
+  std::vector<kitt::teach_command_t> out;
+  EXPECT_TRUE(desk.poll(10.0, 777, out).empty());
+  ASSERT_EQ(out.size(), 1u);
+  EXPECT_EQ(out[0].command, kitt::teach_command_t::STOP);
+  EXPECT_EQ(out[0].sequence, 100);
+  EXPECT_EQ(out[0].utime, 777);
+  desk.poll(10.1, 778, out);
+  EXPECT_EQ(out.size(), 1u);  // not yet due
+  desk.poll(10.25, 779, out);
+  ASSERT_EQ(out.size(), 2u);  // resent: the same message
+  EXPECT_EQ(out[1].sequence, 100);
+  EXPECT_EQ(out[1].utime, 777);
+  // A reply to another sequence or command is not this command's.
+  kitt::teach_reply_t other = answer(out[0], "controller", kitt::teach_reply_t::TAKEN, "");
+  other.sequence = 99;
+  desk.onReply(other);
+  EXPECT_TRUE(desk.poll(10.3, 780, out).empty());
+  desk.onReply(answer(out[0], "controller", kitt::teach_reply_t::TAKEN, "holding"));
+  const auto done = desk.poll(10.31, 780, out);
+  ASSERT_EQ(done.size(), 1u);
+  EXPECT_EQ(done[0]["id"], "a-1");
+  EXPECT_EQ(done[0]["status"], "taken");
+  EXPECT_EQ(done[0]["replies"][0]["result"], "TAKEN");
+  EXPECT_EQ(done[0]["replies"][0]["reason"], "holding");
+  EXPECT_EQ(done[0]["sends"], 2);
+  EXPECT_EQ(desk.pending(), 0u);
+  EXPECT_EQ(desk.published(), 2);
+}
+
+TEST(OperatorDesk, ARefusalCarriesItsReasonAndSilenceIsNoReply) {
+  OperatorDesk desk(1, {1.0, 0.2, 32});
+  desk.submit(request("r", "execute nope"), 0.0);
+  desk.submit(request("s", "fit ee"), 0.0);
+  std::vector<kitt::teach_command_t> out;
+  desk.poll(0.0, 0, out);
+  ASSERT_EQ(out.size(), 2u);
+  EXPECT_EQ(out[0].command, kitt::teach_command_t::EXECUTE);
+  EXPECT_EQ(out[0].primitive, "nope");
+  EXPECT_EQ(out[1].command, kitt::teach_command_t::FIT);
+  desk.onReply(answer(out[0], "controller", kitt::teach_reply_t::REFUSED, "unknown primitive 'nope'"));
+  auto done = desk.poll(0.5, 0, out);
+  ASSERT_EQ(done.size(), 1u);
+  EXPECT_EQ(done[0]["status"], "refused");
+  EXPECT_NE(done[0]["message"].get<std::string>().find("unknown primitive 'nope'"), std::string::npos);
+  // FIT is the learner's: a controller reply does not complete it; the timeout does.
+  desk.onReply(answer(out[1], "controller", kitt::teach_reply_t::TAKEN, ""));
+  EXPECT_TRUE(desk.poll(0.99, 0, out).empty());
+  done = desk.poll(1.0, 0, out);
+  ASSERT_EQ(done.size(), 1u);
+  EXPECT_EQ(done[0]["status"], "no_reply");
+  EXPECT_NE(done[0]["message"].get<std::string>().find("no reply from learner"), std::string::npos);
+}
+
+TEST(OperatorDesk, BadWordsAndParametersOutOfTheirLimitsAreNotSent) {
+  OperatorDesk desk(1);
+  const auto why = [&](const std::string& words) {
+    const json r = desk.submit(request("x", words), 0.0);
+    EXPECT_EQ(r["status"], "invalid") << words;
+    return r["message"].get<std::string>();
+  };
+  EXPECT_EQ(why("fly"), "unknown command 'fly'");
+  EXPECT_EQ(why("record ee"), "usage: record start NAME | record stop NAME");
+  EXPECT_EQ(why("status"), "'status' is a query of kitt-teach, not a command");
+  EXPECT_EQ(why("set fi=-1"), "fi = -1: expected a finite value >= 0 N; not sent");
+  EXPECT_EQ(why("set eta=2"), "eta = 2: expected 0..1; not sent");
+  EXPECT_EQ(why("set fi=10 fs=5"), "fs = 5 is below fi = 10: expected fs >= fi; not sent");
+  EXPECT_EQ(why("set c=nan"), "c = nan: expected a finite value >= 0 m/(N s); not sent");
+  EXPECT_EQ(desk.invalid(), 7);
+  std::vector<kitt::teach_command_t> out;
+  desk.poll(0.0, 0, out);
+  EXPECT_TRUE(out.empty());
+  // Within the limits: sent to both receivers.
+  EXPECT_EQ(desk.submit(request("y", "set fi=4 fs=20 c=0.01 eta=0.5"), 0.0)["status"], "sent");
+  desk.poll(0.0, 0, out);
+  ASSERT_EQ(out.size(), 1u);
+  EXPECT_EQ(out[0].command, kitt::teach_command_t::SET_PARAMS);
+  EXPECT_EQ(out[0].param_names, (std::vector<std::string>{"fi", "fs", "c", "eta"}));
+}
+
+TEST(OperatorDesk, TheHelloCarriesTheParameterTable) {
+  ConsoleModel model({"j1"}, "/robot/x.urdf");
+  const json params = model.hello()["operator_params"];
+  ASSERT_EQ(params.size(), 4u);
+  EXPECT_EQ(params[0]["name"], "fi");
+  EXPECT_TRUE(params[0]["max"].is_null());
+  EXPECT_EQ(params[3]["name"], "eta");
+  EXPECT_EQ(params[3]["max"], 1.0);
+}

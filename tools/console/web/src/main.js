@@ -5,6 +5,7 @@
 import { ArmScene } from './scene.js';
 import { Plots } from './plots.js';
 import { addEvent, showContact, showDriver, showLearner, showWorld } from './panels.js';
+import { OperatorPanel } from './operator.js';
 
 const kc = {
   connected: false,
@@ -19,7 +20,16 @@ const kc = {
   modelJointAngles: () => (scene ? scene.jointAngles(kc.jointNames) : []),
   // What the 3-D view shows of the contact: the highlighted link, the f_e arrow (world frame).
   contact: () => (scene ? scene.contactShown() : null),
-  send: (obj) => { if (ws && ws.readyState === WebSocket.OPEN) ws.send(JSON.stringify(obj)); },
+  send: (obj) => {
+    if (!ws || ws.readyState !== WebSocket.OPEN) return false;
+    ws.send(JSON.stringify(obj));
+    return true;
+  },
+  // The operator panel's replies (every "reply" message, oldest first).
+  replies: () => (panel ? panel.replies : []),
+  // When each state was first drawn: [{utime, q, wall_ms}] (the newest 200; wall_ms: the wall
+  // clock, ms since 1970, after the render that showed it), for the follow-lag test.
+  drawn: [],
 };
 window.kittConsole = kc;
 
@@ -27,6 +37,8 @@ let scene = null;
 let plots = null;
 let ws = null;
 let pendingState = null;
+let panel = null;
+let undrawn = null;  // the state set on the model and not yet drawn
 
 function fail(what, err) {
   const text = `${what}: ${err && err.message ? err.message : err}`;
@@ -38,6 +50,19 @@ try {
   scene = new ArmScene(document.getElementById('view'));
 } catch (e) {
   fail('3-D view (WebGL)', e);
+}
+try {
+  panel = new OperatorPanel((obj) => kc.send(obj));
+} catch (e) {
+  fail('operator panel', e);
+}
+if (scene) {
+  scene.onRendered = () => {
+    if (!undrawn) return;
+    kc.drawn.push({ utime: undrawn.utime, q: undrawn.q, wall_ms: performance.timeOrigin + performance.now() });
+    if (kc.drawn.length > 200) kc.drawn.shift();
+    undrawn = null;
+  };
 }
 try {
   plots = new Plots();
@@ -57,7 +82,10 @@ function applyState(s) {
   document.getElementById('primitive').textContent =
     c && c.primitive ? `${c.primitive} v${c.primitive_version} at ${c.execution_time.toFixed(2)} s` : '-';
   if (scene && kc.robotLoaded) {
-    if (s.joint_position.length) scene.setJoints(s.joint_names, s.joint_position);
+    if (s.joint_position.length) {
+      scene.setJoints(s.joint_names, s.joint_position);
+      undrawn = { utime: s.utime, q: s.joint_position };
+    }
     scene.setGhost(s.joint_names, s.command ? s.command.joint_position : null);
     scene.setContact(c);
   } else {
@@ -89,6 +117,7 @@ async function onHello(h) {
   for (const versions of Object.values(h.primitives)) versions.forEach((v) => scene && scene.addPrimitive(v));
   for (const d of h.demonstrations) if (scene) scene.addDemonstration(d);
   for (const ev of h.events) addEvent(ev);
+  if (panel && h.operator_params) panel.setParamTable(h.operator_params);
   if (h.world && scene) scene.setWorld(h.world);
   showWorld(h.world);
   applyState(pendingState && pendingState.utime > h.state.utime ? pendingState : h.state);
@@ -117,17 +146,8 @@ function connect() {
     else if (msg.type === 'state') applyState(msg);
     else if (msg.type === 'world') { if (scene) scene.setWorld(msg); showWorld(msg); }
     else if (msg.type === 'event') applyEvent(msg);
+    else if (msg.type === 'reply') { if (panel) panel.onReply(msg); }
   };
 }
-
-function command(name) {
-  kc.send({ command: name });
-  document.getElementById('command-note').textContent = `${name} sent; replies: pending (TEACH_REPLY)`;
-}
-document.getElementById('stop').addEventListener('click', () => command('STOP'));
-document.getElementById('home').addEventListener('click', () => command('HOME'));
-window.addEventListener('keydown', (e) => {
-  if (e.key === 'Escape' || e.key === ' ') { e.preventDefault(); command('STOP'); }
-});
 
 connect();

@@ -90,6 +90,7 @@ export class ArmScene {
       if (this.dirty) {
         this.dirty = false;
         this.renderer.render(this.scene, this.camera);
+        if (this.onRendered) this.onRendered();
         this.frames += 1;
       }
       requestAnimationFrame(loop);
