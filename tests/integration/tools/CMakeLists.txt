@@ -41,12 +41,13 @@ if(TARGET kitt-console)
   find_program(KITT_NODE node)
   if(KITT_CHROMIUM AND KITT_NODE)
     kitt_add_test(NAME tools_console_browser_test LABEL integration
-      SOURCES console_browser_test.cpp LIBS kitt::harness kitt_civetweb TIMEOUT 180)
+      SOURCES console_browser_test.cpp LIBS kitt::harness kitt::codec kitt_civetweb TIMEOUT 300)
     add_dependencies(tools_console_browser_test kitt-console)
     set_property(TEST tools_console_browser_test APPEND PROPERTY ENVIRONMENT
       "KITT_NODE=${KITT_NODE}"
       "KITT_CHROMIUM=${KITT_CHROMIUM}"
       "KITT_CONSOLE_BROWSER_CHECK=${CMAKE_CURRENT_SOURCE_DIR}/console_browser_check.cjs"
+      "KITT_CONSOLE_BROWSER_PANEL=${CMAKE_CURRENT_SOURCE_DIR}/console_browser_panel.cjs"
       "NODE_PATH=${CMAKE_BINARY_DIR}/tools/console/web/node_modules")
   else()
     message(STATUS "kitt: tools_console_browser_test is not added: no chromium or node (./kitt test installs chromium)")

@@ -6,70 +6,47 @@
 // contact point along the force, and the obstacle's nearest link.
 // Usage: node console_browser_check.cjs URL UTIME JOINTS_JSON CONTACT_JSON|null TIMEOUT_MS [SCREENSHOT.png]
 // Exit 0 when all holds; 1 with the reason (and what the page had) otherwise.
-const puppeteer = require('puppeteer-core');
+const { fail, withPage } = require('./console_browser_lib.cjs');
 
 const [url, utimeArg, jointsArg, contactArg, timeoutArg, screenshot] = process.argv.slice(2);
 const utime = Number(utimeArg);
 const joints = JSON.parse(jointsArg);
 const contact = JSON.parse(contactArg);
-const timeout = Number(timeoutArg);
+const timeout = Number(timeoutArg);  // ms for the state (the page's load has its own)
 const kTolerance = 1e-9;  // rad: the angles are copied, not computed
-const kLoadTimeout = 60000;  // ms for the page to load (a loaded machine); TIMEOUT_MS is for the state
 
-function fail(why, extra) {
-  console.log(`FAIL: ${why}`);
-  if (extra) console.log(JSON.stringify(extra));
-  process.exitCode = 1;
-}
-
-(async () => {
-  const browser = await puppeteer.launch({
-    executablePath: process.env.KITT_CHROMIUM || '/usr/bin/chromium',
-    headless: true,
-    args: ['--no-sandbox', '--use-angle=swiftshader', '--enable-unsafe-swiftshader',
-           '--window-size=1280,800'],
-  });
+withPage(url, async (page, errors) => {
+  const webgl = await page.evaluate(() => !!document.createElement('canvas').getContext('webgl2'));
+  if (!webgl) { fail('no WebGL 2 context (SwiftShader flags?)'); return; }
+  let shown = true;
   try {
-    const page = await browser.newPage();
-    await page.setViewport({ width: 1280, height: 800 });
-    const errors = [];
-    page.on('console', (m) => { if (m.type() === 'error') errors.push(m.text()); });
-    page.on('pageerror', (e) => errors.push(String(e)));
-    await page.goto(url, { waitUntil: 'load', timeout: kLoadTimeout });
-    const webgl = await page.evaluate(() => !!document.createElement('canvas').getContext('webgl2'));
-    if (!webgl) { fail('no WebGL 2 context (SwiftShader flags?)'); return; }
-    let shown = true;
-    try {
-      await page.waitForFunction((u, q, c, tol) => {
-        const k = window.kittConsole;
-        if (!k || !k.robotLoaded || k.lastUtime !== u) return false;
-        const a = k.modelJointAngles();
-        if (a.length !== q.length || !a.every((x, i) => Math.abs(x - q[i]) <= tol)) return false;
-        if (!c) return true;
-        const s = k.contact();
-        const n = Math.hypot(...c.force);
-        const near = (v, w) => v.length === w.length && v.every((x, i) => Math.abs(x - w[i]) <= 1e-6);
-        const world = document.getElementById('world').textContent;
-        return s.link === c.link && s.arrowVisible && near(s.arrowOrigin, c.point) &&
-               near(s.arrowDirection, c.force.map((f) => f / n)) &&
-               (!c.worldText || world.includes(c.worldText));
-      }, { timeout, polling: 50 }, utime, joints, contact, kTolerance);
-    } catch (e) {
-      shown = false;
-    }
-    const seen = await page.evaluate(() => {
+    await page.waitForFunction((u, q, c, tol) => {
       const k = window.kittConsole;
-      return k ? { connected: k.connected, robotLoaded: k.robotLoaded, lastUtime: k.lastUtime,
-                   frames: k.frames, modelJointAngles: k.modelJointAngles(), contact: k.contact(),
-                   world: document.getElementById('world').textContent,
-                   errors: k.errors }
-               : null;
-    });
-    if (screenshot) await page.screenshot({ path: screenshot });
-    if (!shown) { fail(`the page did not show utime ${utime} with the fed joint angles${contact ? ' and contact' : ''} within ${timeout} ms`, seen); return; }
-    if (errors.length || seen.errors.length) { fail('errors on the page', { console: errors, page: seen.errors }); return; }
-    console.log(`OK: utime ${seen.lastUtime}, ${seen.frames} state frames, model joint angles ${JSON.stringify(seen.modelJointAngles)}, contact ${JSON.stringify(seen.contact)}`);
-  } finally {
-    await browser.close();
+      if (!k || !k.robotLoaded || k.lastUtime !== u) return false;
+      const a = k.modelJointAngles();
+      if (a.length !== q.length || !a.every((x, i) => Math.abs(x - q[i]) <= tol)) return false;
+      if (!c) return true;
+      const s = k.contact();
+      const n = Math.hypot(...c.force);
+      const near = (v, w) => v.length === w.length && v.every((x, i) => Math.abs(x - w[i]) <= 1e-6);
+      const world = document.getElementById('world').textContent;
+      return s.link === c.link && s.arrowVisible && near(s.arrowOrigin, c.point) &&
+             near(s.arrowDirection, c.force.map((f) => f / n)) &&
+             (!c.worldText || world.includes(c.worldText));
+    }, { timeout, polling: 50 }, utime, joints, contact, kTolerance);
+  } catch (e) {
+    shown = false;
   }
-})().catch((e) => { fail(String(e)); });
+  const seen = await page.evaluate(() => {
+    const k = window.kittConsole;
+    return k ? { connected: k.connected, robotLoaded: k.robotLoaded, lastUtime: k.lastUtime,
+                 frames: k.frames, modelJointAngles: k.modelJointAngles(), contact: k.contact(),
+                 world: document.getElementById('world').textContent,
+                 errors: k.errors }
+             : null;
+  });
+  if (screenshot) await page.screenshot({ path: screenshot });
+  if (!shown) { fail(`the page did not show utime ${utime} with the fed joint angles${contact ? ' and contact' : ''} within ${timeout} ms`, seen); return; }
+  if (errors.length || seen.errors.length) { fail('errors on the page', { console: errors, page: seen.errors }); return; }
+  console.log(`OK: utime ${seen.lastUtime}, ${seen.frames} state frames, model joint angles ${JSON.stringify(seen.modelJointAngles)}, contact ${JSON.stringify(seen.contact)}`);
+}).catch((e) => { fail(String(e)); });

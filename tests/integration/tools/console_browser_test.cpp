@@ -2,19 +2,31 @@
 // console_browser_check.cjs (puppeteer-core): with LWR_STATUS and TTC_STATUS fed to the console,
 // the page's 3-D model shows the fed joint angles, the contact link highlighted and the f_e arrow
 // at the contact point along the force, the obstacle panel the nearest link of a SIM_WORLD, and
-// the page reports the fed utime, with no console errors; with nothing fed, the same check fails. udpm in a private network namespace (root, as in CI).
+// the page reports the fed utime, with no console errors; with nothing fed, the same check fails.
+// The operator panel (console_browser_panel.cjs) against a receiver on the bus: STOP (button,
+// Space, Esc) taken and shown, a refusal shown with its reason, a parameter out of its limits
+// not sent. The model follows a 1 kHz LWR_STATUS: a step of joint 1 is drawn within 100 ms of
+// its publish. udpm in a private network namespace (root, as in CI).
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <atomic>
+#include <chrono>
 #include <cmath>
 #include <cstdlib>
+#include <iostream>
+#include <mutex>
+#include <sstream>
 #include <string>
 #include <thread>
+#include <utility>
 #include <vector>
 
 #include "console_test_util.hpp"
+#include "kitt/codec/teach_reply.hpp"
 #include "kitt/sim_world_t.hpp"
+#include "kitt/teach_command_t.hpp"
 #include "kitt/ttc_status_t.hpp"
 
 namespace {
@@ -129,6 +141,163 @@ TEST_F(ConsoleBrowser, TheCheckFailsWhenTheConsoleSendsNoStatus) {
   EXPECT_EQ(r.exit_code, 1) << r.output;
   EXPECT_NE(r.output.find("FAIL: the page did not show utime 4242000"), std::string::npos)
       << r.output;
+}
+
+// The commands a fake controller on the bus took and refused; it answers as the controller does
+// (codec/teach_reply.hpp: a resend gets the same reply): STOP taken, EXECUTE of "nope" refused,
+// anything else taken.
+struct FakeController {
+  std::mutex mutex;
+  std::vector<kitt::teach_command_t> commands;  // first sends only
+  kitt::codec::ReplyLog log;
+};
+
+kitt::harness::CommandResult panelCheck(const ConsoleProcess& console, const std::string& args) {
+  return kitt::harness::runCommand(env("KITT_NODE") + " " + env("KITT_CONSOLE_BROWSER_PANEL") +
+                                   " " + console.url() + " " + args + " 2>&1");
+}
+
+TEST_F(ConsoleBrowser, StopIsTakenAndShownARefusalShowsItsReason) {
+  ConsoleProcess console(kitt::harness::kLoopbackUrl, kPort, "console_panel.log");
+  ASSERT_TRUE(console.waitReady(*lcm_, 20.0)) << console.child().output();
+  FakeController fake;
+  std::atomic<bool> stop{false};
+  std::thread controller([&] {
+    lcm::LCM lcm(kitt::harness::kLoopbackUrl);
+    std::pair<FakeController*, lcm::LCM*> ctx{&fake, &lcm};
+    lcm.subscribeFunction(
+        "TEACH_COMMAND",
+        +[](const lcm::ReceiveBuffer* rbuf, const std::string&, std::pair<FakeController*, lcm::LCM*>* ctx) {
+          kitt::teach_command_t c;
+          if (c.decode(rbuf->data, 0, static_cast<int>(rbuf->data_size)) < 0) return;
+          FakeController& f = *ctx->first;
+          const std::lock_guard<std::mutex> lock(f.mutex);
+          const kitt::teach_reply_t* again = f.log.find(c);
+          kitt::teach_reply_t reply;
+          if (again != nullptr) {
+            reply = *again;
+          } else {
+            f.commands.push_back(c);
+            const bool refuse = c.command == kitt::teach_command_t::EXECUTE && c.primitive == "nope";
+            reply = kitt::codec::makeReply(
+                c, "controller", refuse ? kitt::teach_reply_t::REFUSED : kitt::teach_reply_t::TAKEN,
+                refuse ? "unknown primitive 'nope'" : "holding", kUtime);
+            f.log.add(c, reply);
+          }
+          ctx->second->publish("TEACH_REPLY", &reply);
+        },
+        &ctx);
+    const kitt::lwr_status_t s = kitt::test::lwrStatus(kUtime, q_);
+    while (!stop.load()) {
+      lcm.publish("LWR_STATUS", &s);
+      lcm.handleTimeout(10);
+    }
+  });
+  const std::string shot = std::string(::testing::TempDir()) + "/console_panel.png";
+  const auto r = panelCheck(console, "operator 30000 " + shot);
+  stop.store(true);
+  controller.join();
+  EXPECT_EQ(r.exit_code, 0) << r.output << "\n" << console.child().output();
+  EXPECT_EQ(r.output.rfind("OK: ", 0), 0u) << r.output;
+  const std::lock_guard<std::mutex> lock(fake.mutex);
+  int stops = 0;
+  int refused = 0;
+  for (const kitt::teach_command_t& c : fake.commands) {
+    stops += c.command == kitt::teach_command_t::STOP ? 1 : 0;
+    refused += c.command == kitt::teach_command_t::EXECUTE && c.primitive == "nope" ? 1 : 0;
+    EXPECT_NE(c.command, kitt::teach_command_t::SET_PARAMS) << "fi = -1 reached the bus";
+  }
+  EXPECT_EQ(stops, 3);  // button, Space, Esc (Space in the text field typed)
+  EXPECT_EQ(refused, 1);
+}
+
+// Steps of joint 1 in a 1 kHz LWR_STATUS: the lag from a step's publish to the first draw of
+// its value on the page. Each step is a value never published before, so only a draw of that
+// step can match it, and the lag is positive (the page's wall clock and the test's agree).
+// The bound, the 100 ms, is on the median of the steps: it is made of at most one frame
+// period of the bridge (60 Hz, 16.7 ms) plus half a tick, the WebSocket, the page's next
+// animation frame (16.7 ms) and the draw (SwiftShader, on the CPU); measured 15–50 ms per step
+// on a quiet machine. Single steps wait for the CPU where other processes hold both cores
+// (measured up to 380 ms with four compilers running): each must still come within kWorstBound.
+TEST_F(ConsoleBrowser, TheModelFollowsTheStatusWithin100Ms) {
+  ConsoleProcess console(kitt::harness::kLoopbackUrl, kPort, "console_follow.log");
+  ASSERT_TRUE(console.waitReady(*lcm_, 20.0)) << console.child().output();
+  constexpr int kSteps = 10;
+  constexpr double kLagBound = 100.0;    // ms, the median
+  constexpr double kWorstBound = 1000.0; // ms, every step (a stalled stream fails)
+  struct Step {
+    double q0;
+    double wall_ms;  // system clock, ms since 1970, at its first publish
+  };
+  std::mutex mutex;
+  std::vector<Step> steps;
+  std::atomic<bool> stop{false};
+  std::thread feeder([&] {
+    using Clock = std::chrono::steady_clock;
+    lcm::LCM lcm(kitt::harness::kLoopbackUrl);
+    std::vector<double> q = q_;
+    int64_t utime = kUtime;
+    const auto start = Clock::now();
+    auto next = start;
+    int step = 0;
+    while (!stop.load()) {
+      // A new value of joint 1 every 400 ms (25 frames of the bridge at 60 Hz).
+      const int due = static_cast<int>((Clock::now() - start) / std::chrono::milliseconds(400));
+      if (due > step) {
+        step = due;
+        q[0] = 0.3 + 0.01 * step;
+        const double wall = std::chrono::duration<double, std::milli>(
+                                std::chrono::system_clock::now().time_since_epoch()).count();
+        const std::lock_guard<std::mutex> lock(mutex);
+        steps.push_back({q[0], wall});
+      }
+      utime += 1000;
+      const kitt::lwr_status_t s = kitt::test::lwrStatus(utime, q);
+      lcm.publish("LWR_STATUS", &s);
+      // 1 kHz: the next publish 1 ms later (the wait handles the feeder's own empty bus).
+      next += std::chrono::milliseconds(1);
+      const auto wait = std::chrono::duration_cast<std::chrono::milliseconds>(next - Clock::now()).count();
+      if (wait > 0) lcm.handleTimeout(static_cast<int>(wait));
+      else next = Clock::now();  // behind: no burst to catch up
+    }
+  });
+  const auto r = panelCheck(console, "follow " + std::to_string(kSteps) + " 30000");
+  stop.store(true);
+  feeder.join();
+  ASSERT_EQ(r.exit_code, 0) << r.output << "\n" << console.child().output();
+  const size_t at = r.output.find("DRAWN: ");
+  ASSERT_NE(at, std::string::npos) << r.output;
+  const json drawn = json::parse(r.output.substr(at + 7), nullptr, false);
+  ASSERT_TRUE(drawn.is_array()) << r.output;
+  std::vector<double> lags;
+  std::ostringstream report;
+  {
+    const std::lock_guard<std::mutex> lock(mutex);
+    for (const Step& st : steps) {
+      // The first draw of this step's value (the page's list starts after the robot loaded: a
+      // step before that is not judged).
+      for (const json& d : drawn) {
+        if (std::abs(d["q"][0].get<double>() - st.q0) < 1e-12) {
+          const double lag = d["wall_ms"].get<double>() - st.wall_ms;
+          if (&d != &drawn[0]) lags.push_back(lag);
+          report << st.q0 << ": " << lag << " ms (frame arrived after "
+                 << d["recv_ms"].get<double>() - st.wall_ms << " ms)\n";
+          break;
+        }
+      }
+    }
+  }
+  ASSERT_GE(lags.size(), static_cast<size_t>(kSteps - 2)) << report.str() << r.output;
+  std::vector<double> sorted = lags;
+  std::sort(sorted.begin(), sorted.end());
+  const double median = sorted[sorted.size() / 2];
+  std::cout << "follow lag: " << lags.size() << " steps, median " << median << " ms, worst "
+            << sorted.back() << " ms\n" << report.str();
+  EXPECT_LE(median, kLagBound) << report.str();
+  for (double lag : lags) {
+    EXPECT_GT(lag, 0.0) << report.str();
+    EXPECT_LE(lag, kWorstBound) << report.str();
+  }
 }
 
 }  // namespace

@@ -27,8 +27,9 @@ const kc = {
   },
   // The operator panel's replies (every "reply" message, oldest first).
   replies: () => (panel ? panel.replies : []),
-  // When each state was first drawn: [{utime, q, wall_ms}] (the newest 200; wall_ms: the wall
-  // clock, ms since 1970, after the render that showed it), for the follow-lag test.
+  // When each state was first drawn: [{utime, q, recv_ms, wall_ms}] (the newest 1000; the wall
+  // clock, ms since 1970, when its frame arrived and after the render that showed it), for the
+  // follow-lag test.
   drawn: [],
 };
 window.kittConsole = kc;
@@ -39,6 +40,7 @@ let ws = null;
 let pendingState = null;
 let panel = null;
 let undrawn = null;  // the state set on the model and not yet drawn
+let latestState = null;  // the newest "state" frame not yet applied
 
 function fail(what, err) {
   const text = `${what}: ${err && err.message ? err.message : err}`;
@@ -57,10 +59,16 @@ try {
   fail('operator panel', e);
 }
 if (scene) {
+  scene.beforeRender = () => {
+    if (!latestState) return;
+    const s = latestState;
+    latestState = null;
+    applyState(s);
+  };
   scene.onRendered = () => {
     if (!undrawn) return;
-    kc.drawn.push({ utime: undrawn.utime, q: undrawn.q, wall_ms: performance.timeOrigin + performance.now() });
-    if (kc.drawn.length > 200) kc.drawn.shift();
+    kc.drawn.push({ ...undrawn, wall_ms: performance.timeOrigin + performance.now() });
+    if (kc.drawn.length > 1000) kc.drawn.shift();
     undrawn = null;
   };
 }
@@ -71,7 +79,6 @@ try {
 }
 
 function applyState(s) {
-  kc.frames += 1;
   kc.lastState = s;
   kc.lastUtime = s.utime;
   kc.jointNames = s.joint_names;
@@ -84,7 +91,7 @@ function applyState(s) {
   if (scene && kc.robotLoaded) {
     if (s.joint_position.length) {
       scene.setJoints(s.joint_names, s.joint_position);
-      undrawn = { utime: s.utime, q: s.joint_position };
+      undrawn = { utime: s.utime, q: s.joint_position, recv_ms: s.recv_ms };
     }
     scene.setGhost(s.joint_names, s.command ? s.command.joint_position : null);
     scene.setContact(c);
@@ -143,7 +150,13 @@ function connect() {
       return;
     }
     if (msg.type === 'hello') onHello(msg);
-    else if (msg.type === 'state') applyState(msg);
+    else if (msg.type === 'state') {
+      // Applied just before the next draw, the newest only: a busy page skips states instead
+      // of falling behind the bus.
+      kc.frames += 1;
+      msg.recv_ms = performance.timeOrigin + performance.now();
+      if (scene) latestState = msg; else applyState(msg);
+    }
     else if (msg.type === 'world') { if (scene) scene.setWorld(msg); showWorld(msg); }
     else if (msg.type === 'event') applyEvent(msg);
     else if (msg.type === 'reply') { if (panel) panel.onReply(msg); }

@@ -87,6 +87,7 @@ export class ArmScene {
     this.controls.addEventListener('change', () => { this.dirty = true; });
     this.frames = 0;
     const loop = () => {
+      if (this.beforeRender) this.beforeRender();
       if (this.dirty) {
         this.dirty = false;
         this.renderer.render(this.scene, this.camera);

@@ -1,0 +1,106 @@
+// kitt-console's operator panel and its following of the bus, in a real browser (see
+// console_browser_lib.cjs).
+// Usage: node console_browser_panel.cjs URL operator TIMEOUT_MS [SCREENSHOT.png]
+//   with a receiver on the bus that takes STOP and refuses EXECUTE of "nope" (the test's): STOP
+//   by the button, by Space and by Esc in a text field (not by Space there) each shows TAKEN;
+//   execute nope shows REFUSED with the receiver's reason; fi = -1 is not sent (the limit shown).
+//   Prints "OK: " and the panel's replies as JSON.
+// Usage: node console_browser_panel.cjs URL follow STEPS TIMEOUT_MS
+//   waits until the model has drawn STEPS different values of joint 1 after the robot loaded,
+//   prints "DRAWN: " and the page's kittConsole.drawn ({utime, q, wall_ms} of each state's first
+//   draw) as JSON; the test compares the wall times with those of the publishes.
+// Exit 0 when all holds; 1 with the reason otherwise.
+const { fail, withPage } = require('./console_browser_lib.cjs');
+
+const [url, mode, ...rest] = process.argv.slice(2);
+
+async function ready(page, timeout) {
+  await page.waitForFunction(() => {
+    const k = window.kittConsole;
+    return k && k.connected && k.robotLoaded && document.getElementById('param-fi');
+  }, { timeout, polling: 50 });
+}
+
+// Waits until the panel has N replies with TEXT and STATUS; returns the last.
+async function replyShown(page, text, status, n, timeout) {
+  const h = await page.waitForFunction((t, s, count) => {
+    const r = window.kittConsole.replies().filter((x) => x.text === t && x.status === s);
+    return r.length >= count ? r[r.length - 1] : null;
+  }, { timeout, polling: 50 }, text, status, n);
+  return h.jsonValue();
+}
+
+async function operator(page, errors, timeout, screenshot) {
+  await ready(page, timeout);
+  let step = 'STOP button';
+  try {
+    await page.click('#stop');
+    await replyShown(page, 'stop', 'taken', 1, timeout);
+    step = 'Space';
+    await page.keyboard.press('Space');
+    await replyShown(page, 'stop', 'taken', 2, timeout);
+    step = 'Space in the primitive field (must type, not stop), then Esc there';
+    await page.click('#primitive-name', { clickCount: 3 });
+    await page.keyboard.type('no pe');
+    await page.keyboard.press('Escape');
+    await replyShown(page, 'stop', 'taken', 3, timeout);
+    const typed = await page.$eval('#primitive-name', (e) => e.value);
+    if (typed !== 'no pe') throw new Error(`the field holds '${typed}'`);
+    step = 'execute nope';
+    await page.click('#primitive-name', { clickCount: 3 });
+    await page.keyboard.type('nope');
+    await page.click('#cmd-execute');
+    const refused = await replyShown(page, 'execute nope', 'refused', 1, timeout);
+    const li = await page.$eval(`#replies li.reply.bad`, (e) => e.textContent);
+    if (!li.includes('REFUSED') || !li.includes("unknown primitive 'nope'")) {
+      throw new Error(`the refusal reads '${li}' (${JSON.stringify(refused)})`);
+    }
+    step = 'fi = -1';
+    await page.type('#param-fi', '-1');
+    await page.click('#cmd-set');
+    const note = await page.$eval('#param-note', (e) => e.textContent);
+    if (note !== 'not sent: fi = -1: expected a finite value >= 0 N') throw new Error(`the note reads '${note}'`);
+  } catch (e) {
+    const seen = await page.evaluate(() => ({ replies: window.kittConsole.replies(),
+      list: document.getElementById('replies').textContent }));
+    fail(`${step}: ${e.message}`, seen);
+    return;
+  }
+  // Space in the field stopped nothing: exactly three STOPs were taken.
+  const replies = await page.evaluate(() => window.kittConsole.replies());
+  const stops = replies.filter((r) => r.text === 'stop' && r.status === 'taken').length;
+  if (screenshot) await page.screenshot({ path: screenshot });
+  if (stops !== 3) { fail(`${stops} STOPs taken, expected 3`, replies); return; }
+  if (replies.some((r) => r.text.startsWith('set'))) { fail('a set command was sent', replies); return; }
+  const pageErrors = await page.evaluate(() => window.kittConsole.errors);
+  if (errors.length || pageErrors.length) { fail('errors on the page', { console: errors, page: pageErrors }); return; }
+  console.log(`OK: ${JSON.stringify(replies)}`);
+}
+
+async function follow(page, errors, steps, timeout) {
+  await ready(page, timeout);
+  const after = await page.evaluate(() => performance.timeOrigin + performance.now());
+  try {
+    await page.waitForFunction((t0, n) => {
+      const seen = new Set(window.kittConsole.drawn.filter((d) => d.wall_ms > t0).map((d) => d.q[0]));
+      return seen.size >= n;
+    }, { timeout, polling: 100 }, after, steps);
+  } catch (e) {
+    fail(`the model did not draw ${steps} values of joint 1 within ${timeout} ms`,
+         await page.evaluate(() => window.kittConsole.drawn.slice(-5)));
+    return;
+  }
+  const drawn = await page.evaluate(() => window.kittConsole.drawn);
+  const pageErrors = await page.evaluate(() => window.kittConsole.errors);
+  if (errors.length || pageErrors.length) { fail('errors on the page', { console: errors, page: pageErrors }); return; }
+  console.log(`DRAWN: ${JSON.stringify(drawn.filter((d) => d.wall_ms > after))}`);
+}
+
+// follow: a smaller view (SwiftShader draws on the CPU, which the test shares): the lag measured
+// is the bridge's and the page's, not the software rasterizer's.
+const viewport = mode === 'follow' ? { width: 800, height: 500 } : { width: 1280, height: 800 };
+withPage(url, async (page, errors) => {
+  if (mode === 'operator') await operator(page, errors, Number(rest[0]), rest[1]);
+  else if (mode === 'follow') await follow(page, errors, Number(rest[0]), Number(rest[1]));
+  else fail(`unknown mode '${mode}'`);
+}, viewport).catch((e) => { fail(String(e)); });
