@@ -1,6 +1,7 @@
 #include "console_node.hpp"
 
 #include <civetweb.h>
+#include <pthread.h>
 
 #include <chrono>
 #include <cstring>
@@ -32,6 +33,9 @@ int wsData(mg_connection* conn, int bits, char* data, size_t len, void* /*cbdata
   return self(conn)->onWsData(conn, bits, data, len);
 }
 void wsClose(const mg_connection* conn, void* /*cbdata*/) { self(conn)->onWsClose(conn); }
+
+// The LCM thread's rest between batches (a frame is 16.7 ms at 60 Hz).
+constexpr int kBatchPeriodMs = 4;
 
 double wallSeconds() {
   return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch())
@@ -116,7 +120,17 @@ std::string ConsoleNode::url() const {
 }
 
 void ConsoleNode::lcmLoop() {
-  while (!lcm_stop_.load()) lcm_->handleTimeout(50);
+  // In batches: after a message, everything queued is dispatched, then the thread rests for
+  // kBatchPeriod while LCM queues what arrives (a few wake-ups per frame instead of one per
+  // message of a 1 kHz bus; the subscription's queue holds far more than a period's worth).
+  const auto batch_period = std::chrono::milliseconds(kBatchPeriodMs);
+  pthread_setname_np(pthread_self(), "console-bus");  // for top -H and bench_console
+  while (!lcm_stop_.load()) {
+    if (lcm_->handleTimeout(50) <= 0) continue;
+    while (!lcm_stop_.load() && lcm_->handleTimeout(0) > 0) {
+    }
+    std::this_thread::sleep_for(batch_period);
+  }
 }
 
 void ConsoleNode::onLcm(const lcm::ReceiveBuffer* rbuf, const std::string& channel) {

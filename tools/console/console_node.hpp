@@ -3,9 +3,11 @@
 /// kitt-console's edge: the LCM bus in, an HTTP + WebSocket server (CivetWeb) out.
 ///
 /// Threads:
-/// - the LCM thread handles the bus and only copies each message into the BusInbox (the latest
-///   state per channel, the events in a bounded queue): it never waits for a browser, so a slow
-///   or stalled browser costs frames, never bus messages;
+/// - the LCM thread ("console-bus") handles the bus in batches (everything queued, then a rest
+///   of 4 ms while LCM queues what arrives: a 1 kHz bus wakes it about 200 times a second, not
+///   3000) and only copies each message into the BusInbox (the latest state per channel, the
+///   events in a bounded queue): it never waits for a browser, so a slow or stalled browser
+///   costs frames, never bus messages;
 /// - the streamer thread (run()) takes the events from the inbox twice per frame and the state
 ///   once per frame, decodes and validates (ConsoleModel), sends every event and the state frames
 ///   to each WebSocket client, and keeps the JSON of GET /api/state;
