@@ -54,6 +54,14 @@ if(TARGET kitt-console)
   endif()
 endif()
 
+# `kitt-session --console` (./kitt demo --console): a short session watched by the console.
+if(TARGET kitt-console)
+  kitt_add_test(NAME tools_console_session_test LABEL integration
+    SOURCES console_session_test.cpp LIBS kitt::harness kitt_civetweb TIMEOUT 300)
+  add_dependencies(tools_console_session_test kitt-console kitt-session kitt-sim
+    kitt-controller kitt-learner kitt-logger)
+endif()
+
 # Without npm kitt-console is skipped with one configure message and the rest builds
 # (a fresh configure in a temporary tree, ninja's dry run).
 add_test(NAME tools_console_skipped_without_npm

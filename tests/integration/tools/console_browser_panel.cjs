@@ -15,10 +15,17 @@ const { fail, withPage } = require('./console_browser_lib.cjs');
 const [url, mode, ...rest] = process.argv.slice(2);
 
 async function ready(page, timeout) {
-  await page.waitForFunction(() => {
-    const k = window.kittConsole;
-    return k && k.connected && k.robotLoaded && document.getElementById('param-fi');
-  }, { timeout, polling: 50 });
+  try {
+    await page.waitForFunction(() => {
+      const k = window.kittConsole;
+      return k && k.connected && k.robotLoaded && document.getElementById('param-fi');
+    }, { timeout, polling: 50 });
+  } catch (e) {
+    const k = await page.evaluate(() => window.kittConsole && {
+      connected: window.kittConsole.connected, robotLoaded: window.kittConsole.robotLoaded,
+      frames: window.kittConsole.frames, errors: window.kittConsole.errors });
+    throw new Error(`the page was not ready within ${timeout} ms: ${JSON.stringify(k)}`);
+  }
 }
 
 // Waits until the panel has N replies with TEXT and STATUS; returns the last.
