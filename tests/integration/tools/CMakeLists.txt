@@ -40,15 +40,25 @@ if(TARGET kitt-console)
   find_program(KITT_CHROMIUM chromium)
   find_program(KITT_NODE node)
   if(KITT_CHROMIUM AND KITT_NODE)
+    # The follow lag (TheModelFollows...) is a timing test: tools_console_follow_test runs it
+    # alone (RUN_SERIAL), not beside a lockstep session that takes both cores.
     kitt_add_test(NAME tools_console_browser_test LABEL integration
-      SOURCES console_browser_test.cpp LIBS kitt::harness kitt::codec kitt_civetweb TIMEOUT 300)
+      SOURCES console_browser_test.cpp LIBS kitt::harness kitt::codec kitt_civetweb TIMEOUT 300
+      ARGS --gtest_filter=-ConsoleBrowser.TheModelFollows*)
     add_dependencies(tools_console_browser_test kitt-console)
-    set_property(TEST tools_console_browser_test APPEND PROPERTY ENVIRONMENT
-      "KITT_NODE=${KITT_NODE}"
-      "KITT_CHROMIUM=${KITT_CHROMIUM}"
-      "KITT_CONSOLE_BROWSER_CHECK=${CMAKE_CURRENT_SOURCE_DIR}/console_browser_check.cjs"
-      "KITT_CONSOLE_BROWSER_PANEL=${CMAKE_CURRENT_SOURCE_DIR}/console_browser_panel.cjs"
-      "NODE_PATH=${CMAKE_BINARY_DIR}/tools/console/web/node_modules")
+    add_test(NAME tools_console_follow_test
+      COMMAND tools_console_browser_test --gtest_filter=ConsoleBrowser.TheModelFollows*)
+    set_tests_properties(tools_console_follow_test PROPERTIES LABELS integration TIMEOUT 180
+      RUN_SERIAL TRUE
+      ENVIRONMENT "KITT_SOURCE_DIR=${CMAKE_SOURCE_DIR};KITT_BINARY_DIR=${CMAKE_BINARY_DIR};LCM_DEFAULT_URL=memq://")
+    foreach(t IN ITEMS tools_console_browser_test tools_console_follow_test)
+      set_property(TEST ${t} APPEND PROPERTY ENVIRONMENT
+        "KITT_NODE=${KITT_NODE}"
+        "KITT_CHROMIUM=${KITT_CHROMIUM}"
+        "KITT_CONSOLE_BROWSER_CHECK=${CMAKE_CURRENT_SOURCE_DIR}/console_browser_check.cjs"
+        "KITT_CONSOLE_BROWSER_PANEL=${CMAKE_CURRENT_SOURCE_DIR}/console_browser_panel.cjs"
+        "NODE_PATH=${CMAKE_BINARY_DIR}/tools/console/web/node_modules")
+    endforeach()
   else()
     message(STATUS "kitt: tools_console_browser_test is not added: no chromium or node (./kitt test installs chromium)")
   endif()
