@@ -167,10 +167,10 @@ TEST_F(ConsoleBrowser, StopIsTakenAndShownARefusalShowsItsReason) {
     std::pair<FakeController*, lcm::LCM*> ctx{&fake, &lcm};
     lcm.subscribeFunction(
         "TEACH_COMMAND",
-        +[](const lcm::ReceiveBuffer* rbuf, const std::string&, std::pair<FakeController*, lcm::LCM*>* ctx) {
+        +[](const lcm::ReceiveBuffer* rbuf, const std::string&, std::pair<FakeController*, lcm::LCM*>* peer) {
           kitt::teach_command_t c;
           if (c.decode(rbuf->data, 0, static_cast<int>(rbuf->data_size)) < 0) return;
-          FakeController& f = *ctx->first;
+          FakeController& f = *peer->first;
           const std::lock_guard<std::mutex> lock(f.mutex);
           const kitt::teach_reply_t* again = f.log.find(c);
           kitt::teach_reply_t reply;
@@ -184,7 +184,7 @@ TEST_F(ConsoleBrowser, StopIsTakenAndShownARefusalShowsItsReason) {
                 refuse ? "unknown primitive 'nope'" : "holding", kUtime);
             f.log.add(c, reply);
           }
-          ctx->second->publish("TEACH_REPLY", &reply);
+          peer->second->publish("TEACH_REPLY", &reply);
         },
         &ctx);
     const kitt::lwr_status_t s = kitt::test::lwrStatus(kUtime, q_);
@@ -216,9 +216,10 @@ TEST_F(ConsoleBrowser, StopIsTakenAndShownARefusalShowsItsReason) {
 // step can match it, and the lag is positive (the page's wall clock and the test's agree).
 // The bound, the 100 ms, is on the median of the steps: it is made of at most one frame
 // period of the bridge (60 Hz, 16.7 ms) plus half a tick, the WebSocket, the page's next
-// animation frame (16.7 ms) and the draw (SwiftShader, on the CPU); measured 15–50 ms per step
-// on a quiet machine. Single steps wait for the CPU where other processes hold both cores
-// (measured up to 380 ms with four compilers running): each must still come within kWorstBound.
+// animation frame (16.7 ms) and the draw (SwiftShader, on the CPU); medians measured 32–96 ms at
+// load average 5–9 (single steps from 5 ms). Single steps wait for the CPU where other processes hold both cores
+// (measured up to 380 ms with four compilers running): each must come within kWorstBound. At
+// load average 10–14 on the 2 cores the median itself reached 190–480 ms (the check fails there).
 TEST_F(ConsoleBrowser, TheModelFollowsTheStatusWithin100Ms) {
   ConsoleProcess console(kitt::harness::kLoopbackUrl, kPort, "console_follow.log");
   ASSERT_TRUE(console.waitReady(*lcm_, 20.0)) << console.child().output();

@@ -41,6 +41,9 @@ let pendingState = null;
 let panel = null;
 let undrawn = null;  // the state set on the model and not yet drawn
 let latestState = null;  // the newest "state" frame not yet applied
+let lastPanels = -1e9;   // performance.now() of the last update of the side tables
+let panelTimer = null;   // the next update of the side tables, when one is due
+let panelState = null;   // the state it shows
 
 function fail(what, err) {
   const text = `${what}: ${err && err.message ? err.message : err}`;
@@ -99,9 +102,18 @@ function applyState(s) {
     pendingState = s;
   }
   if (plots) plots.onState(s);
-  showDriver(s.driver);
-  showContact(c);
-  showLearner(s.learner);
+  // The tables at most 10 times a second, always ending with the newest state (enough to read;
+  // a rebuild per frame costs the page's main thread, which also takes the stream).
+  panelState = s;
+  if (!panelTimer) panelTimer = setTimeout(showPanels, Math.max(0, lastPanels + 100 - performance.now()));
+}
+
+function showPanels() {
+  panelTimer = null;
+  lastPanels = performance.now();
+  showDriver(panelState.driver);
+  showContact(panelState.controller);
+  showLearner(panelState.learner);
 }
 
 function applyEvent(ev) {
