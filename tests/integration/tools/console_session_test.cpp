@@ -119,7 +119,9 @@ TEST(ConsoleSession, TheConsoleWatchesTheSessionAndEndsWithIt) {
   }
   EXPECT_EQ(links.count("link_7"), 1u) << "the pull's contact was not shown\n" << json(links).dump()
                                        << "\n" << state.dump();
-  if (!contact.is_null()) EXPECT_EQ(contact["mode"], "TEACH");
+  if (!contact.is_null()) {
+    EXPECT_EQ(contact["mode"], "TEACH");
+  }
   if (ws != nullptr) mg_close_connection(ws);
   EXPECT_EQ(ws_count.hello.load(), 1);
   EXPECT_GT(ws_count.states.load(), 10);  // 60 Hz for seconds
