@@ -13,3 +13,4 @@ target_link_libraries(kitt_core
   PRIVATE urdfdom::urdfdom_model kitt::options)
 
 add_subdirectory(codec)
+add_subdirectory(bus)

@@ -17,7 +17,7 @@ add_executable(kitt-learn src/learn_main.cpp)
 target_link_libraries(kitt-learn PRIVATE kitt::learner CLI11::CLI11 kitt::options)
 
 add_executable(kitt-learner src/learner_main.cpp)
-target_link_libraries(kitt-learner PRIVATE kitt::learner CLI11::CLI11 PkgConfig::LCM kitt::options)
+target_link_libraries(kitt-learner PRIVATE kitt::bus kitt::learner CLI11::CLI11 PkgConfig::LCM kitt::options)
 
 # The E-step's loops over whole sequences (emissions, sufficient statistics) are vectorised only
 # under GCC's -O3 cost model; RelWithDebInfo compiles with -O2 (bench/README.md, Baum-Welch).

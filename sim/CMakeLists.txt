@@ -15,5 +15,5 @@ target_link_libraries(kitt_sim
   PRIVATE yaml-cpp kitt::options)
 
 add_executable(kitt-sim src/main.cpp)
-target_link_libraries(kitt-sim PRIVATE kitt::sim CLI11::CLI11 Threads::Threads kitt::options)
+target_link_libraries(kitt-sim PRIVATE kitt::bus kitt::sim CLI11::CLI11 Threads::Threads kitt::options)
 target_compile_definitions(kitt-sim PRIVATE KITT_SOURCE_DIR="${CMAKE_SOURCE_DIR}")

@@ -11,7 +11,7 @@ add_library(kitt_session STATIC
   session/session.cpp)
 add_library(kitt::session ALIAS kitt_session)
 target_include_directories(kitt_session PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/session)
-target_link_libraries(kitt_session PUBLIC kitt::harness kitt::core kitt::lcmtypes PkgConfig::LCM
+target_link_libraries(kitt_session PUBLIC kitt::bus kitt::harness kitt::core kitt::lcmtypes PkgConfig::LCM
   yaml-cpp PRIVATE kitt::codec kitt::options)
 add_executable(kitt-session session/main.cpp)
 target_link_libraries(kitt-session PRIVATE kitt::session CLI11::CLI11 kitt::options)
@@ -19,7 +19,7 @@ target_compile_definitions(kitt-session PRIVATE KITT_SOURCE_DIR="${CMAKE_SOURCE_
 
 # kitt-logger: records an LCM bus into a log without dropping messages (tools/logger/logger.hpp).
 add_executable(kitt-logger logger/logger.cpp logger/main.cpp)
-target_link_libraries(kitt-logger PRIVATE kitt::core kitt::codec PkgConfig::LCM CLI11::CLI11
+target_link_libraries(kitt-logger PRIVATE kitt::bus kitt::core kitt::codec PkgConfig::LCM CLI11::CLI11
   kitt::options)
 
 # kitt-report: PNG figures, CSV series and a Markdown summary of session logs (Python +

@@ -11,6 +11,7 @@
 
 #include <lcm/lcm-cpp.hpp>
 
+#include "kitt/bus/bus.hpp"
 #include "kitt/controller/controller.hpp"
 #include "kitt/controller/controller_node.hpp"
 #include "kitt/controller/params.hpp"
@@ -69,11 +70,8 @@ int main(int argc, char** argv) {
         kitt::controller::loadParams(resolve(config_path), model.numJoints());
     kitt::controller::Controller controller(model, params);
 
-    lcm::LCM lcm(lcm_url);
-    if (!lcm.good()) {
-      std::fprintf(stderr, "kitt-controller: cannot open LCM (url '%s')\n", lcm_url.c_str());
-      return 1;
-    }
+    const std::unique_ptr<lcm::LCM> bus = kitt::bus::open(lcm_url, "kitt-controller");
+    lcm::LCM& lcm = *bus;
     kitt::controller::ControllerNode node(lcm, controller);
 
     struct sigaction sa {};

@@ -27,7 +27,7 @@ target_link_libraries(kitt_fri_driver
   PRIVATE kitt::options)
 
 add_executable(kitt-fri src/fri_main.cpp)
-target_link_libraries(kitt-fri PRIVATE kitt::fri_driver CLI11::CLI11 kitt::options)
+target_link_libraries(kitt-fri PRIVATE kitt::bus kitt::fri_driver CLI11::CLI11 kitt::options)
 target_compile_definitions(kitt-fri PRIVATE
   KITT_FRI_DEFAULT_URDF="${PROJECT_SOURCE_DIR}/robots/lwr4plus.urdf")
 

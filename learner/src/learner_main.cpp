@@ -9,6 +9,7 @@
 #include <cstdio>
 #include <string>
 
+#include "kitt/bus/bus.hpp"
 #include "kitt/core/check.hpp"
 #include "kitt/learner/learner_node.hpp"
 
@@ -57,8 +58,8 @@ int main(int argc, char** argv) {
         if (point == crash_at) std::raise(SIGKILL);
       };
     }
-    lcm::LCM lcm(url);
-    if (!lcm.good()) throw kitt::core::ConfigError("LCM: cannot open '" + url + "'");
+    const std::unique_ptr<lcm::LCM> bus = kitt::bus::open(url, "kitt-learner");
+    lcm::LCM& lcm = *bus;
     kitt::learner::LearnerNode node(lcm, config);
     std::signal(SIGINT, onSignal);
     std::signal(SIGTERM, onSignal);

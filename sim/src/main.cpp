@@ -14,6 +14,7 @@
 
 #include <lcm/lcm-cpp.hpp>
 
+#include "kitt/bus/bus.hpp"
 #include "kitt/core/channels.hpp"
 #include "kitt/core/check.hpp"
 #include "kitt/core/kinematics.hpp"
@@ -237,11 +238,8 @@ int main(int argc, char** argv) {
     }
     kitt::sim::Simulator sim(model, q0, params, scenario);
 
-    lcm::LCM lcm(lcm_url);
-    if (!lcm.good()) {
-      std::fprintf(stderr, "kitt-sim: cannot open LCM (url '%s')\n", lcm_url.c_str());
-      return 1;
-    }
+    const std::unique_ptr<lcm::LCM> bus = kitt::bus::open(lcm_url, "kitt-sim");
+    lcm::LCM& lcm = *bus;
     if (!fri_remote.empty()) {
       struct sigaction sa {};
       sa.sa_handler = &onSignal;

@@ -76,7 +76,7 @@ add_custom_target(kitt_console_web ALL
 
 add_library(kitt_console_node STATIC console_node.cpp)
 add_library(kitt::console_node ALIAS kitt_console_node)
-target_link_libraries(kitt_console_node PUBLIC kitt::console_core PkgConfig::LCM
+target_link_libraries(kitt_console_node PUBLIC kitt::bus kitt::console_core PkgConfig::LCM
   kitt_civetweb Threads::Threads PRIVATE kitt::core kitt::options)
 
 add_executable(kitt-console main.cpp)

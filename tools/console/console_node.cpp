@@ -1,3 +1,4 @@
+#include "kitt/bus/bus.hpp"
 #include "console_node.hpp"
 
 #include <civetweb.h>
@@ -62,10 +63,7 @@ ConsoleNode::ConsoleNode(const ConsoleConfig& config)
   urdf_name_ = urdf.filename().string();
   state_json_ = model_.state().dump();
 
-  lcm_ = std::make_unique<lcm::LCM>(config_.lcm_url);
-  if (!lcm_->good()) {
-    throw ConfigError("kitt-console: cannot open the LCM bus '" + config_.lcm_url + "'");
-  }
+  lcm_ = bus::open(config_.lcm_url, "kitt-console");
   lcm::Subscription* sub = lcm_->subscribe(".*", &ConsoleNode::onLcm, this);
   // The LCM thread only copies into the inbox; a deep queue covers its scheduling stalls.
   sub->setQueueCapacity(100000);

@@ -1,3 +1,4 @@
+#include "kitt/bus/bus.hpp"
 #include "logger.hpp"
 
 #include <cstdio>
@@ -21,8 +22,7 @@ Logger::Logger(const LoggerConfig& config) : config_(config) {
     throw ConfigError("kitt-logger: queue capacity " + std::to_string(config_.queue_capacity) +
                       " must be at least 1");
   }
-  lcm_ = std::make_unique<lcm::LCM>(withReceiveBuffer(config_.lcm_url));
-  if (!lcm_->good()) throw ConfigError("kitt-logger: cannot open the LCM bus " + config_.lcm_url);
+  lcm_ = bus::open(withReceiveBuffer(config_.lcm_url), "kitt-logger");
   log_ = std::make_unique<lcm::LogFile>(config_.path, "w");
   if (!log_->good()) throw ConfigError("kitt-logger: cannot write the log " + config_.path);
   lcm::Subscription* sub = lcm_->subscribe(".*", &Logger::onMessage, this);

@@ -1,3 +1,4 @@
+#include "kitt/bus/bus.hpp"
 #include "session.hpp"
 
 #include <lcm/lcm-cpp.hpp>
@@ -432,6 +433,7 @@ ScenarioResult runScenario(const ScenarioSpec& scenario, const SessionOptions& o
     result.error = "cannot open the LCM bus " + options.lcm_url;
     return result;
   }
+  bus::setNoDelay(lcm, options.lcm_url);
   BusWatcher bus(lcm);
 
   ProcessGroup group;

@@ -8,4 +8,4 @@ target_include_directories(kitt_teach PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(kitt_teach PUBLIC kitt::core kitt::lcmtypes PkgConfig::LCM
   PRIVATE kitt::codec PkgConfig::READLINE kitt::options)
 add_executable(kitt-teach main.cpp)
-target_link_libraries(kitt-teach PRIVATE kitt::teach CLI11::CLI11 kitt::options)
+target_link_libraries(kitt-teach PRIVATE kitt::bus kitt::teach CLI11::CLI11 kitt::options)

@@ -10,6 +10,7 @@
 #include <string>
 #include <vector>
 
+#include "kitt/bus/bus.hpp"
 #include "session.hpp"
 #include "teach.hpp"
 #include "teach_node.hpp"
@@ -44,11 +45,8 @@ int main(int argc, char** argv) {
     return kExitUsage;
   }
   try {
-    lcm::LCM lcm(url);
-    if (!lcm.good()) {
-      std::fprintf(stderr, "kitt-teach: cannot open the LCM bus '%s'\n", url.c_str());
-      return 1;
-    }
+    const std::unique_ptr<lcm::LCM> bus = kitt::bus::open(url, "kitt-teach");
+    lcm::LCM& lcm = *bus;
     TeachNode node(lcm);
     if (session) return runSession(node, timeout_s);
     const Outcome o = node.run(*parsed.request, newSequence(), timeout_s);

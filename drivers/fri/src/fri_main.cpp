@@ -15,6 +15,7 @@
 #include <filesystem>
 #include <string>
 
+#include "kitt/bus/bus.hpp"
 #include "kitt/core/check.hpp"
 #include "kitt/core/kinematics.hpp"
 #include "kitt/fri/fri_node.hpp"
@@ -142,8 +143,8 @@ int main(int argc, char** argv) {
     config.port = static_cast<uint16_t>(port);
     config.fri_state_rate = fri_state_rate;
 
-    lcm::LCM lcm(lcm_url);
-    if (!lcm.good()) throw kitt::core::ConfigError("kitt-fri: cannot open LCM URL '" + lcm_url + "'");
+    const std::unique_ptr<lcm::LCM> bus = kitt::bus::open(lcm_url, "kitt-fri");
+    lcm::LCM& lcm = *bus;
     kitt::fri::FriNode node(lcm, params, config);
     if (realtime) setupRealtime(priority);
     std::signal(SIGINT, onSignal);

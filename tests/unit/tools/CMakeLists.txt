@@ -3,7 +3,7 @@ kitt_add_test(NAME tools_session_test LABEL unit SOURCES session_test.cpp LIBS k
   STAGES tsan)
 
 # The bus relay's recording (tsan: the relay is a thread beside its callers).
-kitt_add_test(NAME tools_bus_relay_test LABEL unit SOURCES bus_relay_test.cpp LIBS kitt::harness
+kitt_add_test(NAME tools_bus_relay_test LABEL unit SOURCES bus_relay_test.cpp LIBS kitt::harness kitt::bus
   STAGES tsan)
 
 # kitt-report on synthetic logs written with the generated Python classes (claims, figures, CSV,

@@ -1,19 +1,25 @@
 // The relay's recording (BusRelay::startRecording): every message it carries, once, in the
 // order its clients receive them, stamped with the robot's clock (the utime of the last
-// LWR_STATUS), as kitt-logger records a bus.
+// LWR_STATUS), as kitt-logger records a bus; and kitt::bus::open, how processes join it.
 
 #include <gtest/gtest.h>
 #include <lcm/lcm-cpp.hpp>
 
 #include <chrono>
 #include <filesystem>
+#include <memory>
 #include <string>
 #include <thread>
 #include <vector>
 
+#include <netinet/in.h>
+#include <netinet/tcp.h>
+#include <sys/socket.h>
 #include <unistd.h>
 
+#include "kitt/bus/bus.hpp"
 #include "kitt/core/channels.hpp"
+#include "kitt/core/check.hpp"
 #include "kitt/harness/bus_relay.hpp"
 #include "kitt/lwr_status_t.hpp"
 #include "kitt/teach_command_t.hpp"
@@ -114,6 +120,44 @@ TEST(BusRelay, ARecordingToAnUnwritablePathThrowsNamingIt) {
   } catch (const std::runtime_error& e) {
     EXPECT_NE(std::string(e.what()).find("/nonexistent-dir/x.lcmlog"), std::string::npos)
         << e.what();
+  }
+}
+
+int noDelay(int fd) {
+  int v = -1;
+  socklen_t len = sizeof v;
+  if (::getsockopt(fd, IPPROTO_TCP, TCP_NODELAY, &v, &len) != 0) return -1;
+  return v;
+}
+
+// kitt::bus::open gives a tcpq client TCP_NODELAY (LCM leaves Nagle's algorithm on, which makes
+// each message of a lockstep session wait for the hub's ACK); LCM's own client does not have it.
+TEST(BusOpen, TcpqClientsSendWithoutNagle) {
+  harness::BusRelay relay;
+  lcm::LCM plain(relay.url());
+  ASSERT_TRUE(plain.good());
+  EXPECT_EQ(noDelay(plain.getFileno()), 0);
+  const std::unique_ptr<lcm::LCM> opened = bus::open(relay.url(), "kitt-test");
+  ASSERT_GE(opened->getFileno(), 0);
+  EXPECT_NE(noDelay(opened->getFileno()), 0);
+  // Still a working client of the hub.
+  kitt::teach_command_t c{};
+  c.sequence = 3;
+  EXPECT_EQ(opened->publish(channels::kTeachCommand, &c), 0);
+  EXPECT_TRUE(relayed(relay, channels::kTeachCommand, 1));
+}
+
+TEST(BusOpen, OtherProvidersAreLeftAsLcmOpensThem) {
+  const std::unique_ptr<lcm::LCM> memq = bus::open("memq://", "kitt-test");
+  EXPECT_FALSE(bus::setNoDelay(*memq, "memq://"));
+}
+
+TEST(BusOpen, AnUnusableUrlThrowsNamingTheProcessAndTheUrl) {
+  try {
+    bus::open("nosuch://x", "kitt-test");
+    FAIL() << "no exception";
+  } catch (const core::ConfigError& e) {
+    EXPECT_EQ(std::string(e.what()), "kitt-test: cannot open the LCM bus 'nosuch://x'");
   }
 }
 
