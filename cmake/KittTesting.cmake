@@ -5,6 +5,12 @@
 # The sanitizer stages of `./kitt test` (docs/testing.md) select their tests by label: every unit
 # and replay test gets the label `asan` here; STAGES adds `asan` and/or `tsan` to a test of any
 # layer (kitt_stage_test below).
+# KITT_TEST_DRIVER_FLAGS: compile options of the test drivers only (each test's own sources, not
+# the libraries and processes they test, which keep the preset's flags). The CI presets compile
+# the drivers at -O1 (g++) or -O0 (clang, asan): a third to a half less compile time for code
+# whose speed no result depends on (docs/testing.md).
+set(KITT_TEST_DRIVER_FLAGS "" CACHE STRING "Compile options of the test drivers (a ;-list)")
+
 function(kitt_add_test)
   cmake_parse_arguments(ARG "" "NAME;LABEL;TIMEOUT" "SOURCES;LIBS;ARGS;STAGES" ${ARGN})
   if(NOT ARG_LABEL MATCHES "^(unit|replay|integration)$")
@@ -16,6 +22,7 @@ function(kitt_add_test)
   add_executable(${ARG_NAME} ${ARG_SOURCES})
   target_link_libraries(${ARG_NAME} PRIVATE kitt::test_support ${ARG_LIBS} kitt::options
     GTest::gtest GTest::gtest_main)
+  target_compile_options(${ARG_NAME} PRIVATE ${KITT_TEST_DRIVER_FLAGS})
   set_target_properties(${ARG_NAME} PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/tests)
   add_test(NAME ${ARG_NAME} COMMAND ${ARG_NAME} ${ARG_ARGS})
   set_tests_properties(${ARG_NAME} PROPERTIES LABELS ${ARG_LABEL} TIMEOUT ${ARG_TIMEOUT}

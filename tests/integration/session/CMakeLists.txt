@@ -2,13 +2,8 @@
 # kitt-learner and kitt-logger on kitt-session's lossless bus (--relay: LCM tcpq on 127.0.0.1)
 # inside a private network namespace (root).
 # ThePapersClaimsHold runs kitt-report (tools/report/claims.py, the claims oracle) on the logs;
-# BrokenSessionsFailTheirClaims runs claims_broken_test.py from the session's stores.
+# BrokenSessionsFailTheirClaims runs claims_broken_test.py from the session's stores;
+# TwoRunsGiveTheSameMessages compares batch + ee-refine with a second run made at the same time.
 kitt_add_test(NAME session_test LABEL integration SOURCES session_test.cpp
   LIBS kitt::lcmtypes PkgConfig::LCM nlohmann_json::nlohmann_json TIMEOUT 900)
 add_dependencies(session_test kitt-session kitt-sim kitt-controller kitt-learner kitt-logger)
-
-# Two runs of batch + ee-refine at the same time give the same messages (gated lockstep).
-kitt_add_test(NAME session_reproducible_test LABEL integration SOURCES reproducible_test.cpp
-  LIBS kitt::lcmtypes PkgConfig::LCM TIMEOUT 600)
-add_dependencies(session_reproducible_test kitt-session kitt-sim kitt-controller kitt-learner
-  kitt-logger)

@@ -10,7 +10,7 @@
 // at 20 N. The paper's claims are judged by one oracle, tools/report/claims.py, through
 // `kitt-report --claims-json` (ThePapersClaimsHold); the other tests check what the scenarios
 // do (counts, versions, forces) and kitt's own figures. The session is reproducible
-// (session_reproducible_test), so the bounds sit at about twice the measured values (or at a
+// (TwoRunsGiveTheSameMessages), so the bounds sit at about twice the measured values (or at a
 // limit whose reason is given beside it).
 
 #include <gtest/gtest.h>
@@ -27,6 +27,7 @@
 #include <cstdlib>
 #include <filesystem>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include "kitt/demonstration_t.hpp"
@@ -52,6 +53,52 @@ bool decodeEvent(const lcm::LogEvent* ev, Message& m, int& bad) {
   return false;
 }
 
+using Streams = std::map<std::string, std::vector<std::vector<uint8_t>>>;
+
+const std::vector<std::string> kCompared = {"LWR_STATUS", "LWR_COMMAND",  "SIM_WORLD",
+                                            "TTC_STATUS", "DEMONSTRATION", "PRIMITIVE"};
+
+// TTC_STATUS without its wall-clock fields, re-encoded; empty if it does not decode.
+std::vector<uint8_t> withoutWallClock(const lcm::LogEvent* ev) {
+  kitt::ttc_status_t m;
+  if (m.decode(ev->data, 0, ev->datalen) != ev->datalen) return {};
+  m.step_time_ns = 0;
+  m.overruns = 0;
+  std::vector<uint8_t> out(static_cast<size_t>(m.getEncodedSize()));
+  m.encode(out.data(), 0, static_cast<int>(out.size()));
+  return out;
+}
+
+// The streams of the compared channels of a session log.
+Streams readStreams(const fs::path& log_path) {
+  Streams s;
+  lcm::LogFile log(log_path.string(), "r");
+  EXPECT_TRUE(log.good()) << log_path;
+  if (!log.good()) return s;
+  for (const lcm::LogEvent* ev = log.readNextEvent(); ev != nullptr; ev = log.readNextEvent()) {
+    if (ev->channel == "TTC_STATUS") {
+      s[ev->channel].push_back(withoutWallClock(ev));
+    } else {
+      const auto* b = static_cast<const uint8_t*>(ev->data);
+      std::vector<uint8_t> bytes(b, b + ev->datalen);
+      auto& stream = s[ev->channel];
+      if (ev->channel == "LWR_STATUS" && !stream.empty() && stream.back() == bytes) continue;
+      stream.push_back(std::move(bytes));
+    }
+  }
+  return s;
+}
+
+// Index of the first message where the streams differ, or -1 when they are equal.
+long firstDifference(const std::vector<std::vector<uint8_t>>& a,
+                     const std::vector<std::vector<uint8_t>>& b) {
+  const size_t n = std::min(a.size(), b.size());
+  for (size_t i = 0; i < n; ++i) {
+    if (a[i] != b[i]) return static_cast<long>(i);
+  }
+  return a.size() == b.size() ? -1 : static_cast<long>(n);
+}
+
 // One session runs every scenario of ./kitt demo, in its order (the learned primitives flow from
 // one to the next).
 class Session : public ::testing::Test {
@@ -61,26 +108,39 @@ class Session : public ::testing::Test {
     fs::remove_all(run_);
     if (::geteuid() != 0) return;
     // The session's bus is kitt-session's lossless relay (--relay), in a private namespace: no
-    // check below depends on a datagram arriving. Three runs sharing one store, so that the
+    // check below depends on a datagram arriving. Four runs sharing one store, so that the
     // store after batch, after ee-refine and after elbow-refine can be kept for the broken
-    // sessions of BrokenSessionsFailTheirClaims.
-    const fs::path store = run_ / "store";
+    // sessions of BrokenSessionsFailTheirClaims. At the same time a second session repeats the
+    // first two runs in its own directory and namespace (TwoRunsGiveTheSameMessages); each
+    // loads the other.
     const std::vector<std::vector<std::string>> parts = {
         {"batch"}, {"ee-refine"}, {"elbow-refine"}, {"thresholds", "impedance"}};
-    rc_ = 0;
+    const std::vector<std::vector<std::string>> repeated(parts.begin(), parts.begin() + 2);
+    rc_repeat_ = -1;
+    fs::create_directories(run_ / "repeat");
+    std::thread repeat([&repeated] { rc_repeat_ = runParts(run_ / "repeat", repeated, false); });
+    rc_ = runParts(run_, parts, true);
+    repeat.join();
+  }
+  // Runs @p parts one kitt-session each on the store run/store; with @p keep, a copy of the
+  // store after each one-scenario part goes to run/store-<scenario>. 0 when every run passed.
+  static int runParts(const fs::path& run, const std::vector<std::vector<std::string>>& parts,
+                      bool keep) {
+    const fs::path store = run / "store";
     for (const auto& part : parts) {
       std::string cmd = kitt::test::binDir() + "/kitt-session --netns --relay --run-dir " +
-                        run_.string() + " --store " + store.string();
+                        run.string() + " --store " + store.string();
       for (const std::string& name : part) {
         cmd += " " + kitt::test::sourcePath("scenarios/" + name + ".yaml");
       }
-      cmd += " >> " + run_.string() + ".out 2>&1";
-      rc_ = std::system(cmd.c_str());
-      if (rc_ != 0) return;
-      if (part.size() == 1) {
-        fs::copy(store, run_ / ("store-" + part[0]), fs::copy_options::recursive);
+      cmd += " >> " + run.string() + ".out 2>&1";
+      const int rc = std::system(cmd.c_str());
+      if (rc != 0) return rc;
+      if (keep && part.size() == 1) {
+        fs::copy(store, run / ("store-" + part[0]), fs::copy_options::recursive);
       }
     }
+    return 0;
   }
   static void TearDownTestSuite() {
     if (rc_ == 0 && !::testing::UnitTest::GetInstance()->failed_test_count()) {
@@ -94,12 +154,14 @@ class Session : public ::testing::Test {
   }
   static fs::path run_;
   static int rc_;
+  static int rc_repeat_;
 
  public:
   static const fs::path& runDir() { return run_; }
 };
 fs::path Session::run_;
 int Session::rc_ = -1;
+int Session::rc_repeat_ = -1;
 
 TEST_F(Session, BatchFitsFiveDemonstrations) {
   const fs::path run = run_;
@@ -337,6 +399,42 @@ std::vector<LoggedRun> readLog(const std::string& name, int& null_space_version)
 // The logs hold every message: not one LWR_STATUS of the 1 kHz stream is missing from any
 // scenario's log. Over the lossless bus every status reaches kitt-logger, so a gap is the
 // logger's (lcm-logger's 30-message queue lost ~5 % of them on a loaded machine).
+// Two runs of the same scenarios with the same build give the same session, message for message:
+// kitt-session gates the lockstep sim (sim_gate_t), so its commands land at the same simulated
+// time however loaded the machine is, and every process takes its time from LWR_STATUS. The
+// second run (run_/repeat) goes at the same time as the first, each in its own network
+// namespace, so each loads the other; each runs on kitt-session's lossless bus, so the
+// comparison never depends on a datagram arriving.
+//
+// Compared byte for byte, per channel, in order: LWR_STATUS, LWR_COMMAND, SIM_WORLD,
+// TTC_STATUS, DEMONSTRATION, PRIMITIVE. TTC_STATUS is compared with its two wall-clock fields
+// (step_time_ns, overruns: measured compute time, ttc_status_t.lcm) set to 0, and LWR_STATUS
+// with the copies of the first status that the lockstep sim re-publishes until a controller
+// answers (a wall-clock handshake at start-up: how many depends on when the controller
+// subscribed) counted once. LEARNER_STATUS and LWR_FRI_STATE carry wall-clock figures and pace,
+// and the log's timestamps (the relay's robot clock when a message passed) depend on when it
+// was sent; none of them is compared.
+TEST_F(Session, TwoRunsGiveTheSameMessages) {
+  ASSERT_EQ(rc_repeat_, 0) << "the second kitt-session failed; its output is in "
+                           << (run_ / "repeat").string() << ".out";
+  for (const char* scenario : {"batch", "ee-refine"}) {
+    const Streams a = readStreams(run_ / (std::string(scenario) + ".lcmlog"));
+    const Streams b = readStreams(run_ / "repeat" / (std::string(scenario) + ".lcmlog"));
+    for (const std::string& channel : kCompared) {
+      const auto ia = a.find(channel);
+      const auto ib = b.find(channel);
+      ASSERT_TRUE(ia != a.end() && ib != b.end()) << scenario << ": no " << channel << " logged";
+      // Each compared stream is non-trivial: a session that logged nothing would be "equal".
+      EXPECT_GT(ia->second.size(), 0U) << scenario << " " << channel;
+      const long d = firstDifference(ia->second, ib->second);
+      EXPECT_EQ(d, -1) << scenario << " " << channel << ": the runs differ from message #" << d
+                       << " on (" << ia->second.size() << " vs " << ib->second.size()
+                       << " messages)";
+      RecordProperty(std::string(scenario) + "_" + channel, std::to_string(ia->second.size()));
+    }
+  }
+}
+
 TEST_F(Session, EveryLogIsComplete) {
   for (const char* name : {"batch.lcmlog", "ee-refine.lcmlog", "elbow-refine.lcmlog",
                            "thresholds.lcmlog", "impedance.lcmlog"}) {
