@@ -6,9 +6,9 @@
 # and replay test gets the label `asan` here; STAGES adds `asan` and/or `tsan` to a test of any
 # layer (kitt_stage_test below).
 # KITT_TEST_DRIVER_FLAGS: compile options of the test drivers only (each test's own sources, not
-# the libraries and processes they test, which keep the preset's flags). The CI presets compile
-# the drivers at -O1 (g++) or -O0 (clang, asan): a third to a half less compile time for code
-# whose speed no result depends on (docs/testing.md).
+# the libraries and processes they test, which keep the preset's flags). The ci preset compiles
+# the drivers at -O1: a third less compile time for code whose speed no result depends on
+# (docs/testing.md).
 set(KITT_TEST_DRIVER_FLAGS "" CACHE STRING "Compile options of the test drivers (a ;-list)")
 
 function(kitt_add_test)
