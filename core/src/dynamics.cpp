@@ -6,8 +6,6 @@ namespace kitt::core {
 
 namespace {
 
-size_t idx(int i) { return static_cast<size_t>(i); }
-
 // Velocities of the chain for qd: angular velocity of every body, linear velocity of every
 // body's centre of mass (world frame). Body b = j + 1 is moved by joint j.
 void forwardVelocities(const KinematicModel& model, DynamicsData& d,

@@ -7,9 +7,6 @@
 
 namespace kitt::core {
 
-namespace {
-size_t idx(int i) { return static_cast<size_t>(i); }
-}  // namespace
 
 JointVector KinematicModel::lowerLimits() const {
   JointVector v(numJoints());

@@ -12,7 +12,7 @@ namespace kitt::sim {
 
 namespace {
 
-size_t idx(int i) { return static_cast<size_t>(i); }
+using core::idx;
 
 std::once_flag ode_init_flag;
 

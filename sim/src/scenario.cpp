@@ -16,7 +16,7 @@ namespace {
 using core::ConfigError;
 using core::Vector3;
 
-size_t idx(int i) { return static_cast<size_t>(i); }
+using core::idx;
 
 // Largest magnitude of any number in a scenario file.
 constexpr double kMaxMagnitude = 1e6;

@@ -16,7 +16,7 @@ namespace kitt::sim {
 
 namespace {
 
-size_t idx(int i) { return static_cast<size_t>(i); }
+using core::idx;
 
 double seconds(std::chrono::steady_clock::duration d) {
   return std::chrono::duration<double>(d).count();

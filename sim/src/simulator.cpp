@@ -15,7 +15,7 @@ using core::ConfigError;
 using core::JointVector;
 using core::Vector3;
 
-size_t idx(int i) { return static_cast<size_t>(i); }
+using core::idx;
 
 void require(bool ok, const std::string& field, double value, const std::string& limit) {
   if (!ok) {

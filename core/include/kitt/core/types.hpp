@@ -6,6 +6,8 @@
 /// compile-time capacity kMaxJoints, so they live on the stack or inline in their owner and never
 /// touch the heap: resizing within the capacity does not allocate (RT-safe).
 
+#include <cstddef>
+
 #include <Eigen/Core>
 #include <Eigen/Geometry>
 
@@ -16,6 +18,10 @@ inline constexpr int kMaxJoints = 12;
 
 /// Number of joints of the KUKA LWR 4+ (A1..A7).
 inline constexpr int kLwrJoints = 7;
+
+/// An int index (joint, link, sample; Eigen's and LCM's sizes are int) as a std container's
+/// size_t index. Precondition: i >= 0. RT-safe.
+constexpr std::size_t idx(int i) { return static_cast<std::size_t>(i); }
 
 /// A joint-space vector (rad, rad/s, Nm, ... as documented where used), size = number of joints.
 using JointVector = Eigen::Matrix<double, Eigen::Dynamic, 1, Eigen::ColMajor, kMaxJoints, 1>;
