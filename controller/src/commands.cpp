@@ -250,15 +250,19 @@ bool installPrimitive(const ControllerParams& params, ControllerState& s,
   return true;
 }
 
-void takeDemonstrations(const ControllerParams& params, ControllerState& s,
-                        std::vector<Demonstration>& out) {
-  if (s.pending == PendingKind::kNone) return;
+int maxDemonstrations(const ControllerState& s) { return s.model->numBodies(); }
+
+int pendingDemonstrations(const ControllerParams& params, const ControllerState& s,
+                          DemonstrationView* out, int max) {
+  if (s.pending == PendingKind::kNone) return 0;
   const core::KinematicModel& model = *s.model;
-  core::KinematicData data(model);
-  auto make = [&](const std::string& primitive, DemonstrationKind kind, int version, int body,
-                  const core::Vector3& p_BP, const core::Vector3& point_in_link,
-                  double correction_start) {
-    Demonstration d;
+  const size_t capacity = s.rec_q.size();
+  int count = 0;
+  // Point i of ControllerState::rec_points.
+  auto make = [&](std::string_view primitive, DemonstrationKind kind, int version, size_t point,
+                  const core::Vector3& point_in_link, double correction_start) {
+    if (count >= max) return;
+    DemonstrationView& d = out[count++];
     d.utime = s.pending_utime;
     d.primitive = primitive;
     d.kind = kind;
@@ -266,50 +270,69 @@ void takeDemonstrations(const ControllerParams& params, ControllerState& s,
     d.point_in_link = point_in_link;
     d.correction_start = correction_start;
     d.sample_period = params.record_period;
-    d.position.resize(s.rec_count);
-    for (size_t k = 0; k < s.rec_count; ++k) {
-      core::forwardKinematics(model, data, s.rec_q[k]);
-      d.position[k] = core::pointPosition(data, body, p_BP);
-    }
-    out.push_back(std::move(d));
+    d.position = s.rec_points.data() + point * capacity;
+    d.count = s.rec_count;
   };
-  const TaskState& ts = s.tasks;
+  const size_t ns_point = static_cast<size_t>(model.numBodies());
   if (s.pending == PendingKind::kBatch) {
     if (s.rec_primitive == "ee") {
-      make("ee", DemonstrationKind::kBatch, 0, ts.tip_body, ts.p_BT, core::Vector3::Zero(), -1.0);
+      make("ee", DemonstrationKind::kBatch, 0, 0, core::Vector3::Zero(), -1.0);
     } else {
       const int body = model.findBody(s.rec_primitive);
-      const core::Vector3 end = model.bodyEndPoint(body);
-      make(s.rec_primitive, DemonstrationKind::kBatch, 0, body, end, end, -1.0);
+      make(s.rec_primitive, DemonstrationKind::kBatch, 0, static_cast<size_t>(body),
+           model.bodyEndPoint(body), -1.0);
     }
-  } else {
-    double first_ee = -1.0;
-    for (int b = 1; b < model.numBodies(); ++b) {
-      const double first = s.first_touch[static_cast<size_t>(b)];
-      if (corrected(params, s, b) && isEndEffectorBody(s, b) &&
-          (first_ee < 0.0 || first < first_ee)) {
-        first_ee = first;
-      }
-    }
-    if (first_ee >= 0.0) {
-      // A correction touching the end effector refines "ee": the executed flange trajectory of
-      // the whole execution, correction_start = the first interaction.
-      make("ee", DemonstrationKind::kRefinement, s.exec_ee.version, ts.tip_body, ts.p_BT,
-           core::Vector3::Zero(), first_ee);
-    }
-    for (int b = 1; b < model.numBodies(); ++b) {
-      const double first = s.first_touch[static_cast<size_t>(b)];
-      if (!corrected(params, s, b) || isEndEffectorBody(s, b)) continue;
-      // A correction on another link teaches (base_version 0) or refines that link's
-      // null-space primitive: the trajectory of its contact point (end of the link).
-      const bool refines = s.exec_has_ns && s.exec_ns.body == b;
-      const core::Vector3 p_BP = refines ? s.exec_ns.p_BP : model.bodyEndPoint(b);
-      const core::Vector3 in_link = refines ? s.exec_ns.point_in_link : model.bodyEndPoint(b);
-      make(model.bodyName(b), DemonstrationKind::kRefinement, refines ? s.exec_ns.version : 0, b,
-           p_BP, in_link, first);
+    return count;
+  }
+  double first_ee = -1.0;
+  for (int b = 1; b < model.numBodies(); ++b) {
+    const double first = s.first_touch[static_cast<size_t>(b)];
+    if (corrected(params, s, b) && isEndEffectorBody(s, b) &&
+        (first_ee < 0.0 || first < first_ee)) {
+      first_ee = first;
     }
   }
-  s.pending = PendingKind::kNone;
+  if (first_ee >= 0.0) {
+    // A correction touching the end effector refines "ee": the executed flange trajectory of
+    // the whole execution, correction_start = the first interaction.
+    make("ee", DemonstrationKind::kRefinement, s.exec_ee.version, 0, core::Vector3::Zero(),
+         first_ee);
+  }
+  for (int b = 1; b < model.numBodies(); ++b) {
+    const double first = s.first_touch[static_cast<size_t>(b)];
+    if (!corrected(params, s, b) || isEndEffectorBody(s, b)) continue;
+    // A correction on another link teaches (base_version 0) or refines that link's
+    // null-space primitive: the trajectory of its contact point (end of the link), or of the
+    // refined primitive's own point.
+    const bool refines = s.exec_has_ns && s.exec_ns.body == b;
+    make(model.bodyName(b), DemonstrationKind::kRefinement, refines ? s.exec_ns.version : 0,
+         refines ? ns_point : static_cast<size_t>(b),
+         refines ? s.exec_ns.point_in_link : model.bodyEndPoint(b), first);
+  }
+  return count;
+}
+
+void clearDemonstrations(ControllerState& s) { s.pending = PendingKind::kNone; }
+
+void takeDemonstrations(const ControllerParams& params, ControllerState& s,
+                        std::vector<Demonstration>& out) {
+  std::vector<DemonstrationView> views(static_cast<size_t>(maxDemonstrations(s)));
+  const int count =
+      pendingDemonstrations(params, s, views.data(), static_cast<int>(views.size()));
+  for (int i = 0; i < count; ++i) {
+    const DemonstrationView& v = views[static_cast<size_t>(i)];
+    Demonstration d;
+    d.utime = v.utime;
+    d.primitive = std::string(v.primitive);
+    d.kind = v.kind;
+    d.base_version = v.base_version;
+    d.point_in_link = v.point_in_link;
+    d.correction_start = v.correction_start;
+    d.sample_period = v.sample_period;
+    d.position.assign(v.position, v.position + v.count);
+    out.push_back(std::move(d));
+  }
+  clearDemonstrations(s);
 }
 
 }  // namespace kitt::controller

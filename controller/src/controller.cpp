@@ -46,6 +46,7 @@ ControllerState::ControllerState(const core::KinematicModel& m, const Controller
   const size_t capacity =
       static_cast<size_t>(std::ceil(params.max_record_time / params.record_period)) + 2;
   rec_q.assign(capacity, core::JointVector::Zero(n));
+  rec_points.assign(capacity * static_cast<size_t>(m.numBodies() + 1), core::Vector3::Zero());
   first_touch.assign(static_cast<size_t>(m.numBodies()), -1.0);
   touch_time.assign(static_cast<size_t>(m.numBodies()), 0.0);
   // End-effector bodies: those whose end point lies on the axes of every joint after them, so it
@@ -208,9 +209,26 @@ bool referenceStep(ControllerState& s, double dt, core::Vector3& x, core::Vector
   return true;
 }
 
-void record(const ControllerParams& p, ControllerState& s, const core::JointVector& q, double t) {
+// One recorded sample: the measured configuration and the points of it a demonstration can be
+// made of (ControllerState::rec_points), from tasks.data_msr, the forward kinematics of
+// status.q computed at the start of this step.
+void record(const ControllerParams& p, ControllerState& s, const core::RobotStatus& status,
+            double t) {
   if (t + 1e-9 < s.rec_next || s.rec_count >= s.rec_q.size()) return;
-  s.rec_q[s.rec_count++] = q;
+  const size_t k = s.rec_count++;
+  const size_t capacity = s.rec_q.size();
+  const core::KinematicModel& model = *s.model;
+  const TaskState& ts = s.tasks;
+  s.rec_q[k] = status.q;
+  s.rec_points[k] = core::pointPosition(ts.data_msr, ts.tip_body, ts.p_BT);
+  for (int b = 1; b < model.numBodies(); ++b) {
+    s.rec_points[static_cast<size_t>(b) * capacity + k] =
+        core::pointPosition(ts.data_msr, b, model.bodyEndPoint(b));
+  }
+  if (s.exec_has_ns) {
+    s.rec_points[static_cast<size_t>(model.numBodies()) * capacity + k] =
+        core::pointPosition(ts.data_msr, s.exec_ns.body, s.exec_ns.p_BP);
+  }
   s.rec_next += p.record_period;
 }
 
@@ -242,7 +260,7 @@ void executeStep(const ControllerParams& p, ControllerState& s, const core::Robo
     if (first < 0.0) first = t;
     s.touch_time[static_cast<size_t>(ts.contact.body)] += dt;
   }
-  record(p, s, status.q, t);
+  record(p, s, status, t);
   s.t_exec += dt;
   if (s.t_exec > s.exec_ee.duration() + 0.5 * p.record_period) finishRun(p, s, status.utime);
 }
@@ -256,7 +274,7 @@ void teachStep(const ControllerParams& p, ControllerState& s, const core::RobotS
   ts.ttc.step(kStackIcEe, dt);
   ts.desired = kStackIcEe;
   if (s.recording) {
-    record(p, s, status.q, s.rec_time);
+    record(p, s, status, s.rec_time);
     s.rec_time += dt;
   }
 }

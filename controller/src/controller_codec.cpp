@@ -1,7 +1,9 @@
 #include "kitt/controller/controller_codec.hpp"
 
 #include <algorithm>
+#include <charconv>
 #include <cmath>
+#include <limits>
 #include <string>
 #include <utility>
 
@@ -84,11 +86,16 @@ bool decodePrimitive(const kitt::primitive_t& msg, const core::KinematicModel& m
   return true;
 }
 
-void encodeDemonstration(const controller::Demonstration& demo, kitt::demonstration_t& d) {
-  const size_t count = demo.position.size();
+void encodeDemonstration(const controller::DemonstrationView& demo, kitt::demonstration_t& d) {
+  const size_t count = demo.count;
   d.utime = demo.utime;
-  d.id = demo.primitive + "-" + std::to_string(demo.utime);
-  d.primitive = demo.primitive;
+  // id "<primitive>-<utime>" without a temporary string.
+  char utime[24];
+  const auto written = std::to_chars(utime, utime + sizeof(utime), demo.utime);
+  d.id.assign(demo.primitive.data(), demo.primitive.size());
+  d.id += '-';
+  d.id.append(utime, written.ptr);
+  d.primitive.assign(demo.primitive.data(), demo.primitive.size());
   d.kind = static_cast<int8_t>(demo.kind);
   d.base_version = demo.base_version;
   d.source = "kitt-controller";
@@ -97,14 +104,37 @@ void encodeDemonstration(const controller::Demonstration& demo, kitt::demonstrat
   d.sample_period = demo.sample_period;
   d.num_samples = static_cast<int32_t>(count);
   d.num_dims = 3;
-  d.dim_names = {"x", "y", "z"};
-  d.t.resize(count);
-  d.position.resize(count);
+  d.dim_names.resize(3);
+  d.dim_names[0] = "x";
+  d.dim_names[1] = "y";
+  d.dim_names[2] = "z";
+  // The arrays only grow: a message reused with room for the samples is filled in place.
+  if (d.t.size() < count) d.t.resize(count);
+  if (d.position.size() < count) d.position.resize(count);
   for (size_t k = 0; k < count; ++k) {
     const core::Vector3& p = demo.position[k];
     d.t[k] = static_cast<double>(k) * demo.sample_period;
-    d.position[k] = {p(0), p(1), p(2)};
+    std::vector<double>& row = d.position[k];
+    row.resize(3);
+    row[0] = p(0);
+    row[1] = p(1);
+    row[2] = p(2);
   }
+}
+
+void reserveDemonstration(const core::KinematicModel& model, size_t samples,
+                          kitt::demonstration_t& d) {
+  size_t longest = 2;  // "ee"
+  for (int b = 0; b < model.numBodies(); ++b) longest = std::max(longest, model.bodyName(b).size());
+  // The largest demonstration: the longest name, the longest id, every sample.
+  d.primitive.assign(longest, 'x');
+  d.id.assign(longest + 1 + std::numeric_limits<int64_t>::digits10 + 2, 'x');
+  d.source = "kitt-controller";
+  d.num_samples = static_cast<int32_t>(samples);
+  d.num_dims = 3;
+  d.dim_names = {"x", "y", "z"};
+  d.t.assign(samples, 0.0);
+  d.position.assign(samples, std::vector<double>(3, 0.0));
 }
 
 }  // namespace kitt::codec
@@ -137,13 +167,15 @@ bool setPrimitive(Controller& controller, const kitt::primitive_t& msg) {
 }
 
 void takeDemonstrations(Controller& controller, std::vector<kitt::demonstration_t>& out) {
-  std::vector<Demonstration> demos;
-  controller.takeDemonstrations(demos);
-  for (const Demonstration& demo : demos) {
+  std::vector<controller::DemonstrationView> views(
+      static_cast<size_t>(controller.maxDemonstrations()));
+  const int count = controller.pendingDemonstrations(views.data(), static_cast<int>(views.size()));
+  for (int i = 0; i < count; ++i) {
     kitt::demonstration_t msg;
-    codec::encodeDemonstration(demo, msg);
+    codec::encodeDemonstration(views[static_cast<size_t>(i)], msg);
     out.push_back(std::move(msg));
   }
+  controller.clearDemonstrations();
 }
 
 }  // namespace kitt::controller

@@ -33,6 +33,11 @@ ControllerNode::ControllerNode(lcm::LCM& lcm, Controller& controller)
   ttc_msg_.contact_link.reserve(64);
   ttc_msg_.ns_link.reserve(64);
   ttc_msg_.primitive.reserve(64);
+  // DEMONSTRATION: room for the longest recording, so that the status handler that ends a
+  // recording or a corrected execution publishes it without allocating.
+  codec::reserveDemonstration(controller.model(), controller.state().rec_q.size(), demo_msg_);
+  buffer_.resize(std::max(buffer_.size(), static_cast<size_t>(demo_msg_.getEncodedSize())));
+  demo_views_.resize(static_cast<size_t>(controller.maxDemonstrations()));
   // Raw subscriptions: decode ourselves into preallocated members (a typed subscription
   // prints on decode errors and decodes into a fresh object).
   sub_status_ = lcm_.subscribe(channels::kLwrStatus, &ControllerNode::onStatus, this);
@@ -144,12 +149,14 @@ void ControllerNode::publishStatus() {
 
 void ControllerNode::publishDemonstrations() {
   try {
-    demos_.clear();
-    takeDemonstrations(controller_, demos_);
-    for (const kitt::demonstration_t& d : demos_) {
-      publish(channels::kDemonstration, d);
+    const int count = controller_.pendingDemonstrations(demo_views_.data(),
+                                                        static_cast<int>(demo_views_.size()));
+    for (int i = 0; i < count; ++i) {
+      codec::encodeDemonstration(demo_views_[static_cast<size_t>(i)], demo_msg_);
+      publish(channels::kDemonstration, demo_msg_);
       ++stats_.demonstrations_published;
     }
+    controller_.clearDemonstrations();
   } catch (const std::exception&) {
     ++stats_.handler_errors;
   }

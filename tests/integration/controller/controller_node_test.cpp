@@ -1,11 +1,15 @@
 // ControllerNode on memq://: one LWR_COMMAND per LWR_STATUS echoing its utime; bad statuses are
 // answered with the held position and counted; undecodable bytes are counted and not answered;
 // TEACH_COMMAND sequences are echoed in TTC_STATUS; TTC_STATUS decimation; PRIMITIVE intake; the
-// status handler allocates nothing over a whole execution.
+// status handler allocates nothing over a whole corrected execution, the DEMONSTRATION at its
+// end included, and that demonstration is the forward kinematics of the recorded configurations.
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <chrono>
 #include <cmath>
+#include <cstdio>
 #include <limits>
 #include <vector>
 
@@ -325,71 +329,174 @@ TEST_F(NodeTest, TakesPrimitivesAndExecutes) {
   EXPECT_EQ(peer_.ttc.back().last_command_sequence, 7);
 }
 
+// A primitive executed through a node on memq:// against a FakePlant, with a 20 N push on one
+// body from 0.5 s to 1.5 s of the run (a correction): the set-up of the RT-contract tests below.
+class CorrectedExecution {
+ public:
+  CorrectedExecution()
+      : model_(core::KinematicModel::fromUrdfFile(test::lwrUrdfPath(), "link_0", "link_7")),
+        lcm_("memq://"),
+        controller_(model_, defaultParams(7)),
+        node_(lcm_, controller_),
+        plant_(model_, startPosition()) {
+    sendStatus();  // first status: the node's messages take their sizes
+  }
+
+  // Sends one status from the plant and handles everything on the bus; returns the allocations
+  // of the handlers (the plant's status and its encoding are made before the counter starts)
+  // and their wall time in @p ns.
+  int64_t sendStatus(int64_t* ns = nullptr) {
+    codec::encodeStatus(plant_.status(), msg_);
+    bytes_.resize(static_cast<size_t>(msg_.getEncodedSize()));
+    msg_.encode(bytes_.data(), 0, static_cast<int>(bytes_.size()));
+    lcm_.publish(channels::kLwrStatus, bytes_.data(), static_cast<unsigned>(bytes_.size()));
+    const auto t0 = std::chrono::steady_clock::now();
+    const test::AllocationCounter counter;
+    while (lcm_.handleTimeout(0) > 0) {
+    }
+    const int64_t allocations = counter.allocations();
+    if (ns != nullptr) *ns = std::chrono::duration_cast<std::chrono::nanoseconds>(
+                                 std::chrono::steady_clock::now() - t0).count();
+    plant_.apply(node_.lastOutput().command);
+    return allocations;
+  }
+
+  // EXECUTE of a straight line of @p duration s (version @p version) from where the flange is.
+  void execute(double duration, int version, int32_t sequence) {
+    const core::Vector3 a = plant_.flange();
+    kitt::primitive_t p =
+        testing::linePrimitive(a, a + core::Vector3(0.05, 0.05, 0.0), duration);
+    p.version = version;
+    lcm_.publish(channels::kPrimitive, &p);
+    const kitt::teach_command_t execute =
+        testing::command(kitt::teach_command_t::EXECUTE, sequence);
+    lcm_.publish(channels::kTeachCommand, &execute);
+    while (lcm_.handleTimeout(0) > 0) {
+    }
+  }
+
+  // One status of the run, with the push on @p body while 0.5 s <= t < 1.5 s.
+  int64_t runStatus(int body, int64_t* ns = nullptr) {
+    const double t = controller_.state().t_exec;
+    plant_.push(t > 0.5 && t < 1.5 ? body : 0, core::Vector3(0.0, 20.0, 0.0));
+    return sendStatus(ns);
+  }
+
+  static Eigen::VectorXd startPosition() {
+    Eigen::VectorXd q0(7);
+    q0 << 0.0, 0.85, 0.0, -1.6, 0.0, 0.7, 0.0;
+    return q0;
+  }
+
+  core::KinematicModel model_;
+  lcm::LCM lcm_;
+  Controller controller_;
+  ControllerNode node_;
+  testing::FakePlant plant_;
+  kitt::lwr_status_t msg_;
+  std::vector<uint8_t> bytes_;
+};
+
 // The RT contract of the node (controller_node.hpp, item 6) for the whole status handler, not
 // only the step: decoding LWR_STATUS into the preallocated message, the step, encoding and
-// publishing LWR_COMMAND and TTC_STATUS. A full execution (approach, run, a 20 N push on the
-// flange that switches the stacks to [T_ic, T_ee] and back, the end of the run) goes through the
-// handler; every status allocates nothing, except the one status that ends the corrected run and
-// publishes its DEMONSTRATION (documented as not RT). No peer subscribes on this bus, so only the
-// node's handler runs; the counter sees operator new (memq's own C queue uses malloc).
-TEST(NodeAllocation, StatusHandlerAllocatesNothingOverAnExecution) {
-  const core::KinematicModel model =
-      core::KinematicModel::fromUrdfFile(test::lwrUrdfPath(), "link_0", "link_7");
-  lcm::LCM lcm("memq://");
-  Controller controller(model, defaultParams(7));
-  ControllerNode node(lcm, controller);
-  Eigen::VectorXd q0(7);
-  q0 << 0.0, 0.85, 0.0, -1.6, 0.0, 0.7, 0.0;
-  testing::FakePlant plant(model, q0);
-  kitt::lwr_status_t msg;
-  std::vector<uint8_t> bytes;
-  auto handleAll = [&] {
-    while (lcm.handleTimeout(0) > 0) {
-    }
-  };
-  // One status handled: returns the allocations of the handler (the plant's status and its
-  // encoding are made before the counter starts).
-  auto sendStatus = [&]() -> int64_t {
-    codec::encodeStatus(plant.status(), msg);
-    bytes.resize(static_cast<size_t>(msg.getEncodedSize()));
-    msg.encode(bytes.data(), 0, static_cast<int>(bytes.size()));
-    lcm.publish(channels::kLwrStatus, bytes.data(), static_cast<unsigned>(bytes.size()));
-    const test::AllocationCounter counter;
-    handleAll();
-    const int64_t allocations = counter.allocations();
-    plant.apply(node.lastOutput().command);
-    return allocations;
-  };
-  sendStatus();  // first status: the node's messages take their sizes
-  const core::Vector3 a = plant.flange();
-  const kitt::primitive_t p = testing::linePrimitive(a, a + core::Vector3(0.05, 0.05, 0.0), 2.0);
-  lcm.publish(channels::kPrimitive, &p);
-  const kitt::teach_command_t execute = testing::command(kitt::teach_command_t::EXECUTE, 1);
-  lcm.publish(channels::kTeachCommand, &execute);
-  handleAll();
-  ASSERT_EQ(controller.mode(), Mode::kExecute);
+// publishing LWR_COMMAND and TTC_STATUS, and at the end of the corrected run its DEMONSTRATION.
+// A full execution (approach, run, a 20 N push on the flange that switches the stacks to
+// [T_ic, T_ee] and back, the end of the run) goes through the handler; no status allocates,
+// also the one that ends the corrected run and publishes the demonstration. No peer subscribes
+// on this bus, so only the node's handler runs; the counter sees operator new (memq's own C
+// queue uses malloc).
+TEST(NodeAllocation, StatusHandlerAllocatesNothingOverACorrectedExecution) {
+  CorrectedExecution rig;
+  rig.execute(2.0, 1, 1);
+  ASSERT_EQ(rig.controller_.mode(), Mode::kExecute);
   int handled = 0;
   int interaction_first = 0;
-  int64_t demonstration_allocations = 0;
-  for (int k = 0; k < 6000 && controller.mode() == Mode::kExecute; ++k) {
-    const double t = controller.state().t_exec;
-    plant.push(t > 0.5 && t < 1.5 ? 7 : 0, core::Vector3(0.0, 20.0, 0.0));
-    const int64_t demos_before = node.stats().demonstrations_published;
-    const int64_t allocations = sendStatus();
+  int64_t max_ns = 0;
+  int64_t demonstration_ns = 0;
+  for (int k = 0; k < 6000 && rig.controller_.mode() == Mode::kExecute; ++k) {
+    const int64_t demos_before = rig.node_.stats().demonstrations_published;
+    const double t = rig.controller_.state().t_exec;
+    int64_t ns = 0;
+    const int64_t allocations = rig.runStatus(7, &ns);
     ++handled;
-    interaction_first += node.lastOutput().desired_stack == kStackIcEe ? 1 : 0;
-    if (node.stats().demonstrations_published > demos_before) {
-      demonstration_allocations += allocations;
-      continue;
-    }
+    max_ns = std::max(max_ns, ns);
+    interaction_first += rig.node_.lastOutput().desired_stack == kStackIcEe ? 1 : 0;
+    if (rig.node_.stats().demonstrations_published > demos_before) demonstration_ns = ns;
     ASSERT_EQ(allocations, 0) << "status " << k << " at t = " << t << " s allocated";
   }
-  EXPECT_EQ(controller.mode(), Mode::kIdle);
+  EXPECT_EQ(rig.controller_.mode(), Mode::kIdle);
   EXPECT_GT(handled, 2000);
   EXPECT_GT(interaction_first, 300);  // the push switched the stacks
-  EXPECT_EQ(node.stats().demonstrations_published, 1);
-  EXPECT_GT(demonstration_allocations, 0);  // building DEMONSTRATION does allocate, once
-  EXPECT_EQ(node.stats().commands_published, handled + 1);
+  EXPECT_EQ(rig.node_.stats().demonstrations_published, 1);
+  EXPECT_EQ(rig.node_.stats().commands_published, handled + 1);
+  std::printf("status handler: max %.1f us, the status publishing the demonstration %.1f us\n",
+              static_cast<double>(max_ns) * 1e-3, static_cast<double>(demonstration_ns) * 1e-3);
+}
+
+// The DEMONSTRATION of a corrected execution is the recorded measured configurations (state
+// rec_q, one per record_period of the run) through forward kinematics, as the controller built
+// it before it kept the points per step: the flange for a push on the flange (refines "ee" v1),
+// the end of link_4 for a push on link_4 (teaches "link_4", base version 0). Compared bit for
+// bit, with every other field.
+TEST(NodeDemonstration, IsTheForwardKinematicsOfTheRecordedConfigurations) {
+  struct Capture {
+    void onDemonstration(const lcm::ReceiveBuffer*, const std::string&,
+                         const kitt::demonstration_t* m) {
+      list.push_back(*m);
+    }
+    std::vector<kitt::demonstration_t> list;
+  } capture;
+  CorrectedExecution rig;
+  rig.lcm_.subscribe(channels::kDemonstration, &Capture::onDemonstration, &capture);
+  const core::KinematicModel& model = rig.model_;
+  const ControllerState& state = rig.controller_.state();
+  core::KinematicData data(model);
+  struct Case {
+    int push_body;
+    std::string primitive;
+    int base_version;
+  };
+  const Case cases[] = {{7, "ee", 1}, {4, "link_4", 0}};
+  int version = 0;
+  for (const Case& c : cases) {
+    SCOPED_TRACE(c.primitive);
+    capture.list.clear();
+    ++version;
+    rig.execute(2.0, version, version);
+    ASSERT_EQ(rig.controller_.mode(), Mode::kExecute);
+    int64_t end_utime = -1;
+    for (int k = 0; k < 6000 && rig.controller_.mode() == Mode::kExecute; ++k) {
+      end_utime = rig.plant_.status().utime;
+      rig.runStatus(c.push_body);
+    }
+    ASSERT_EQ(capture.list.size(), 1u);
+    const kitt::demonstration_t& d = capture.list[0];
+    const bool ee = c.primitive == "ee";
+    const int body = ee ? state.tasks.tip_body : model.findBody(c.primitive);
+    const core::Vector3 p_BP = ee ? state.tasks.p_BT : model.bodyEndPoint(body);
+    EXPECT_EQ(d.primitive, c.primitive);
+    EXPECT_EQ(d.kind, kitt::demonstration_t::KIND_REFINEMENT);
+    EXPECT_EQ(d.base_version, c.base_version);
+    EXPECT_EQ(d.utime, end_utime);
+    EXPECT_EQ(d.id, c.primitive + "-" + std::to_string(end_utime));
+    EXPECT_EQ(d.source, "kitt-controller");
+    EXPECT_GE(d.correction_start, 0.5);
+    EXPECT_LT(d.correction_start, 0.6);
+    EXPECT_EQ(d.sample_period, rig.controller_.params().record_period);
+    const core::Vector3 in_link = ee ? core::Vector3::Zero() : p_BP;
+    for (int i = 0; i < 3; ++i) EXPECT_EQ(d.point_in_link[i], in_link(i));
+    ASSERT_EQ(d.num_dims, 3);
+    ASSERT_EQ(d.num_samples, static_cast<int32_t>(state.rec_count));
+    EXPECT_GT(d.num_samples, 150);
+    for (size_t k = 0; k < state.rec_count; ++k) {
+      core::forwardKinematics(model, data, state.rec_q[k]);
+      const core::Vector3 p = core::pointPosition(data, body, p_BP);
+      ASSERT_EQ(d.t[k], static_cast<double>(k) * d.sample_period) << "sample " << k;
+      for (int i = 0; i < 3; ++i) ASSERT_EQ(d.position[k][static_cast<size_t>(i)], p(i)) << k;
+    }
+    // Back to idle where it ended, for the next case.
+    for (int k = 0; k < 10; ++k) rig.sendStatus();
+  }
 }
 
 }  // namespace

@@ -40,12 +40,20 @@
 /// max_acceleration (only binds on mode changes and faults), and q_cmd clamped within
 /// position_margin of the position limits. Each limited step is counted.
 ///
-/// RT-safe: step() does not allocate, lock, print or throw. applyCommand(), installPrimitive()
-/// and takeDemonstrations() are not RT-safe (they may allocate) and are called by the node
-/// between steps, on the same thread.
+/// Demonstrations are built while recording: each recorded sample keeps, besides the measured
+/// configuration, the world position of every point a demonstration can be made of (the flange,
+/// the end of every link, the running null-space primitive's point), from the step's forward
+/// kinematics of the measured configuration. At the end of a recording or of a corrected
+/// execution the demonstrations are views into that buffer (pendingDemonstrations()), so no
+/// forward kinematics over the recording runs on the 1 kHz path.
+///
+/// RT-safe: step(), pendingDemonstrations() and clearDemonstrations() do not allocate, lock,
+/// print or throw. applyCommand(), installPrimitive() and takeDemonstrations() are not RT-safe
+/// (they may allocate) and are called by the node between steps, on the same thread.
 
 #include <cstdint>
 #include <string>
+#include <string_view>
 #include <utility>
 #include <vector>
 
@@ -126,6 +134,20 @@ struct Demonstration {
   std::vector<core::Vector3> position;  ///< m, world
 };
 
+/// A finished demonstration as the controller holds it, without a copy: the samples stay in the
+/// recording buffer (ControllerState::rec_points), valid until the next step.
+struct DemonstrationView {
+  int64_t utime = 0;           ///< µs, robot clock: the end of the recording or execution
+  std::string_view primitive;  ///< "ee" or the link name (points into the state or the model)
+  DemonstrationKind kind = DemonstrationKind::kBatch;
+  int base_version = 0;
+  core::Vector3 point_in_link = core::Vector3::Zero();  ///< m, link frame
+  double correction_start = -1.0;  ///< s, -1 for batch
+  double sample_period = 0.01;     ///< s
+  const core::Vector3* position = nullptr;  ///< count samples, m, world
+  size_t count = 0;
+};
+
 /// What a step produced: the command and the telemetry of TTC_STATUS.
 struct ControllerOutput {
   core::JointCommand command;
@@ -149,7 +171,7 @@ struct ControllerOutput {
   /// Per-stack joint velocities before blending (rad/s), for tests and the smoothness study.
   core::JointVector stack_qdot[kNumStacks];
   bool limited = false;
-  bool demonstrations_ready = false;  ///< takeDemonstrations() has something
+  bool demonstrations_ready = false;  ///< pendingDemonstrations() has something
 };
 
 /// One step's input: the status (validated by codec::decodeStatus), or none when the status
@@ -221,8 +243,14 @@ struct ControllerState {
   double t_home = 0.0;
   double home_T = 0.0;
 
-  // Recording: measured configurations at record_period.
+  // Recording: measured configurations at record_period, and per sample the world position
+  // (m) of every point a demonstration can be made of, from the step's forward kinematics of
+  // that configuration: rec_points[i * rec_q.size() + k] for sample k of point i, i = 0 the
+  // flange (tasks.tip_body, tasks.p_BT), i = b in 1..numBodies-1 the end of body b, i =
+  // numBodies the running null-space primitive's point (exec_ns). Preallocated for
+  // max_record_time: (numBodies + 1) x 24 bytes per sample.
   std::vector<core::JointVector> rec_q;
+  std::vector<core::Vector3> rec_points;
   size_t rec_count = 0;
   double rec_next = 0.0;
   double rec_time = 0.0;
@@ -270,7 +298,18 @@ const char* commandName(CommandKind kind);
 bool installPrimitive(const ControllerParams& params, ControllerState& state,
                       PrimitiveTrajectory primitive);
 
-/// Move the finished demonstrations into @p out (appends). Not RT-safe.
+/// The finished demonstrations, at most @p max of them, into @p out[0..): returns how many
+/// (0 when none is pending). They stay pending until clearDemonstrations(). At most
+/// maxDemonstrations() at a time. RT-safe: yes.
+int pendingDemonstrations(const ControllerParams& params, const ControllerState& state,
+                          DemonstrationView* out, int max);
+/// The most demonstrations one recording or execution produces (the flange and every other
+/// link): numBodies.
+int maxDemonstrations(const ControllerState& state);
+/// Drop the pending demonstrations. RT-safe: yes.
+void clearDemonstrations(ControllerState& state);
+
+/// Copy the finished demonstrations into @p out (appends) and clear them. Not RT-safe.
 void takeDemonstrations(const ControllerParams& params, ControllerState& state,
                         std::vector<Demonstration>& out);
 
@@ -316,6 +355,13 @@ class Controller {
   void takeDemonstrations(std::vector<Demonstration>& out) {
     controller::takeDemonstrations(params_, state_, out);
   }
+  /// RT-safe: yes (views into the state, valid until the next step).
+  int pendingDemonstrations(DemonstrationView* out, int max) const {
+    return controller::pendingDemonstrations(params_, state_, out, max);
+  }
+  int maxDemonstrations() const { return controller::maxDemonstrations(state_); }
+  /// RT-safe: yes.
+  void clearDemonstrations() { controller::clearDemonstrations(state_); }
 
   Mode mode() const { return state_.mode; }
   const ControllerParams& params() const { return params_; }

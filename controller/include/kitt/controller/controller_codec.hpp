@@ -4,7 +4,8 @@
 /// structs (with validation), finished demonstrations into DEMONSTRATION. Part of
 /// kitt_controller_node: the core (controller.hpp, tasks.hpp) never sees an LCM type.
 ///
-/// RT-safe: no (strings and vectors are built); these run between steps.
+/// RT-safe: no (strings and vectors are built); these run between steps. Except
+/// encodeDemonstration() into a message prepared by reserveDemonstration().
 
 #include <string>
 #include <vector>
@@ -29,8 +30,16 @@ bool decodePrimitive(const kitt::primitive_t& msg, const core::KinematicModel& m
                      controller::PrimitiveTrajectory& out);
 
 /// Fill @p msg from @p demo (id "<primitive>-<utime>", source "kitt-controller", dims x y z,
-/// t_k = k sample_period).
-void encodeDemonstration(const controller::Demonstration& demo, kitt::demonstration_t& msg);
+/// t_k = k sample_period). The arrays t and position only grow: they may stay longer than
+/// num_samples (LCM encodes num_samples of them). Allocation-free when @p msg was prepared by
+/// reserveDemonstration() for at least demo.count samples (RT-safe then).
+void encodeDemonstration(const controller::DemonstrationView& demo, kitt::demonstration_t& msg);
+
+/// Give @p msg room for @p samples samples and for the id and primitive of any link of @p model,
+/// so that encodeDemonstration() into it allocates nothing; @p msg then encodes to the largest
+/// size (getEncodedSize) such a demonstration takes. Not RT-safe.
+void reserveDemonstration(const core::KinematicModel& model, size_t samples,
+                          kitt::demonstration_t& msg);
 
 }  // namespace kitt::codec
 
@@ -44,7 +53,7 @@ CommandResult applyCommand(Controller& controller, const kitt::teach_command_t& 
 /// decodePrimitive + Controller::setPrimitive; a primitive that does not decode is counted.
 bool setPrimitive(Controller& controller, const kitt::primitive_t& msg);
 
-/// Controller::takeDemonstrations, encoded; appends to @p out.
+/// The pending demonstrations, encoded (appends to @p out), then cleared. Not RT-safe.
 void takeDemonstrations(Controller& controller, std::vector<kitt::demonstration_t>& out);
 
 }  // namespace kitt::controller

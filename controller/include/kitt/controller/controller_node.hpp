@@ -31,11 +31,12 @@
 ///     counted and not answered, so a session has exactly one command per status time however
 ///     early or late the controller started.
 ///  6. Forbidden in the step and in the status handler around it: allocation, locks, printing,
-///     throwing (controller_node_test counts the handler's allocations over an execution).
-///     Handlers decode into preallocated members (raw subscriptions) and never throw.
-///     PRIMITIVE and TEACH_COMMAND
-///     handling, and building DEMONSTRATION messages after an execution, allocate: they run on
-///     the same thread between steps, rarely (documented, not part of the step).
+///     throwing (controller_node_test counts the handler's allocations over a corrected
+///     execution, the status that publishes its DEMONSTRATION included). Handlers decode into
+///     preallocated members (raw subscriptions) and never throw. DEMONSTRATION is encoded from
+///     the points the step kept while recording (controller.hpp) into a message and a buffer
+///     sized at construction for the longest recording. PRIMITIVE and TEACH_COMMAND handling
+///     allocate: they run on the same thread between steps, rarely (not part of the step).
 ///  7. No RT scheduling is requested here (main could add mlockall/SCHED_FIFO on a robot PC).
 ///
 /// Tests construct the node on an lcm::LCM("memq://") shared with the status source.
@@ -127,7 +128,8 @@ class ControllerNode {
   core::RobotStatus status_;
   ControllerOutput out_;
   std::vector<uint8_t> buffer_;
-  std::vector<kitt::demonstration_t> demos_;
+  kitt::demonstration_t demo_msg_;  // reused: room for the longest recording
+  std::vector<DemonstrationView> demo_views_;
   int64_t decimation_count_ = 0;
   bool has_answered_ = false;
   int64_t answered_utime_ = 0;  // utime of the last status answered
