@@ -2,7 +2,7 @@
 # words -> request, replies -> exit code, pure) and the LCM side (teach_node.hpp); main only
 # parses options.
 pkg_check_modules(READLINE REQUIRED IMPORTED_TARGET readline)
-add_library(kitt_teach STATIC teach.cpp teach_node.cpp session.cpp)
+add_library(kitt_teach STATIC teach.cpp teach_node.cpp session.cpp script.cpp)
 add_library(kitt::teach ALIAS kitt_teach)
 target_include_directories(kitt_teach PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(kitt_teach PUBLIC kitt::core kitt::lcmtypes PkgConfig::LCM

@@ -7,9 +7,12 @@
 #include <cstdio>
 #include <cstdlib>
 #include <exception>
+#include <fstream>
+#include <sstream>
 #include <string>
 #include <vector>
 
+#include "script.hpp"
 #include "session.hpp"
 #include "teach.hpp"
 #include "teach_node.hpp"
@@ -38,8 +41,28 @@ int main(int argc, char** argv) {
   }
   const std::vector<std::string> words = app.remaining();
   const bool session = words.size() == 1 && words[0] == "session";
-  const Parsed parsed = session ? Parsed{} : parseCommand(words);
-  if (!session && !parsed.request) {
+  const bool run = !words.empty() && words[0] == "run";
+  Script script;
+  if (run) {
+    if (words.size() != 2) {
+      std::fprintf(stderr, "kitt-teach: usage: run SCRIPT\n");
+      return kExitUsage;
+    }
+    std::ifstream file(words[1]);
+    std::stringstream text;
+    text << file.rdbuf();
+    if (!file) {
+      std::fprintf(stderr, "kitt-teach: cannot read the script '%s'\n", words[1].c_str());
+      return kExitUsage;
+    }
+    script = parseScript(text.str(), timeout_s);
+    for (const std::string& e : script.errors) {
+      std::fprintf(stderr, "kitt-teach: %s: %s\n", words[1].c_str(), e.c_str());
+    }
+    if (!script.errors.empty()) return kExitUsage;
+  }
+  const Parsed parsed = session || run ? Parsed{} : parseCommand(words);
+  if (!session && !run && !parsed.request) {
     std::fprintf(stderr, "kitt-teach: %s\n%s", parsed.error.c_str(), commandHelp());
     return kExitUsage;
   }
@@ -51,6 +74,7 @@ int main(int argc, char** argv) {
     }
     TeachNode node(lcm);
     if (session) return runSession(node, timeout_s);
+    if (run) return runScript(node, script, words[1], timeout_s, stdout, stderr);
     const Outcome o = node.run(*parsed.request, newSequence(), timeout_s);
     std::fputs(o.out.c_str(), stdout);
     std::fputs(o.err.c_str(), stderr);

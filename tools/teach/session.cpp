@@ -56,15 +56,6 @@ int onSpace(int count, int key) {
   return rl_insert(count, key);
 }
 
-std::vector<std::string> words(const std::string& line) {
-  std::istringstream in(line);
-  std::vector<std::string> w;
-  for (std::string s; in >> s;) w.push_back(s);
-  return w;
-}
-
-
-
 }  // namespace
 
 std::string statusLine(const BusSnapshot& bus) {
@@ -102,7 +93,7 @@ std::string statusLine(const BusSnapshot& bus) {
 }
 
 bool isQuit(const std::string& line) {
-  const std::vector<std::string> w = words(line);
+  const std::vector<std::string> w = splitWords(line);
   return w.size() == 1 && (w[0] == "quit" || w[0] == "exit");
 }
 
@@ -135,14 +126,14 @@ int runSession(TeachNode& node, double timeout_s) {
     if (raw == nullptr) break;  // end of input
     const std::string line = raw;
     std::free(raw);
-    if (words(line).empty()) continue;
+    if (splitWords(line).empty()) continue;
     if (terminal) add_history(line.c_str());
     if (isQuit(line)) break;
-    if (words(line) == std::vector<std::string>{"help"}) {
+    if (splitWords(line) == std::vector<std::string>{"help"}) {
       std::fputs(commandHelp(), stdout);
       continue;
     }
-    const Parsed parsed = parseCommand(words(line));
+    const Parsed parsed = parseCommand(splitWords(line));
     if (!parsed.request) {
       std::printf("%s\n", parsed.error.c_str());
       continue;

@@ -103,7 +103,17 @@ const char* commandHelp() {
          "  reset NAME                the learner forgets NAME (its files are kept)\n"
          "  session                   an interactive console with these commands (STOP: space on an\n"
          "                            empty line, Ctrl-C, or stop; leaving sends STOP)\n"
+         "  run SCRIPT                these commands from a file, one a line (# comments), and waits:\n"
+         "                            wait primitive NAME vN | wait mode MODE | wait rest |\n"
+         "                            wait time S (robot time), each [timeout S]\n"
          "exit codes: 0 taken, 2 usage, 3 refused (reason on stderr), 4 no reply in time\n";
+}
+
+std::vector<std::string> splitWords(const std::string& line) {
+  std::istringstream in(line);
+  std::vector<std::string> w;
+  for (std::string s; in >> s;) w.push_back(s);
+  return w;
 }
 
 Parsed parseCommand(const std::vector<std::string>& words) {

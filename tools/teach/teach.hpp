@@ -53,6 +53,9 @@ const char* modeName(int8_t mode);
 /// The commands and their words, for --help.
 const char* commandHelp();
 
+/// The blank-separated words of @p line.
+std::vector<std::string> splitWords(const std::string& line);
+
 /// Parses @p words (the words after the options): status, primitives, teach,
 /// record start|stop NAME, fit NAME, execute NAME [OPTION=VALUE...], stop, home, clear,
 /// set NAME=VALUE..., reset NAME. Values are numbers (strtod, whole word).
@@ -84,6 +87,7 @@ struct BusSnapshot {
   bool simulator = false;                         ///< SIM_WORLD heard (kitt-sim runs)
   int64_t statuses = 0;                           ///< LWR_STATUS messages heard
   int64_t status_utime = 0;                       ///< the last one's utime, µs
+  double joint_speed = -1.0;  ///< the last one's largest measured joint speed, rad/s (-1: none)
   std::vector<kitt::primitive_t> primitives;      ///< PRIMITIVE messages heard (newest last)
 };
 

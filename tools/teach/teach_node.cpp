@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cmath>
 
 #include "kitt/codec/codec.hpp"
 #include "kitt/core/channels.hpp"
@@ -70,11 +71,26 @@ void TeachNode::onFri(const lcm::ReceiveBuffer* rbuf, const std::string&) {
 void TeachNode::onWorld(const lcm::ReceiveBuffer*, const std::string&) { bus_.simulator = true; }
 
 void TeachNode::onStatus(const lcm::ReceiveBuffer* rbuf, const std::string&) {
-  int64_t t = 0;
-  if (codec::statusUtime(rbuf->data, rbuf->data_size, t)) {
-    ++bus_.statuses;
-    bus_.status_utime = t;
+  if (!codec::decodeStatusBytes(rbuf->data, rbuf->data_size, status_msg_)) return;
+  ++bus_.statuses;
+  bus_.status_utime = status_msg_.utime;
+  double speed = 0.0;
+  for (const double v : status_msg_.joint_velocity_estimated) {
+    speed = std::isfinite(v) ? std::max(speed, std::abs(v)) : 1e9;  // NaN: not at rest
   }
+  bus_.joint_speed = speed;
+}
+
+bool TeachNode::waitFor(const std::function<bool()>& done, double timeout_s) {
+  const auto deadline = Clock::now() + std::chrono::duration_cast<Clock::duration>(
+                                           std::chrono::duration<double>(timeout_s));
+  while (!done()) {
+    const auto left = std::chrono::duration_cast<std::chrono::milliseconds>(deadline - Clock::now())
+                          .count();
+    if (left <= 0) return done();
+    lcm_.handleTimeout(static_cast<int>(std::clamp<int64_t>(left, 0, 100)) + 1);
+  }
+  return true;
 }
 
 void TeachNode::onPrimitive(const lcm::ReceiveBuffer* rbuf, const std::string&) {

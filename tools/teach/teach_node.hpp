@@ -12,9 +12,11 @@
 #include <lcm/lcm-cpp.hpp>
 
 #include <cstdint>
+#include <functional>
 #include <string>
 #include <vector>
 
+#include "kitt/lwr_status_t.hpp"
 #include "teach.hpp"
 
 namespace kitt::teach {
@@ -35,6 +37,9 @@ class TeachNode {
   /// or @p timeout_s) or a query (listens until it heard everything or @p timeout_s).
   Outcome run(const Request& request, int32_t sequence, double timeout_s, double resend_s = 0.2);
 
+  /// Handles the bus until @p done() is true (checked after each message) or @p timeout_s
+  /// passed; returns done().
+  bool waitFor(const std::function<bool()>& done, double timeout_s);
   /// Commands published by the last run() (the first send and the resends).
   int sent() const { return sent_; }
   const BusSnapshot& bus() const { return bus_; }
@@ -51,6 +56,7 @@ class TeachNode {
   lcm::LCM& lcm_;
   std::vector<lcm::Subscription*> subs_;
   BusSnapshot bus_;
+  kitt::lwr_status_t status_msg_;
   std::vector<kitt::teach_reply_t> replies_;  ///< replies to the command being sent
   int32_t sequence_ = 0;
   int8_t command_ = 0;

@@ -17,8 +17,9 @@ add_test(NAME scenarios_generated_test
   COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/scenarios_generated_test.sh ${CMAKE_SOURCE_DIR})
 set_tests_properties(scenarios_generated_test PROPERTIES LABELS unit TIMEOUT 60)
 
-# kitt-teach: its core (words, replies, exit codes, status text) and its node on memq://.
-kitt_add_test(NAME tools_teach_test LABEL unit SOURCES teach_test.cpp LIBS kitt::teach)
+# kitt-teach: its core (words, replies, exit codes, status text, scripts) and its node on memq://.
+kitt_add_test(NAME tools_teach_test LABEL unit SOURCES teach_test.cpp teach_script_test.cpp
+  LIBS kitt::teach)
 
 # kitt-console's core: inbox, decimation, decoding, validation and JSON (no LCM, no sockets).
 kitt_add_test(NAME tools_console_core_test LABEL unit SOURCES console_core_test.cpp
