@@ -24,6 +24,7 @@
 #include <vector>
 
 #include "fault_support.hpp"
+#include "teach_process.hpp"
 #include "kitt/core/channels.hpp"
 #include "kitt/harness/bus_monitor.hpp"
 #include "kitt/harness/child.hpp"
@@ -34,118 +35,8 @@
 namespace kitt::teach {
 namespace {
 
-namespace fs = std::filesystem;
-using harness::BusMonitor;
-using harness::Child;
-
-struct ToolRun {
-  int exit_code = -1;
-  std::string output;  ///< stdout and stderr
-  double wall_s = 0.0;
-};
-
-class TeachProcess : public ::testing::Test {
- protected:
-  void SetUp() override {
-    std::string why;
-    ASSERT_TRUE(harness::enterPrivateNetwork(&why)) << why;
-    dir_ = (fs::temp_directory_path() / ("kitt_teach_process_" + std::to_string(::getpid())))
-               .string();
-    fs::remove_all(dir_);
-    fs::create_directories(dir_);
-    lcm_ = std::make_unique<lcm::LCM>(url_);
-    ASSERT_TRUE(lcm_->good());
-    bus_ = std::make_unique<BusMonitor>(*lcm_, BusMonitor::kAll & ~BusMonitor::kStatus &
-                                                   ~BusMonitor::kCommand);
-  }
-
-  void TearDown() override {
-    controller_.reset();
-    learner_.reset();
-    sim_.reset();
-    if (!HasFailure()) fs::remove_all(dir_);
-  }
-
-  bool waitFor(const std::function<bool()>& done, double timeout_s) {
-    return harness::waitFor(*lcm_, done, timeout_s);
-  }
-
-  std::string logs() {
-    std::string s;
-    for (Child* c : {sim_.get(), controller_.get(), learner_.get()}) {
-      if (c != nullptr) s += "--- " + c->name() + "\n" + c->output();
-    }
-    return s;
-  }
-
-  void startSim() {
-    sim_ = std::make_unique<Child>();
-    sim_->start("kitt-sim",
-                {test::binDir() + "/kitt-sim", "--lcm-url", url_, "--rate", "1", "--config",
-                 test::sourcePath("scenarios/robot_task.yaml")},
-                dir_ + "/sim.log", {.lcm_url = url_});
-  }
-
-  void startController() {
-    controller_ = std::make_unique<Child>();
-    controller_->start("kitt-controller",
-                       {test::binDir() + "/kitt-controller", "--lcm-url", url_},
-                       dir_ + "/controller." + std::to_string(++controller_starts_) + ".log",
-                       {.lcm_url = url_});
-    const int64_t ttcs = bus_->ttcs;
-    ASSERT_TRUE(waitFor([&] { return bus_->ttcs > ttcs; }, 30.0))
-        << "no TTC_STATUS from kitt-controller\n" << logs();
-  }
-
-  void startLearner() {
-    learner_ = std::make_unique<Child>();
-    learner_->start("kitt-learner",
-                    {test::binDir() + "/kitt-learner", "--lcm-url", url_, "--store",
-                     dir_ + "/store"},
-                    dir_ + "/learner.log", {.lcm_url = url_});
-    const int64_t statuses = bus_->learner_statuses;
-    ASSERT_TRUE(waitFor([&] { return bus_->learner_statuses > statuses; }, 30.0))
-        << "no LEARNER_STATUS from kitt-learner\n" << logs();
-  }
-
-  std::string learnerEvents(size_t from) {
-    std::string s = "learner events:\n";
-    for (size_t k = from; k < bus_->learner_events.size(); ++k) s += "  " + bus_->learner_events[k] + "\n";
-    return s;
-  }
-
-  // kitt-teach WORDS with --timeout @p timeout_s; the bus is handled meanwhile.
-  ToolRun teach(const std::vector<std::string>& words, double timeout_s) {
-    std::vector<std::string> argv = {test::binDir() + "/kitt-teach", "--lcm-url", url_,
-                                     "--timeout", std::to_string(timeout_s)};
-    argv.insert(argv.end(), words.begin(), words.end());
-    Child tool;
-    const auto start = std::chrono::steady_clock::now();
-    tool.start("kitt-teach", argv, dir_ + "/teach." + std::to_string(++teach_runs_) + ".log",
-               {.lcm_url = url_});
-    ToolRun r;
-    // Its own timeout plus the start-up of a process on a loaded machine.
-    if (!waitFor([&] { return !tool.running(); }, timeout_s + 30.0)) {
-      r.output = "kitt-teach did not end\n" + tool.output();
-      return r;
-    }
-    r.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-    r.exit_code = tool.exit().running || tool.exit().signal != 0 ? -1 : tool.exit().exit_code;
-    r.output = tool.output();
-    return r;
-  }
-
-  std::string url_ = harness::kLoopbackUrl;
-  std::string dir_;
-  std::unique_ptr<lcm::LCM> lcm_;
-  std::unique_ptr<BusMonitor> bus_;
-  std::unique_ptr<Child> sim_;
-  std::unique_ptr<Child> controller_;
-  std::unique_ptr<Child> learner_;
-  int controller_starts_ = 0;
-  int teach_runs_ = 0;
-  int execute_retries_ = 0;
-};
+using test_process::TeachProcess;
+using test_process::ToolRun;
 
 TEST_F(TeachProcess, StatusRefusalHomeFitNoReplyFromAKilledControllerAndARestart) {
   ASSERT_NO_FATAL_FAILURE(startSim());
@@ -254,6 +145,7 @@ TEST_F(TeachProcess, StatusRefusalHomeFitNoReplyFromAKilledControllerAndARestart
   // republished PRIMITIVE on udpm, it asks again at the next LEARNER_STATUS (1 Hz): the operator
   // may then have to repeat it once, after a second.
   ToolRun execute = teach({"execute", "ee"}, 5.0);
+  int execute_retries = 0;
   for (int attempt = 0; attempt < 3 && execute.exit_code == 3 &&
                         execute.output.find("no version of primitive 'ee' received yet") !=
                             std::string::npos;
@@ -261,13 +153,13 @@ TEST_F(TeachProcess, StatusRefusalHomeFitNoReplyFromAKilledControllerAndARestart
     const int64_t statuses = bus_->learner_statuses;
     waitFor([&] { return bus_->learner_statuses >= statuses + 2; }, 5.0);
     execute = teach({"execute", "ee"}, 5.0);
-    ++execute_retries_;
+    ++execute_retries;
   }
   EXPECT_EQ(execute.exit_code, 0) << execute.output << learnerEvents(events_before);
   EXPECT_NE(execute.output.find("controller took EXECUTE: executing ee v1"), std::string::npos)
       << execute.output;
-  RecordProperty("execute_retries", execute_retries_);
-  std::printf("execute after the restart: %d repetitions\n", execute_retries_);
+  RecordProperty("execute_retries", execute_retries);
+  std::printf("execute after the restart: %d repetitions\n", execute_retries);
   EXPECT_TRUE(waitFor([&] { return bus_->ttc.mode == kitt::ttc_status_t::MODE_EXECUTE; }, 10.0))
       << logs();
 }

@@ -1,0 +1,146 @@
+// The operator session of the README (README.md "An operator session with kitt-teach",
+// controller/README.md), done with kitt-teach only against the real processes: kitt-sim
+// (--rate 1), kitt-controller and kitt-learner over udpm in a private network namespace.
+// kitt-teach cannot push the arm: the operator's hand is the simulator's push (SIM_PUSH, sent by
+// this test), on the flange in teach mode (each demonstration) and during the execution (the
+// correction). Steps and what is asserted:
+//  - `set fi=5 fs=15 eta=0.9` taken by both receivers; `home` taken, the arm homes (mode HOME,
+//    then IDLE);
+//  - `teach` taken; five times `record start ee` / a 20 N push along +y for 1 s / `record stop
+//    ee`, each taken, the flange moved by the push (> 4 cm) and the demonstration reached the
+//    learner (LEARNER_STATUS: 1..5 demonstrations of ee); between two recordings the arm is
+//    pushed back (not recorded); `stop` taken (mode IDLE);
+//  - `fit ee` taken; ee v1 published; `primitives` lists ee v1 with 5 demonstrations;
+//  - `execute ee` taken (executing ee v1, mode EXECUTE); a 25 N push on the flange along -x
+//    for 0.5 s during the run (felt by the controller: |f_e| > 5 N); the corrected execution
+//    ends (mode IDLE) and refines ee: ee v2 published;
+//  - `stop` taken; the controller is IDLE.
+// Every wait is a deadline on the bus or a child's exit, never a sleep.
+
+#include <gtest/gtest.h>
+#include <lcm/lcm-cpp.hpp>
+
+#include <cmath>
+#include <cstdio>
+#include <string>
+#include <vector>
+
+#include "kitt/core/channels.hpp"
+#include "kitt/sim_push_t.hpp"
+#include "kitt/ttc_status_t.hpp"
+#include "teach_process.hpp"
+
+namespace kitt::teach {
+namespace {
+
+using test_process::TeachProcess;
+using test_process::ToolRun;
+using Ttc = kitt::ttc_status_t;
+
+class OperatorSession : public TeachProcess {
+ protected:
+  // kitt-teach WORDS, which must be taken (exit 0) with @p expect in its output.
+  void taken(const std::vector<std::string>& words, const std::string& expect = "") {
+    const ToolRun r = teach(words, 5.0);
+    std::string line;
+    for (const std::string& w : words) line += w + " ";
+    ASSERT_EQ(r.exit_code, 0) << line << ": " << r.output << logs();
+    ASSERT_NE(r.output.find(expect), std::string::npos) << line << ": " << r.output;
+  }
+
+  // A push of @p force (N, world) on the flange for @p duration s: resent until the controller
+  // feels it (|f_e| above 5 N on TTC_STATUS; a datagram may be lost), then waited out in robot
+  // time (TTC_STATUS utime) and until |f_e| is back under 2 N.
+  void push(double fx, double fy, double duration) {
+    kitt::sim_push_t p{};
+    p.link = "link_7";
+    p.force[0] = fx;
+    p.force[1] = fy;
+    p.duration = duration;
+    bool felt = false;
+    for (int attempt = 0; attempt < 5 && !felt; ++attempt) {
+      p.utime = bus_->ttc.utime;
+      lcm_->publish(channels::kSimPush, &p);
+      felt = waitFor([&] { return bus_->ttc.force_norm > 5.0; }, 2.0);
+    }
+    ASSERT_TRUE(felt) << "the push was not felt\n" << logs();
+    const int64_t felt_at = bus_->ttc.utime;
+    ASSERT_TRUE(waitFor(
+        [&] {
+          return bus_->ttc.utime > felt_at + static_cast<int64_t>(duration * 1e6) &&
+                 bus_->ttc.force_norm < 2.0;
+        },
+        duration + 20.0))
+        << "the push did not end\n" << logs();
+  }
+
+  double flangeY() const { return bus_->ttc.ee_position_measured[1]; }
+
+  int learnerDemonstrations(const std::string& name) const {
+    for (const auto& p : bus_->learner.primitives) {
+      if (p.name == name) return p.num_demonstrations;
+    }
+    return 0;
+  }
+
+  bool published(const std::string& name, int version) const {
+    for (const auto& p : bus_->primitives) {
+      if (p.name == name && p.version >= version) return true;
+    }
+    for (const auto& p : bus_->learner.primitives) {
+      if (p.name == name && p.version >= version) return true;
+    }
+    return false;
+  }
+};
+
+TEST_F(OperatorSession, TeachRecordFiveFitExecuteCorrectStop) {
+  ASSERT_NO_FATAL_FAILURE(startSim());
+  ASSERT_NO_FATAL_FAILURE(startController());
+  ASSERT_NO_FATAL_FAILURE(startLearner());
+
+  ASSERT_NO_FATAL_FAILURE(taken({"set", "fi=5", "fs=15", "eta=0.9"}));
+  ASSERT_NO_FATAL_FAILURE(taken({"home"}, "controller took HOME"));
+  ASSERT_TRUE(waitFor([&] { return bus_->ttc.mode == Ttc::MODE_HOME; }, 10.0)) << logs();
+  ASSERT_TRUE(waitFor([&] { return bus_->ttc.mode == Ttc::MODE_IDLE; }, 30.0))
+      << "not home\n" << logs();
+
+  ASSERT_NO_FATAL_FAILURE(taken({"teach"}, "controller took TEACH"));
+  ASSERT_TRUE(waitFor([&] { return bus_->ttc.mode == Ttc::MODE_TEACH; }, 10.0)) << logs();
+  for (int k = 1; k <= 5; ++k) {
+    SCOPED_TRACE("demonstration " + std::to_string(k));
+    ASSERT_NO_FATAL_FAILURE(taken({"record", "start", "ee"}, "controller took RECORD_START"));
+    const double y0 = flangeY();
+    ASSERT_NO_FATAL_FAILURE(push(0.0, 20.0, 1.0));  // the operator's hand guides the flange
+    EXPECT_GT(flangeY() - y0, 0.04) << "the push did not move the flange";
+    ASSERT_NO_FATAL_FAILURE(taken({"record", "stop", "ee"}, "controller took RECORD_STOP"));
+    ASSERT_TRUE(waitFor([&] { return learnerDemonstrations("ee") == k; }, 15.0))
+        << "the learner has " << learnerDemonstrations("ee") << " demonstrations\n"
+        << logs();
+    ASSERT_NO_FATAL_FAILURE(push(0.0, -20.0, 1.0));  // back to the start, not recorded
+  }
+  ASSERT_NO_FATAL_FAILURE(taken({"stop"}, "controller took STOP"));
+  ASSERT_TRUE(waitFor([&] { return bus_->ttc.mode == Ttc::MODE_IDLE; }, 10.0)) << logs();
+
+  ASSERT_NO_FATAL_FAILURE(taken({"fit", "ee"}, "learner took FIT"));
+  ASSERT_TRUE(waitFor([&] { return published("ee", 1); }, 60.0)) << "no ee v1\n" << logs();
+  ASSERT_NO_FATAL_FAILURE(taken({"primitives"}, "ee v1: 5 demonstrations"));
+
+  ASSERT_NO_FATAL_FAILURE(taken({"execute", "ee"}, "controller took EXECUTE: executing ee v1"));
+  ASSERT_TRUE(waitFor([&] { return bus_->ttc.mode == Ttc::MODE_EXECUTE; }, 10.0)) << logs();
+  // The correction: once the primitive runs (after the approach to its start).
+  ASSERT_TRUE(waitFor([&] { return bus_->ttc.execution_time > 0.2; }, 30.0))
+      << "the run did not start\n" << logs();
+  ASSERT_NO_FATAL_FAILURE(push(-25.0, 0.0, 0.5));
+  ASSERT_TRUE(waitFor([&] { return bus_->ttc.mode == Ttc::MODE_IDLE; }, 30.0))
+      << "the execution did not end\n" << logs();
+  ASSERT_TRUE(waitFor([&] { return published("ee", 2); }, 60.0))
+      << "the corrected execution did not refine ee\n" << logs();
+
+  ASSERT_NO_FATAL_FAILURE(taken({"stop"}, "controller took STOP"));
+  EXPECT_TRUE(waitFor([&] { return bus_->ttc.mode == Ttc::MODE_IDLE; }, 5.0)) << logs();
+  EXPECT_TRUE(sim_->running() && controller_->running() && learner_->running()) << logs();
+}
+
+}  // namespace
+}  // namespace kitt::teach
