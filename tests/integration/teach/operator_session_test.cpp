@@ -15,6 +15,10 @@
 //    for 0.5 s during the run (felt by the controller: |f_e| > 5 N); the corrected execution
 //    ends (mode IDLE) and refines ee: ee v2 published;
 //  - `stop` taken; the controller is IDLE.
+// On a loaded machine the free-running simulator may hold the arm when a command comes late
+// (stale commands): the controller then shows mode HELD and ends what runs, unrecorded (its
+// documented recovery). The operator would repeat the step: so does the test (TEACH again, the
+// demonstration again, the execution again; at most 3 repeats, counted and printed).
 // Every wait is a deadline on the bus or a child's exit, never a sleep.
 
 #include <gtest/gtest.h>
@@ -37,14 +41,53 @@ using test_process::TeachProcess;
 using test_process::ToolRun;
 using Ttc = kitt::ttc_status_t;
 
+// The controller's mode changes on TTC_STATUS, with their robot time.
+struct ModeLog {
+  void onTtc(const lcm::ReceiveBuffer*, const std::string&, const kitt::ttc_status_t* m) {
+    if (m->mode != mode) {
+      mode = m->mode;
+      changes += " mode " + std::to_string(static_cast<int>(m->mode)) + "@" +
+                 std::to_string(static_cast<double>(m->utime) * 1e-6);
+      if (m->mode == Ttc::MODE_HELD) ++holds;
+    }
+  }
+  int8_t mode = -1;
+  int holds = 0;
+  std::string changes;
+};
+
 class OperatorSession : public TeachProcess {
  protected:
+  void SetUp() override {
+    TeachProcess::SetUp();
+    if (lcm_) lcm_->subscribe(channels::kTtcStatus, &ModeLog::onTtc, &modes_);
+  }
+
+  std::string history() { return "controller modes:" + modes_.changes + "\n" + logs(); }
+
+  // TEACH again after the controller left it (a driver hold under load: mode HELD ends what
+  // runs; TEACH is refused until the driver follows again), as the operator would.
+  void teachAgain() {
+    ++repeats_;
+    ToolRun r;
+    for (int attempt = 0; attempt < 20; ++attempt) {
+      r = teach({"teach"}, 5.0);
+      if (r.exit_code == 0) break;
+      const int64_t t = bus_->ttc.utime;
+      waitFor([&] { return bus_->ttc.utime > t + 200'000; }, 5.0);
+    }
+    ASSERT_EQ(r.exit_code, 0) << r.output << history();
+    ASSERT_TRUE(waitFor([&] { return bus_->ttc.mode == Ttc::MODE_TEACH; }, 10.0)) << history();
+  }
+
+  ModeLog modes_;
+  int repeats_ = 0;
   // kitt-teach WORDS, which must be taken (exit 0) with @p expect in its output.
   void taken(const std::vector<std::string>& words, const std::string& expect = "") {
     const ToolRun r = teach(words, 5.0);
     std::string line;
     for (const std::string& w : words) line += w + " ";
-    ASSERT_EQ(r.exit_code, 0) << line << ": " << r.output << logs();
+    ASSERT_EQ(r.exit_code, 0) << line << ": " << r.output << history();
     ASSERT_NE(r.output.find(expect), std::string::npos) << line << ": " << r.output;
   }
 
@@ -109,14 +152,24 @@ TEST_F(OperatorSession, TeachRecordFiveFitExecuteCorrectStop) {
   ASSERT_TRUE(waitFor([&] { return bus_->ttc.mode == Ttc::MODE_TEACH; }, 10.0)) << logs();
   for (int k = 1; k <= 5; ++k) {
     SCOPED_TRACE("demonstration " + std::to_string(k));
+    if (bus_->ttc.mode != Ttc::MODE_TEACH) {
+      ASSERT_NO_FATAL_FAILURE(teachAgain());
+    }
     ASSERT_NO_FATAL_FAILURE(taken({"record", "start", "ee"}, "controller took RECORD_START"));
     const double y0 = flangeY();
+    const int holds = modes_.holds;
     ASSERT_NO_FATAL_FAILURE(push(0.0, 20.0, 1.0));  // the operator's hand guides the flange
-    EXPECT_GT(flangeY() - y0, 0.04) << "the push did not move the flange";
+    if (modes_.holds > holds) {
+      // The driver held during the recording: it ended, unpublished. Again, from TEACH.
+      ASSERT_LT(repeats_, 3) << "too many driver holds\n" << history();
+      --k;
+      continue;
+    }
+    EXPECT_GT(flangeY() - y0, 0.04) << "the push did not move the flange\n" << history();
     ASSERT_NO_FATAL_FAILURE(taken({"record", "stop", "ee"}, "controller took RECORD_STOP"));
     ASSERT_TRUE(waitFor([&] { return learnerDemonstrations("ee") == k; }, 15.0))
         << "the learner has " << learnerDemonstrations("ee") << " demonstrations\n"
-        << logs();
+        << history();
     ASSERT_NO_FATAL_FAILURE(push(0.0, -20.0, 1.0));  // back to the start, not recorded
   }
   ASSERT_NO_FATAL_FAILURE(taken({"stop"}, "controller took STOP"));
@@ -126,20 +179,37 @@ TEST_F(OperatorSession, TeachRecordFiveFitExecuteCorrectStop) {
   ASSERT_TRUE(waitFor([&] { return published("ee", 1); }, 60.0)) << "no ee v1\n" << logs();
   ASSERT_NO_FATAL_FAILURE(taken({"primitives"}, "ee v1: 5 demonstrations"));
 
-  ASSERT_NO_FATAL_FAILURE(taken({"execute", "ee"}, "controller took EXECUTE: executing ee v1"));
-  ASSERT_TRUE(waitFor([&] { return bus_->ttc.mode == Ttc::MODE_EXECUTE; }, 10.0)) << logs();
-  // The correction: once the primitive runs (after the approach to its start).
-  ASSERT_TRUE(waitFor([&] { return bus_->ttc.execution_time > 0.2; }, 30.0))
-      << "the run did not start\n" << logs();
-  ASSERT_NO_FATAL_FAILURE(push(-25.0, 0.0, 0.5));
-  ASSERT_TRUE(waitFor([&] { return bus_->ttc.mode == Ttc::MODE_IDLE; }, 30.0))
-      << "the execution did not end\n" << logs();
+  // The execution with its correction (again should the driver hold during it: a hold ends the
+  // execution unrecorded).
+  for (int attempt = 0; attempt < 3; ++attempt) {
+    const int holds = modes_.holds;
+    ASSERT_NO_FATAL_FAILURE(
+        taken({"execute", "ee"}, "controller took EXECUTE: executing ee v1"));
+    ASSERT_TRUE(waitFor([&] { return bus_->ttc.mode == Ttc::MODE_EXECUTE; }, 10.0))
+        << history();
+    // The correction: once the primitive runs (after the approach to its start).
+    ASSERT_TRUE(waitFor([&] { return bus_->ttc.execution_time > 0.2; }, 30.0))
+        << "the run did not start\n" << history();
+    ASSERT_NO_FATAL_FAILURE(push(-25.0, 0.0, 0.5));
+    ASSERT_TRUE(waitFor(
+        [&] {
+          return bus_->ttc.mode == Ttc::MODE_IDLE || bus_->ttc.mode == Ttc::MODE_HELD;
+        },
+        30.0))
+        << "the execution did not end\n" << history();
+    if (modes_.holds == holds) break;
+    ++repeats_;
+    ASSERT_TRUE(waitFor([&] { return bus_->ttc.mode == Ttc::MODE_IDLE; }, 10.0)) << history();
+  }
   ASSERT_TRUE(waitFor([&] { return published("ee", 2); }, 60.0))
-      << "the corrected execution did not refine ee\n" << logs();
+      << "the corrected execution did not refine ee\n" << history();
 
   ASSERT_NO_FATAL_FAILURE(taken({"stop"}, "controller took STOP"));
   EXPECT_TRUE(waitFor([&] { return bus_->ttc.mode == Ttc::MODE_IDLE; }, 5.0)) << logs();
   EXPECT_TRUE(sim_->running() && controller_->running() && learner_->running()) << logs();
+  RecordProperty("repeats_after_driver_holds", repeats_);
+  std::printf("steps repeated after a driver hold: %d; controller modes:%s\n", repeats_,
+              modes_.changes.c_str());
 }
 
 }  // namespace
