@@ -81,6 +81,11 @@ void TeachNode::onStatus(const lcm::ReceiveBuffer* rbuf, const std::string&) {
   bus_.joint_speed = speed;
 }
 
+void TeachNode::poll() {
+  for (int k = 0; k < 100000 && lcm_.handleTimeout(0) > 0; ++k) {
+  }
+}
+
 bool TeachNode::waitFor(const std::function<bool()>& done, double timeout_s) {
   const auto deadline = Clock::now() + std::chrono::duration_cast<Clock::duration>(
                                            std::chrono::duration<double>(timeout_s));

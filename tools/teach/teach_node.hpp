@@ -40,6 +40,10 @@ class TeachNode {
   /// Handles the bus until @p done() is true (checked after each message) or @p timeout_s
   /// passed; returns done().
   bool waitFor(const std::function<bool()>& done, double timeout_s);
+  /// Handles the messages already received, without waiting.
+  void poll();
+  /// The bus's file descriptor (readable when a message waits), for a select() loop.
+  int fileno() { return lcm_.getFileno(); }
   /// Commands published by the last run() (the first send and the resends).
   int sent() const { return sent_; }
   const BusSnapshot& bus() const { return bus_; }

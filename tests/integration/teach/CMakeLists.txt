@@ -8,3 +8,8 @@ add_dependencies(teach_process_test kitt-sim kitt-controller kitt-learner kitt-t
 kitt_add_test(NAME operator_session_test LABEL integration SOURCES operator_session_test.cpp
   LIBS kitt::harness kitt::test_support TIMEOUT 240)
 add_dependencies(operator_session_test kitt-sim kitt-controller kitt-learner kitt-teach)
+# kitt-teach session on a pseudo-terminal (forkpty), udpm in a private network namespace: the
+# live status prompt, Esc as STOP, the arrow keys, quit.
+kitt_add_test(NAME teach_session_terminal_test LABEL integration
+  SOURCES session_terminal_test.cpp LIBS kitt::harness kitt::test_support util TIMEOUT 120)
+add_dependencies(teach_session_terminal_test kitt-teach)

@@ -202,6 +202,49 @@ TEST(TeachSession, StatusLineAndQuitWords) {
   EXPECT_FALSE(isQuit("stop"));
 }
 
+TEST(TeachSession, ALoneEscIsStopAndEscapeSequencesGoToReadline) {
+  // A lone Esc waits (an arrow key's bytes may follow), then, quiet, is STOP.
+  std::string pending = "\x1b";
+  KeyDecision d = decideKeys(pending, false);
+  EXPECT_FALSE(d.stop);
+  EXPECT_EQ(d.to_readline, "");
+  EXPECT_EQ(pending, "\x1b");
+  d = decideKeys(pending, true);
+  EXPECT_TRUE(d.stop);
+  EXPECT_EQ(d.to_readline, "");
+  EXPECT_EQ(pending, "");
+  // Arrow keys and Alt-b: the whole sequence to readline, no STOP, quiet or not.
+  for (const std::string keys : {"\x1b[A", "\x1bOB", "\x1b" "b", "\x1b[1;5C"}) {
+    pending = keys;
+    d = decideKeys(pending, true);
+    EXPECT_FALSE(d.stop);
+    EXPECT_EQ(d.to_readline, keys);
+    EXPECT_EQ(pending, "");
+  }
+  // Typing: to readline.
+  pending = "stop\r";
+  d = decideKeys(pending, false);
+  EXPECT_FALSE(d.stop);
+  EXPECT_EQ(d.to_readline, "stop\r");
+  pending.clear();
+  EXPECT_FALSE(decideKeys(pending, true).stop);
+}
+
+TEST(TeachSession, ThePromptCarriesTheStatusCutToTheTerminal) {
+  BusSnapshot bus;
+  EXPECT_EQ(statusPrompt(bus, 0),
+            "[controller silent | learner silent | driver silent] kitt> ");
+  EXPECT_EQ(statusPrompt(bus, 200), statusPrompt(bus, 0));
+  // 60 columns: 36 for the prompt (24 left for typing), the status cut with "...".
+  const std::string cut = statusPrompt(bus, 60);
+  EXPECT_EQ(cut, "[controller silent | lear...] kitt> ");
+  EXPECT_EQ(cut.size(), 36u);
+  kitt::ttc_status_t c{};
+  c.mode = kitt::ttc_status_t::MODE_TEACH;
+  bus.controller = c;
+  EXPECT_EQ(statusPrompt(bus, 0).rfind("[controller TEACH, |f_e| 0.0 N | ", 0), 0u);
+}
+
 // A receiver on the same memq bus that drops the first two copies of each command and answers
 // the third (and every later copy) with the same reply.
 struct LossyReceiver {
