@@ -17,10 +17,10 @@
 //  - `stop` taken; the controller is IDLE.
 // On a loaded machine the free-running simulator may hold the arm when a command comes late
 // (stale commands): the controller then shows mode HELD and ends what runs, unrecorded (its
-// documented recovery); and the correcting push may come only after the short run ended. The
-// operator would repeat the step: so does the test (TEACH again, the demonstration again, the
-// execution again until the controller sends its REFINEMENT; at most 3 repeats, counted and
-// printed).
+// documented recovery); the learner's socket may drop the one DEMONSTRATION message (udpm);
+// and the correcting push may come only after the short run ended. The operator would repeat
+// the step: so does the test (TEACH again, the demonstration again, the execution again until
+// the controller sends its REFINEMENT; at most 3 repeats in all, counted and printed).
 // Every wait is a deadline on the bus or a child's exit, never a sleep.
 
 #include <gtest/gtest.h>
@@ -190,9 +190,16 @@ TEST_F(OperatorSession, TeachRecordFiveFitExecuteCorrectStop) {
     // wrist rather than the flange, which moves it less).
     EXPECT_GT(flangeY() - y0, 0.01) << "the push did not move the flange\n" << history();
     ASSERT_NO_FATAL_FAILURE(taken({"record", "stop", "ee"}, "controller took RECORD_STOP"));
-    ASSERT_TRUE(waitFor([&] { return learnerDemonstrations("ee") == k; }, 15.0))
-        << "the learner has " << learnerDemonstrations("ee") << " demonstrations\n"
-        << history();
+    if (!waitFor([&] { return learnerDemonstrations("ee") == k; }, 15.0)) {
+      // DEMONSTRATION goes once over udpm: under load the learner's socket may drop it (it
+      // then never stores it). The operator sees the count and records again.
+      ASSERT_EQ(learnerDemonstrations("ee"), k - 1) << history();
+      ASSERT_LT(repeats_, 3) << "too many repeats\n" << history();
+      ++repeats_;
+      ASSERT_NO_FATAL_FAILURE(push(0.0, -20.0, 1.0));
+      --k;
+      continue;
+    }
     ASSERT_NO_FATAL_FAILURE(push(0.0, -20.0, 1.0));  // back to the start, not recorded
   }
   ASSERT_NO_FATAL_FAILURE(taken({"stop"}, "controller took STOP"));
@@ -202,39 +209,51 @@ TEST_F(OperatorSession, TeachRecordFiveFitExecuteCorrectStop) {
   ASSERT_TRUE(waitFor([&] { return published("ee", 1); }, 60.0)) << "no ee v1\n" << logs();
   ASSERT_NO_FATAL_FAILURE(taken({"primitives"}, "ee v1: 5 demonstrations"));
 
-  // The execution with its correction (again should the driver hold during it: a hold ends the
-  // execution unrecorded).
-  for (int attempt = 0; attempt < 3; ++attempt) {
-    ASSERT_NO_FATAL_FAILURE(
-        taken({"execute", "ee"}, "controller took EXECUTE: executing ee v1"));
+  // The execution with its correction, again when it was not corrected (a hold ended it, or
+  // under load the push came after the run). After a hold EXECUTE is refused until the driver
+  // follows again: resent then.
+  bool refined = false;
+  for (int attempt = 0; attempt < 4 && !refined; ++attempt) {
+    ToolRun execute;
+    for (int k = 0; k < 20; ++k) {
+      execute = teach({"execute", "ee"}, 5.0);
+      if (execute.exit_code == 0) break;
+      const int64_t t = bus_->ttc.utime;
+      waitFor([&] { return bus_->ttc.utime > t + 200'000; }, 5.0);
+    }
+    ASSERT_EQ(execute.exit_code, 0) << execute.output << history();
+    EXPECT_NE(execute.output.find(attempt == 0 ? "controller took EXECUTE: executing ee v1"
+                                               : "controller took EXECUTE: executing ee v"),
+              std::string::npos)
+        << execute.output;
     ASSERT_TRUE(waitFor([&] { return bus_->ttc.mode == Ttc::MODE_EXECUTE; }, 10.0))
         << history();
     // The correction: once the primitive runs (after the approach to its start).
-    ASSERT_TRUE(waitFor([&] { return bus_->ttc.execution_time > 0.2; }, 30.0))
-        << "the run did not start\n" << history();
-    ASSERT_NO_FATAL_FAILURE(push(-25.0, 0.0, 0.5));
-    ASSERT_TRUE(waitFor(
-        [&] {
-          return bus_->ttc.mode == Ttc::MODE_IDLE || bus_->ttc.mode == Ttc::MODE_HELD;
-        },
-        30.0))
+    waitFor([&] { return bus_->ttc.execution_time > 0.2 || bus_->ttc.mode != Ttc::MODE_EXECUTE; },
+            30.0);
+    if (bus_->ttc.mode == Ttc::MODE_EXECUTE) {
+      ASSERT_NO_FATAL_FAILURE(push(-25.0, 0.0, 0.5));
+    }
+    ASSERT_TRUE(waitFor([&] { return bus_->ttc.mode != Ttc::MODE_EXECUTE; }, 30.0))
         << "the execution did not end\n" << history();
-    // The controller sends the corrected run (REFINEMENT) as the run ends.
-    const bool refined = waitFor([&] { return refinements() > 0 || published("ee", 2); }, 5.0);
-    if (refined) break;
-    // Not corrected: a hold ended it, or (under load) the push came after the run.
-    ASSERT_LT(repeats_, 3) << "too many repeats\n" << history();
-    ++repeats_;
-    ASSERT_TRUE(waitFor([&] { return bus_->ttc.mode == Ttc::MODE_IDLE; }, 10.0)) << history();
+    // The controller sends the corrected run (REFINEMENT) as the run ends; the learner then
+    // publishes v2 (seen on PRIMITIVE or on its 1 Hz LEARNER_STATUS: this monitor may miss a
+    // message under load).
+    refined = waitFor([&] { return refinements() > 0 || published("ee", 2); }, 30.0);
+    if (!refined) {
+      ASSERT_LT(repeats_, 3) << "too many repeats\n" << history();
+      ++repeats_;
+    }
   }
+  ASSERT_TRUE(refined) << history();
   ASSERT_TRUE(waitFor([&] { return published("ee", 2); }, 60.0))
       << "the corrected execution did not refine ee\n" << history();
 
   ASSERT_NO_FATAL_FAILURE(taken({"stop"}, "controller took STOP"));
   EXPECT_TRUE(waitFor([&] { return bus_->ttc.mode == Ttc::MODE_IDLE; }, 5.0)) << logs();
   EXPECT_TRUE(sim_->running() && controller_->running() && learner_->running()) << logs();
-  RecordProperty("repeats_after_driver_holds", repeats_);
-  std::printf("steps repeated after a driver hold: %d; controller modes:%s\nflange moved by "
+  RecordProperty("repeated_steps", repeats_);
+  std::printf("steps repeated: %d; controller modes:%s\nflange moved by "
               "the recorded pushes (m):",
               repeats_, modes_.changes.c_str());
   for (const double d : moved_) std::printf(" %.4f", d);

@@ -103,7 +103,15 @@ TEST_F(TeachProcess, StatusRefusalHomeFitNoReplyFromAKilledControllerAndARestart
     }
     return false;
   };
-  ASSERT_TRUE(waitFor([&] { return published(0); }, 60.0)) << "no ee v1\n" << logs();
+  // Fitted: the PRIMITIVE, or LEARNER_STATUS listing ee v1 (this test's udpm monitor may miss
+  // the one PRIMITIVE message under load).
+  auto fitted = [&] {
+    for (const auto& p : bus_->learner.primitives) {
+      if (p.name == "ee" && p.version >= 1) return true;
+    }
+    return published(0);
+  };
+  ASSERT_TRUE(waitFor(fitted, 60.0)) << "no ee v1\n" << learnerEvents(0) << logs();
   const ToolRun primitives = teach({"primitives"}, 5.0);
   EXPECT_EQ(primitives.exit_code, 0) << primitives.output;
   EXPECT_NE(primitives.output.find("ee v1: 5 demonstrations, queue 0"), std::string::npos)

@@ -193,7 +193,7 @@ struct ControllerCounters {
 
 /// Execution phase of a primitive.
 enum class Phase : uint8_t { kNone, kApproach, kRun };
-/// What takeDemonstrations() will build.
+/// What pendingDemonstrations() reports.
 enum class PendingKind : uint8_t { kNone, kBatch, kRefinement };
 
 /// Everything carried between steps. Built once (allocates: the recording buffer, the library);
