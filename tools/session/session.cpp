@@ -15,6 +15,7 @@
 #include <map>
 
 #include "kitt/codec/codec.hpp"
+#include "kitt/codec/teach_reply.hpp"
 #include "kitt/core/channels.hpp"
 #include "kitt/core/check.hpp"
 #include "kitt/demonstration_t.hpp"
@@ -579,16 +580,8 @@ ScenarioResult runScenario(const ScenarioSpec& scenario, const SessionOptions& o
       const int64_t sim_t0 = bus.utime();
       bus.startPhase();
       for (const CommandSpec& c : phase.send) {
-        kitt::teach_command_t m;
-        m.utime = bus.utime();
-        m.sequence = ++sequence;
-        m.command = c.command;
-        m.primitive = c.primitive;
-        m.num_params = static_cast<int32_t>(c.params.size());
-        for (const auto& [name, value] : c.params) {
-          m.param_names.push_back(name);
-          m.param_values.push_back(value);
-        }
+        const kitt::teach_command_t m =
+            codec::makeCommand(c.command, c.primitive, c.params, ++sequence, bus.utime());
         lcm.publish(channels::kTeachCommand, &m);
       }
       // The phase's conditions are judged at sync points only, every kJudgePeriodUs of

@@ -6,7 +6,7 @@ pkg_check_modules(READLINE REQUIRED IMPORTED_TARGET readline)
 add_library(kitt_teach_core STATIC teach.cpp)
 add_library(kitt::teach_core ALIAS kitt_teach_core)
 target_include_directories(kitt_teach_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(kitt_teach_core PUBLIC kitt::lcmtypes PRIVATE kitt::options)
+target_link_libraries(kitt_teach_core PUBLIC kitt::lcmtypes PRIVATE kitt::codec kitt::options)
 add_library(kitt_teach STATIC teach_node.cpp session.cpp script.cpp)
 add_library(kitt::teach ALIAS kitt_teach)
 target_link_libraries(kitt_teach PUBLIC kitt::teach_core kitt::core kitt::lcmtypes PkgConfig::LCM

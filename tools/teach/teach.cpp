@@ -7,6 +7,7 @@
 #include <set>
 #include <sstream>
 
+#include "kitt/codec/teach_reply.hpp"
 #include "kitt/teach_command_t.hpp"
 
 namespace kitt::teach {
@@ -194,17 +195,7 @@ Parsed parseCommand(const std::vector<std::string>& words) {
 }
 
 kitt::teach_command_t commandMessage(const Request& request, int32_t sequence, int64_t utime) {
-  kitt::teach_command_t msg;
-  msg.utime = utime;
-  msg.sequence = sequence;
-  msg.command = request.command;
-  msg.primitive = request.primitive;
-  msg.num_params = static_cast<int32_t>(request.params.size());
-  for (const auto& [name, value] : request.params) {
-    msg.param_names.push_back(name);
-    msg.param_values.push_back(value);
-  }
-  return msg;
+  return codec::makeCommand(request.command, request.primitive, request.params, sequence, utime);
 }
 
 bool answers(const kitt::teach_reply_t& reply, int32_t sequence, int8_t command) {

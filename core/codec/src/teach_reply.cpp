@@ -21,6 +21,22 @@ bool sameCommand(const kitt::teach_command_t& a, const kitt::teach_command_t& b)
                     sameBits);
 }
 
+kitt::teach_command_t makeCommand(int8_t command, const std::string& primitive,
+                                  const std::vector<std::pair<std::string, double>>& params,
+                                  int32_t sequence, int64_t utime) {
+  kitt::teach_command_t msg;
+  msg.utime = utime;
+  msg.sequence = sequence;
+  msg.command = command;
+  msg.primitive = primitive;
+  msg.num_params = static_cast<int32_t>(params.size());
+  for (const auto& [name, value] : params) {
+    msg.param_names.push_back(name);
+    msg.param_values.push_back(value);
+  }
+  return msg;
+}
+
 kitt::teach_reply_t makeReply(const kitt::teach_command_t& command, const std::string& receiver,
                               int8_t result, const std::string& reason, int64_t utime,
                               const std::vector<std::string>& params) {

@@ -15,6 +15,7 @@
 #include <cstdint>
 #include <deque>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "kitt/teach_command_t.hpp"
@@ -24,6 +25,12 @@ namespace kitt::codec {
 
 /// True when @p a and @p b are the same command (see the file comment).
 bool sameCommand(const kitt::teach_command_t& a, const kitt::teach_command_t& b);
+
+/// A TEACH_COMMAND as a sender (kitt-teach, kitt-console, kitt-session) publishes it: @p params
+/// as name/value pairs, in order (SI units, as lcmtypes/teach_command_t.lcm lists them).
+kitt::teach_command_t makeCommand(int8_t command, const std::string& primitive,
+                                  const std::vector<std::pair<std::string, double>>& params,
+                                  int32_t sequence, int64_t utime);
 
 /// A reply of @p receiver to @p command.
 kitt::teach_reply_t makeReply(const kitt::teach_command_t& command, const std::string& receiver,
