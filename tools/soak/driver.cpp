@@ -19,6 +19,7 @@
 #include <stdexcept>
 #include <vector>
 
+#include "kitt/codec/teach_reply.hpp"
 #include "kitt/core/channels.hpp"
 #include "kitt/harness/bus_monitor.hpp"
 #include "kitt/harness/child.hpp"
@@ -172,16 +173,8 @@ class Driver {
   }
 
   int32_t command(int8_t cmd, const std::vector<std::pair<std::string, double>>& params = {}) {
-    kitt::teach_command_t m;
-    m.utime = realtimeUs();
-    m.sequence = ++sequence_;
-    m.command = cmd;
-    m.primitive = kPrimitive;
-    m.num_params = static_cast<int32_t>(params.size());
-    for (const auto& [n, v] : params) {
-      m.param_names.push_back(n);
-      m.param_values.push_back(v);
-    }
+    const kitt::teach_command_t m =
+        codec::makeCommand(cmd, kPrimitive, params, ++sequence_, realtimeUs());
     lcm_.publish(channels::kTeachCommand, &m);
     return m.sequence;
   }

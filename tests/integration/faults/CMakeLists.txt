@@ -5,7 +5,7 @@ add_library(kitt_fault_support STATIC fault_support.cpp)
 add_library(kitt::fault_support ALIAS kitt_fault_support)
 target_include_directories(kitt_fault_support PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(kitt_fault_support PUBLIC kitt::harness kitt::core kitt::lcmtypes PkgConfig::LCM
-  PRIVATE kitt::options)
+  PRIVATE kitt::codec kitt::options)
 
 kitt_add_test(NAME faults_controller_kill_test LABEL integration
   SOURCES controller_kill_test.cpp LIBS kitt::fault_support TIMEOUT 120)

@@ -7,6 +7,7 @@
 #include <cmath>
 #include <filesystem>
 
+#include "kitt/codec/teach_reply.hpp"
 #include "kitt/core/channels.hpp"
 #include "kitt/sim_push_t.hpp"
 
@@ -141,16 +142,7 @@ RoundTrip runRoundTrip(lcm::LCM& lcm, BusMonitor& bus, const std::function<bool(
 
 void sendCommand(lcm::LCM& lcm, int32_t sequence, int8_t command, const std::string& primitive,
                  const std::vector<std::pair<std::string, double>>& params) {
-  kitt::teach_command_t m;
-  m.utime = 0;
-  m.sequence = sequence;
-  m.command = command;
-  m.primitive = primitive;
-  m.num_params = static_cast<int32_t>(params.size());
-  for (const auto& [name, value] : params) {
-    m.param_names.push_back(name);
-    m.param_values.push_back(value);
-  }
+  const kitt::teach_command_t m = codec::makeCommand(command, primitive, params, sequence, 0);
   lcm.publish(channels::kTeachCommand, &m);
 }
 
