@@ -52,7 +52,9 @@ TEST(ControllerExecutable, AnswersEveryStatusOfTheSimInLockstep) {
   // the last one may come after the controller was stopped).
   const long long statuses = field(r.output, "kitt-controller: (\\d+) statuses");
   EXPECT_GE(statuses, 2000) << r.output;
-  EXPECT_EQ(field(r.output, "statuses, (\\d+) commands"), statuses) << r.output;
+  const long long commands = field(r.output, "statuses, (\\d+) commands");
+  EXPECT_LE(commands, statuses) << r.output;
+  EXPECT_GE(commands, statuses - 1) << r.output;
   EXPECT_EQ(field(r.output, "(\\d+) rejected inputs"), 0) << r.output;
 }
 
