@@ -10,6 +10,20 @@
 # the drivers at -O1: a third less compile time for code whose speed no result depends on
 # (docs/testing.md).
 set(KITT_TEST_DRIVER_FLAGS "" CACHE STRING "Compile options of the test drivers (a ;-list)")
+# KITT_PCH: the test drivers share one precompiled header of GoogleTest and Eigen (kitt_test_pch,
+# built once per tree with the drivers' flags). Measured per driver (g++ 12, -O1 -g1): 1.5 s of
+# 3.6-5.9 s saved for a light test, nothing for one whose time is template code generation; the
+# header takes 8.8 s once. The CI presets turn it on (docs/testing.md); off elsewhere, where
+# ccache does better. The header and every driver are compiled with -pthread (some drivers get
+# it from their libraries; GCC refuses a PCH when _REENTRANT differs), and -Winvalid-pch makes a refused
+# PCH a warning, an error under -Werror, so a silently unused PCH cannot creep in.
+option(KITT_PCH "Precompiled GoogleTest + Eigen header for the test drivers" OFF)
+if(KITT_BUILD_TESTS AND KITT_PCH)
+  add_library(kitt_test_pch OBJECT ${CMAKE_CURRENT_LIST_DIR}/test_pch.cpp)
+  target_link_libraries(kitt_test_pch PRIVATE kitt::options GTest::gtest Eigen3::Eigen)
+  target_compile_options(kitt_test_pch PRIVATE ${KITT_TEST_DRIVER_FLAGS} -pthread)
+  target_precompile_headers(kitt_test_pch PRIVATE <gtest/gtest.h> <Eigen/Dense>)
+endif()
 
 function(kitt_add_test)
   cmake_parse_arguments(ARG "" "NAME;LABEL;TIMEOUT" "SOURCES;LIBS;ARGS;STAGES" ${ARGN})
@@ -23,6 +37,10 @@ function(kitt_add_test)
   target_link_libraries(${ARG_NAME} PRIVATE kitt::test_support ${ARG_LIBS} kitt::options
     GTest::gtest GTest::gtest_main)
   target_compile_options(${ARG_NAME} PRIVATE ${KITT_TEST_DRIVER_FLAGS})
+  if(KITT_PCH)
+    target_precompile_headers(${ARG_NAME} REUSE_FROM kitt_test_pch)
+    target_compile_options(${ARG_NAME} PRIVATE -pthread $<$<CXX_COMPILER_ID:GNU>:-Winvalid-pch>)
+  endif()
   set_target_properties(${ARG_NAME} PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/tests)
   add_test(NAME ${ARG_NAME} COMMAND ${ARG_NAME} ${ARG_ARGS})
   set_tests_properties(${ARG_NAME} PROPERTIES LABELS ${ARG_LABEL} TIMEOUT ${ARG_TIMEOUT}
