@@ -22,6 +22,18 @@ option(KITT_FUZZ "Build the libFuzzer targets (fuzz/, drivers/fri/fuzz/); needs 
 option(KITT_FRI_FUZZ_TEST "Build fri_decode_fuzz with clang in a non-fuzz tree and run it as a unit test" ON)
 
 list(APPEND CMAKE_MODULE_PATH ${CMAKE_CURRENT_SOURCE_DIR}/cmake)
+include(GNUInstallDirs)
+
+# The data directory (kitt/core/data_dir.hpp): the executables find robots/, scenarios/ and the
+# console's page in ../share/kitt beside their own directory. In the build tree it holds links
+# to the source tree (and to the console's bundle, tools/console); `cmake --install` copies them
+# to PREFIX/share/kitt. No executable carries a path of the source tree.
+set(KITT_BUILD_DATA_DIR ${CMAKE_BINARY_DIR}/share/kitt)
+set(KITT_INSTALL_DATA_DIR ${CMAKE_INSTALL_DATADIR}/kitt)
+file(MAKE_DIRECTORY ${KITT_BUILD_DATA_DIR})
+foreach(dir IN ITEMS robots scenarios lcmtypes)
+  file(CREATE_LINK ${CMAKE_SOURCE_DIR}/${dir} ${KITT_BUILD_DATA_DIR}/${dir} SYMBOLIC)
+endforeach()
 include(KittWarnings)
 include(KittDependencies)
 include(KittLcmTypes)
@@ -48,5 +60,17 @@ if(KITT_FUZZ)
   enable_testing()
   add_subdirectory(fuzz)
 endif()
+# The install layout: PREFIX/bin/kitt-* and PREFIX/share/kitt/ (robots, scenarios, the message
+# definitions and, when built, the console's page and lcm-spy's jar).
+install(TARGETS kitt-sim kitt-controller kitt-learner kitt-learn kitt-fri kitt-krc-emulator
+  kitt-session kitt-logger kitt-teach kitt-info kitt-log2model kitt-netns
+  RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+install(DIRECTORY robots scenarios DESTINATION ${KITT_INSTALL_DATA_DIR})
+install(DIRECTORY lcmtypes/ DESTINATION ${KITT_INSTALL_DATA_DIR}/lcmtypes
+  FILES_MATCHING PATTERN "*.lcm")
+if(TARGET kitt_lcmtypes_jar)
+  install(FILES ${CMAKE_BINARY_DIR}/kitt_types.jar DESTINATION ${KITT_INSTALL_DATA_DIR})
+endif()
+
 # The build targets of the sanitizer stages (stage_asan, stage_tsan), once every test exists.
 kitt_add_stage_targets()

@@ -41,3 +41,6 @@ endif()
 add_library(kitt_options INTERFACE)
 add_library(kitt::options ALIAS kitt_options)
 target_link_libraries(kitt_options INTERFACE kitt_warnings kitt_sanitizers)
+# __FILE__ (the always-on checks' messages) relative to the source tree: no executable carries
+# the path of the tree it was built from (kitt/core/data_dir.hpp).
+target_compile_options(kitt_options INTERFACE -fmacro-prefix-map=${CMAKE_SOURCE_DIR}/=)

@@ -72,6 +72,6 @@ target_link_libraries(kitt_controller_node
   PRIVATE yaml-cpp kitt::options)
 
 add_executable(kitt-controller src/main.cpp)
-target_link_libraries(kitt-controller PRIVATE kitt::bus kitt::controller_node CLI11::CLI11 kitt::options)
-target_compile_definitions(kitt-controller PRIVATE KITT_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
+target_link_libraries(kitt-controller PRIVATE kitt::bus kitt::controller_node kitt::config CLI11::CLI11
+  kitt::options)
 

@@ -2,6 +2,7 @@
 # processes). No LCM, clocks, threads or sockets.
 add_library(kitt_core STATIC
   src/check.cpp
+  src/data_dir.cpp
   src/dynamics.cpp
   src/kinematics.cpp
   src/operator_params.cpp
@@ -15,3 +16,4 @@ target_link_libraries(kitt_core
 
 add_subdirectory(codec)
 add_subdirectory(bus)
+add_subdirectory(config)

@@ -4,7 +4,6 @@
 add_library(kitt_sim STATIC
   src/fri_plant.cpp
   src/ode_arm.cpp
-  src/robot_config.cpp
   src/scenario.cpp
   src/sim_node.cpp
   src/simulator.cpp)
@@ -15,5 +14,4 @@ target_link_libraries(kitt_sim
   PRIVATE yaml-cpp kitt::options)
 
 add_executable(kitt-sim src/main.cpp)
-target_link_libraries(kitt-sim PRIVATE kitt::bus kitt::sim CLI11::CLI11 Threads::Threads kitt::options)
-target_compile_definitions(kitt-sim PRIVATE KITT_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
+target_link_libraries(kitt-sim PRIVATE kitt::bus kitt::sim kitt::config CLI11::CLI11 Threads::Threads kitt::options)

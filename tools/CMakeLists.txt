@@ -15,7 +15,6 @@ target_link_libraries(kitt_session PUBLIC kitt::bus kitt::harness kitt::core kit
   yaml-cpp PRIVATE kitt::codec kitt::options)
 add_executable(kitt-session session/main.cpp)
 target_link_libraries(kitt-session PRIVATE kitt::session CLI11::CLI11 kitt::options)
-target_compile_definitions(kitt-session PRIVATE KITT_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
 
 # kitt-logger: records an LCM bus into a log without dropping messages (tools/logger/logger.hpp).
 add_executable(kitt-logger logger/logger.cpp logger/main.cpp)

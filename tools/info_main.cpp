@@ -6,6 +6,7 @@
 #include <exception>
 #include <string>
 
+#include "kitt/core/data_dir.hpp"
 #include "kitt/core/kinematics.hpp"
 
 int main(int argc, char** argv) {
@@ -19,6 +20,7 @@ int main(int argc, char** argv) {
   CLI11_PARSE(app, argc, argv);
   try {
     using kitt::core::KinematicModel;
+    urdf = kitt::core::resolveDataPath(urdf);
     const KinematicModel model = KinematicModel::fromUrdfFile(urdf, base, tip);
     constexpr double kDeg = 180.0 / M_PI;
     std::printf("%s: chain %s -> %s, joints: %d\n", urdf.c_str(), base.c_str(), tip.c_str(),

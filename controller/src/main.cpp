@@ -6,7 +6,6 @@
 #include <csignal>
 #include <cstdio>
 #include <exception>
-#include <filesystem>
 #include <string>
 
 #include <lcm/lcm-cpp.hpp>
@@ -15,27 +14,16 @@
 #include "kitt/controller/controller.hpp"
 #include "kitt/controller/controller_node.hpp"
 #include "kitt/controller/params.hpp"
+#include "kitt/config/robot_config.hpp"
 #include "kitt/controller/params_file.hpp"
+#include "kitt/core/data_dir.hpp"
 #include "kitt/core/kinematics.hpp"
-
-#ifndef KITT_SOURCE_DIR
-#define KITT_SOURCE_DIR ""
-#endif
 
 namespace {
 
 std::atomic<bool> g_stop{false};
 
 void onSignal(int /*sig*/) { g_stop.store(true); }
-
-// A path as given if it exists, else relative to the source tree (so the defaults work from any
-// directory of a build).
-std::string resolve(const std::string& path) {
-  namespace fs = std::filesystem;
-  if (path.empty() || fs::path(path).is_absolute() || fs::exists(path)) return path;
-  const fs::path in_source = fs::path(KITT_SOURCE_DIR) / path;
-  return fs::exists(in_source) ? in_source.string() : path;
-}
 
 }  // namespace
 
@@ -61,13 +49,13 @@ int main(int argc, char** argv) {
   CLI11_PARSE(app, argc, argv);
 
   try {
-    const kitt::controller::RobotConfig robot =
-        kitt::controller::loadRobotConfig(resolve(robot_path));
-    const std::string urdf_path = urdf.empty() ? robot.urdf : resolve(urdf);
+    const kitt::config::RobotConfig robot =
+        kitt::config::loadRobotConfig(kitt::core::resolveDataPath(robot_path));
+    const std::string urdf_path = urdf.empty() ? robot.urdf : kitt::core::resolveDataPath(urdf);
     const kitt::core::KinematicModel model = kitt::core::KinematicModel::fromUrdfFile(
         urdf_path, base.empty() ? robot.base_link : base, tip.empty() ? robot.tip_link : tip);
     const kitt::controller::ControllerParams params =
-        kitt::controller::loadParams(resolve(config_path), model.numJoints());
+        kitt::controller::loadParams(kitt::core::resolveDataPath(config_path), model.numJoints());
     kitt::controller::Controller controller(model, params);
 
     const std::unique_ptr<lcm::LCM> bus = kitt::bus::open(lcm_url, "kitt-controller");
@@ -82,7 +70,7 @@ int main(int argc, char** argv) {
 
     std::fprintf(stderr, "kitt-controller: %s (%d joints, %s to %s), config %s\n",
                  urdf_path.c_str(), model.numJoints(), model.baseLinkName().c_str(),
-                 model.tipLinkName().c_str(), resolve(config_path).c_str());
+                 model.tipLinkName().c_str(), kitt::core::resolveDataPath(config_path).c_str());
     while (!g_stop.load()) {
       // A signal interrupts the wait (handleTimeout < 0 with g_stop set): that is a stop.
       if (lcm.handleTimeout(100) < 0 && !g_stop.load()) {

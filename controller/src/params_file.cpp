@@ -1,7 +1,6 @@
 #include "kitt/controller/params_file.hpp"
 
 #include <cmath>
-#include <filesystem>
 #include <vector>
 
 #include <yaml-cpp/yaml.h>
@@ -77,33 +76,6 @@ ControllerParams loadParams(const std::string& path, int num_joints) {
     throw core::ConfigError("controller config '" + path + "': " + e.what());
   }
   return p;
-}
-
-RobotConfig loadRobotConfig(const std::string& path) {
-  YAML::Node robot;
-  try {
-    robot = YAML::LoadFile(path);
-  } catch (const YAML::Exception& e) {
-    throw core::ConfigError("robot configuration '" + path + "': " + e.what());
-  }
-  auto field = [&](const char* key) {
-    if (!robot[key]) {
-      throw core::ConfigError("robot configuration '" + path + "': missing '" + key + "'");
-    }
-    try {
-      return robot[key].as<std::string>();
-    } catch (const YAML::Exception& e) {
-      throw core::ConfigError("robot configuration '" + path + "': key '" + key + "': " +
-                              e.what());
-    }
-  };
-  RobotConfig config;
-  const std::filesystem::path urdf = field("urdf");
-  config.urdf = urdf.is_absolute() ? urdf.string()
-                                   : (std::filesystem::path(path).parent_path() / urdf).string();
-  config.base_link = field("base_link");
-  config.tip_link = field("tip_link");
-  return config;
 }
 
 }  // namespace kitt::controller

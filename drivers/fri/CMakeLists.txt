@@ -27,9 +27,8 @@ target_link_libraries(kitt_fri_driver
   PRIVATE kitt::options)
 
 add_executable(kitt-fri src/fri_main.cpp)
-target_link_libraries(kitt-fri PRIVATE kitt::bus kitt::fri_driver CLI11::CLI11 kitt::options)
-target_compile_definitions(kitt-fri PRIVATE
-  KITT_FRI_DEFAULT_URDF="${PROJECT_SOURCE_DIR}/robots/lwr4plus.urdf")
+target_link_libraries(kitt-fri PRIVATE kitt::bus kitt::fri_driver kitt::config CLI11::CLI11
+  kitt::options)
 
 # The KRC emulator: robot side of FRI 1.x with a Plant interface and fault injection.
 add_library(kitt_fri_emulator STATIC src/emulator.cpp)

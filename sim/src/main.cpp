@@ -22,14 +22,11 @@
 #include "kitt/fri/udp.hpp"
 #include "kitt/sim/fri_plant.hpp"
 #include "kitt/sim_push_t.hpp"
-#include "kitt/sim/robot_config.hpp"
+#include "kitt/core/data_dir.hpp"
+#include "kitt/config/robot_config.hpp"
 #include "kitt/sim/scenario.hpp"
 #include "kitt/sim/sim_node.hpp"
 #include "kitt/sim/simulator.hpp"
-
-#ifndef KITT_SOURCE_DIR
-#define KITT_SOURCE_DIR ""
-#endif
 
 namespace {
 
@@ -191,10 +188,9 @@ int main(int argc, char** argv) {
   CLI11_PARSE(app, argc, argv);
 
   try {
-    const std::string src = KITT_SOURCE_DIR;
-    const kitt::sim::RobotConfig rc =
-        kitt::sim::loadRobotConfig(kitt::sim::resolvePath(config_path, src));
-    const std::string urdf_path = urdf.empty() ? rc.urdf : kitt::sim::resolvePath(urdf, src);
+    using kitt::core::resolveDataPath;
+    const kitt::config::RobotConfig rc = kitt::config::loadRobotConfig(resolveDataPath(config_path));
+    const std::string urdf_path = urdf.empty() ? rc.urdf : resolveDataPath(urdf);
     const kitt::core::KinematicModel model = kitt::core::KinematicModel::fromUrdfFile(
         urdf_path, base.empty() ? rc.base_link : base, tip.empty() ? rc.tip_link : tip);
     if (static_cast<int>(rc.home.size()) != model.numJoints()) {
@@ -207,7 +203,7 @@ int main(int argc, char** argv) {
     for (int j = 0; j < model.numJoints(); ++j) q0(j) = rc.home[static_cast<size_t>(j)];
     kitt::sim::Scenario scenario;
     if (!scenario_path.empty()) {
-      scenario = kitt::sim::loadScenario(kitt::sim::resolvePath(scenario_path, src), model);
+      scenario = kitt::sim::loadScenario(resolveDataPath(scenario_path), model);
     }
     params.mode = mode == "torque" ? ControlMode::kTorque : ControlMode::kPosition;
     if (!fri_remote.empty()) {

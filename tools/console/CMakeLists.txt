@@ -81,8 +81,11 @@ target_link_libraries(kitt_console_node PUBLIC kitt::bus kitt::console_core PkgC
   kitt_civetweb Threads::Threads PRIVATE kitt::core kitt::teach kitt::options)
 
 add_executable(kitt-console main.cpp)
-target_link_libraries(kitt-console PRIVATE kitt::console_node kitt::sim CLI11::CLI11
+target_link_libraries(kitt-console PRIVATE kitt::console_node kitt::config CLI11::CLI11
   kitt::options)
-target_compile_definitions(kitt-console PRIVATE KITT_SOURCE_DIR="${CMAKE_SOURCE_DIR}"
-  KITT_CONSOLE_WEB_DIR="${KITT_CONSOLE_WEB_DIR}")
 add_dependencies(kitt-console kitt_console_web)
+# The page in the data directory (kitt/core/data_dir.hpp): linked into the build tree's, copied
+# into an installed one.
+file(CREATE_LINK ${KITT_CONSOLE_WEB_DIR} ${KITT_BUILD_DATA_DIR}/console SYMBOLIC)
+install(DIRECTORY ${KITT_CONSOLE_WEB_DIR}/ DESTINATION ${KITT_INSTALL_DATA_DIR}/console)
+install(TARGETS kitt-console RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

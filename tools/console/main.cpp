@@ -10,15 +10,9 @@
 #include <string>
 
 #include "console_node.hpp"
+#include "kitt/core/data_dir.hpp"
 #include "kitt/core/kinematics.hpp"
-#include "kitt/sim/robot_config.hpp"
-
-#ifndef KITT_SOURCE_DIR
-#define KITT_SOURCE_DIR ""
-#endif
-#ifndef KITT_CONSOLE_WEB_DIR
-#define KITT_CONSOLE_WEB_DIR ""
-#endif
+#include "kitt/config/robot_config.hpp"
 
 namespace {
 std::atomic<bool> g_stop{false};
@@ -33,7 +27,6 @@ int main(int argc, char** argv) {
   config.lcm_url = env != nullptr ? env : "";
   std::string config_path = "robots/lwr4plus.yaml";
   std::string urdf;
-  config.web_dir = KITT_CONSOLE_WEB_DIR;
   app.add_option("--lcm-url", config.lcm_url, "LCM bus (default: $LCM_DEFAULT_URL or LCM's default)");
   app.add_option("--port", config.port, "HTTP and WebSocket port")->capture_default_str();
   app.add_option("--bind", config.bind, "IPv4 address to listen on (0.0.0.0: every interface)")
@@ -47,15 +40,17 @@ int main(int argc, char** argv) {
   app.add_option("--tip", tip, "tip link (default: the configuration's tip_link)");
   app.add_option("--rate", config.rate_hz, "state frames per second sent to each browser")
       ->capture_default_str();
-  app.add_option("--web-dir", config.web_dir, "the bundled page")->capture_default_str();
+  app.add_option("--web-dir", config.web_dir,
+                 "the bundled page (default: console/ of the data directory, "
+                 "kitt/core/data_dir.hpp)");
   CLI11_PARSE(app, argc, argv);
   std::signal(SIGINT, onSignal);
   std::signal(SIGTERM, onSignal);
   try {
-    const std::string src = KITT_SOURCE_DIR;
-    const kitt::sim::RobotConfig rc =
-        kitt::sim::loadRobotConfig(kitt::sim::resolvePath(config_path, src));
-    urdf = urdf.empty() ? rc.urdf : kitt::sim::resolvePath(urdf, src);
+    using kitt::core::resolveDataPath;
+    if (config.web_dir.empty()) config.web_dir = (kitt::core::dataDir() / "console").string();
+    const kitt::config::RobotConfig rc = kitt::config::loadRobotConfig(resolveDataPath(config_path));
+    urdf = urdf.empty() ? rc.urdf : resolveDataPath(urdf);
     if (base.empty()) base = rc.base_link;
     if (tip.empty()) tip = rc.tip_link;
     const kitt::core::KinematicModel model =

@@ -14,6 +14,7 @@
 #include <string>
 #include <vector>
 
+#include "kitt/core/data_dir.hpp"
 #include "kitt/harness/bus_relay.hpp"
 #include "kitt/harness/child.hpp"
 #include "kitt/harness/netns.hpp"
@@ -22,12 +23,6 @@
 namespace fs = std::filesystem;
 
 namespace {
-std::string selfDir() {
-  std::error_code ec;
-  const fs::path exe = fs::read_symlink("/proc/self/exe", ec);
-  return ec ? std::string(".") : exe.parent_path().string();
-}
-
 std::string timestamp() {
   const std::time_t now = std::time(nullptr);
   char buf[32];
@@ -45,8 +40,8 @@ int main(int argc, char** argv) {
                                                              : "udpm://239.255.76.67:7667?ttl=0";
   std::string run_dir;
   std::string store_dir;
-  std::string bin_dir = selfDir();
-  std::string source_dir = KITT_SOURCE_DIR;
+  std::string bin_dir = kitt::core::executableDir().string();
+  std::string data_dir;
   bool netns = false;
   bool no_logger = false;
   bool relay = false;
@@ -56,8 +51,9 @@ int main(int argc, char** argv) {
   app.add_option("--run-dir", run_dir, "where logs go (default: logs/<timestamp>)");
   app.add_option("--store", store_dir, "learner store shared by the scenarios (default: RUN/store)");
   app.add_option("--bin-dir", bin_dir, "directory of the kitt executables")->capture_default_str();
-  app.add_option("--source-dir", source_dir, "project root for relative paths")
-      ->capture_default_str();
+  app.add_option("--data-dir", data_dir,
+                 "where the scenarios' relative file arguments are (default: the data directory "
+                 "beside the executables, kitt/core/data_dir.hpp)");
   app.add_flag("--netns", netns, "always run inside a private network namespace (root)");
   app.add_flag("--no-logger", no_logger, "do not record LCM logs");
   app.add_flag("--relay", relay,
@@ -102,9 +98,10 @@ int main(int argc, char** argv) {
 
     std::vector<kitt::tools::ScenarioSpec> specs;
     for (const std::string& s : scenarios) specs.push_back(kitt::tools::loadScenario(s));
-    if (run_dir.empty()) run_dir = (fs::path(source_dir) / "logs" / timestamp()).string();
+    if (data_dir.empty()) data_dir = kitt::core::dataDir().string();
+    if (run_dir.empty()) run_dir = (fs::path("logs") / timestamp()).string();
     if (store_dir.empty()) store_dir = (fs::path(run_dir) / "store").string();
-    kitt::tools::SessionOptions options{source_dir, bin_dir, run_dir, store_dir, url, !no_logger};
+    kitt::tools::SessionOptions options{data_dir, bin_dir, run_dir, store_dir, url, !no_logger};
     options.relay = bus_relay.get();
     kitt::harness::Child console;
     if (console_port > 0) {

@@ -409,10 +409,10 @@ class BusWatcher {
   std::map<std::string, std::string> pending_refinements_;  // demonstration id -> primitive
 };
 
-std::string resolve(const std::string& source_dir, const std::string& arg) {
+std::string resolve(const std::string& data_dir, const std::string& arg) {
   // Arguments that name files of the project (relative, existing) become absolute.
   if (arg.empty() || arg[0] == '-' || fs::path(arg).is_absolute()) return arg;
-  const fs::path p = fs::path(source_dir) / arg;
+  const fs::path p = fs::path(data_dir) / arg;
   return fs::exists(p) ? p.string() : arg;
 }
 
@@ -458,7 +458,7 @@ ScenarioResult runScenario(const ScenarioSpec& scenario, const SessionOptions& o
     std::vector<std::string> out;
     const auto it = scenario.process_args.find(name);
     if (it != scenario.process_args.end()) {
-      for (const std::string& a : it->second) out.push_back(resolve(options.source_dir, a));
+      for (const std::string& a : it->second) out.push_back(resolve(options.data_dir, a));
     }
     return out;
   };

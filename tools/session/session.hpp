@@ -99,7 +99,7 @@ int8_t modeFromName(const std::string& name);
 
 /// Where and how a session runs.
 struct SessionOptions {
-  std::string source_dir;  ///< project root (relative scenario paths)
+  std::string data_dir;  ///< where relative file arguments of the scenarios are (data_dir.hpp)
   std::string bin_dir;     ///< kitt-sim, kitt-controller, kitt-learner
   std::string run_dir;     ///< logs/<run>/: one LCM log and process logs per scenario
   std::string store_dir;   ///< the learner's store, shared by the scenarios of one run

@@ -3,7 +3,6 @@
 add_executable(kitt-soak main.cpp driver.cpp probe.cpp)
 target_link_libraries(kitt-soak PRIVATE kitt::codec kitt::harness kitt::lcmtypes PkgConfig::LCM
   nlohmann_json::nlohmann_json CLI11::CLI11 kitt::options)
-target_compile_definitions(kitt-soak PRIVATE KITT_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
 set_target_properties(kitt-soak PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
 # The processes it starts.
 add_dependencies(kitt-soak kitt-sim kitt-controller kitt-learner kitt-logger)

@@ -377,7 +377,7 @@ nlohmann::json Driver::run() {
   fs::create_directories(fs::path(o_.run_dir) / "store");
   fs::remove(o_.out_path);  // a result there is this run's
   const std::string url = o_.lcm_url;
-  const std::string src = o_.source_dir;
+  const std::string src = o_.data_dir;
   const std::vector<double> load_start = loadAverage();
   start("kitt-logger", {o_.bin_dir + "/kitt-logger", "-q", "--lcm-url", url,
                         (fs::path(o_.run_dir) / "soak.lcmlog").string()});

@@ -32,7 +32,7 @@ struct SoakOptions {
   int rt_priority = 0;
   std::string lcm_url;          ///< udpm:// bus
   std::string bin_dir;          ///< kitt-sim, kitt-controller, kitt-learner
-  std::string source_dir;       ///< project root (scenarios/*.yaml)
+  std::string data_dir;         ///< where scenarios/ is (kitt/core/data_dir.hpp)
   std::string run_dir;          ///< logs, store, probe output
   std::string out_path;         ///< JSON result
   std::string self_exe;         ///< this executable (runs the probe)

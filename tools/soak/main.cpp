@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "driver.hpp"
+#include "kitt/core/data_dir.hpp"
 #include "kitt/harness/netns.hpp"
 #include "probe.hpp"
 
@@ -44,7 +45,6 @@ int main(int argc, char** argv) {
   if (env_url != nullptr && std::string(env_url).rfind("udpm://", 0) == 0) o.lcm_url = env_url;
   o.self_exe = selfExe();
   o.bin_dir = fs::path(o.self_exe).parent_path().string();
-  o.source_dir = KITT_SOURCE_DIR;
   bool long_run = false;
   bool probe = false;
   app.add_option("--duration", o.duration_s, "measurement window, s")->capture_default_str();
@@ -64,7 +64,8 @@ int main(int argc, char** argv) {
                                          "(default: logs/soak-<time>)");
   app.add_option("--bin-dir", o.bin_dir, "directory of the kitt executables")
       ->capture_default_str();
-  app.add_option("--source-dir", o.source_dir, "project root")->capture_default_str();
+  app.add_option("--data-dir", o.data_dir,
+                 "where scenarios/ is (default: the data directory, kitt/core/data_dir.hpp)");
   app.add_option("--lcm-url", o.lcm_url, "udpm:// bus")->capture_default_str();
   app.add_option("--name", o.name, "suite name in the result")->capture_default_str();
   app.add_flag("--probe", probe, "run as the passive probe (started by the soak itself)");
@@ -110,9 +111,8 @@ int main(int argc, char** argv) {
       std::fprintf(stderr, "kitt-soak: multicast fails even in the private namespace\n");
       return 2;
     }
-    if (o.run_dir.empty()) {
-      o.run_dir = (fs::path(o.source_dir) / "logs" / ("soak-" + timestamp())).string();
-    }
+    if (o.data_dir.empty()) o.data_dir = kitt::core::dataDir().string();
+    if (o.run_dir.empty()) o.run_dir = (fs::path("logs") / ("soak-" + timestamp())).string();
     if (o.out_path.empty()) o.out_path = (fs::path(o.run_dir) / "soak.json").string();
     std::printf("kitt-soak: %.0f s window; processes, logs and store in %s\n", o.duration_s,
                 o.run_dir.c_str());

@@ -12,11 +12,12 @@
 #include <cstdio>
 #include <cstring>
 #include <exception>
-#include <filesystem>
 #include <string>
 
 #include "kitt/bus/bus.hpp"
+#include "kitt/config/robot_config.hpp"
 #include "kitt/core/check.hpp"
+#include "kitt/core/data_dir.hpp"
 #include "kitt/core/kinematics.hpp"
 #include "kitt/fri/fri_node.hpp"
 
@@ -60,9 +61,10 @@ int main(int argc, char** argv) {
   std::string bind = "0.0.0.0";
   int port = kitt::fri::kDefaultPort;
   std::string lcm_url;
-  std::string urdf = "robots/lwr4plus.urdf";
-  std::string base = "link_0";
-  std::string tip = "link_7";
+  std::string config_path = "robots/lwr4plus.yaml";
+  std::string urdf;
+  std::string base;
+  std::string tip;
   double limit_margin_deg = 1.0;
   double velocity_scale = 0.5;
   double start_guard = 0.5;
@@ -82,10 +84,12 @@ int main(int argc, char** argv) {
   app.add_option("--bind", bind, "local IPv4 address to bind (the FRI network card)")
       ->capture_default_str();
   app.add_option("--lcm-url", lcm_url, "LCM URL (default: $LCM_DEFAULT_URL or LCM's default)");
-  app.add_option("--urdf", urdf, "robot description: joint position and velocity limits")
+  app.add_option("--config", config_path,
+                 "robot configuration: the URDF (joint position and velocity limits) and chain")
       ->capture_default_str();
-  app.add_option("--base", base, "base link of the chain")->capture_default_str();
-  app.add_option("--tip", tip, "tip link of the chain")->capture_default_str();
+  app.add_option("--urdf", urdf, "robot description (default: the configuration's)");
+  app.add_option("--base", base, "base link of the chain (default: the configuration's)");
+  app.add_option("--tip", tip, "tip link of the chain (default: the configuration's)");
   app.add_option("--limit-margin", limit_margin_deg, "deg kept away from each joint limit")
       ->capture_default_str();
   app.add_option("--velocity-scale", velocity_scale,
@@ -120,9 +124,11 @@ int main(int argc, char** argv) {
   CLI11_PARSE(app, argc, argv);
 
   try {
-    // Run from elsewhere than the source tree: fall back to the URDF of the tree kitt-fri was
-    // built from when the default relative path does not exist.
-    if (app.count("--urdf") == 0 && !std::filesystem::exists(urdf)) urdf = KITT_FRI_DEFAULT_URDF;
+    using kitt::core::resolveDataPath;
+    const kitt::config::RobotConfig rc = kitt::config::loadRobotConfig(resolveDataPath(config_path));
+    urdf = urdf.empty() ? rc.urdf : resolveDataPath(urdf);
+    if (base.empty()) base = rc.base_link;
+    if (tip.empty()) tip = rc.tip_link;
     const auto model = kitt::core::KinematicModel::fromUrdfFile(urdf, base, tip);
     kitt::fri::DriverParams params =
         kitt::fri::DriverParams::fromModel(model, ext_torque_fraction);

@@ -14,6 +14,12 @@ add_test(NAME tools_kitt_info_bad_urdf
 set_tests_properties(tools_kitt_info_bad_urdf PROPERTIES LABELS integration TIMEOUT 30
   WILL_FAIL TRUE)
 
+# cmake --install: a relocatable layout that finds its data beside the executables and carries
+# no path of the source or build tree (kitt/core/data_dir.hpp).
+add_test(NAME tools_install_test
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/install_test.sh ${CMAKE_BINARY_DIR} ${CMAKE_SOURCE_DIR})
+set_tests_properties(tools_install_test PROPERTIES LABELS integration TIMEOUT 120)
+
 # kitt-log2model on the curated session logs: the store's models are the session's, --check.
 kitt_add_test(NAME tools_log2model_test LABEL integration SOURCES log2model_test.cpp
   LIBS kitt::log_replay TIMEOUT 300)

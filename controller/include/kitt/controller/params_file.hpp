@@ -1,7 +1,7 @@
 #pragma once
 /// @file
 /// Loading the controller's configuration from YAML files: ControllerParams
-/// (robots/controller.yaml) and the robot configuration (robots/lwr4plus.yaml). Part of
+/// (robots/controller.yaml; the robot configuration is kitt/config/robot_config.hpp). Part of
 /// kitt_controller_node (yaml-cpp stays out of the core). Setup only: not RT-safe.
 
 #include <string>
@@ -15,16 +15,5 @@ namespace kitt::controller {
 /// defaults; unknown keys are an error. @throws core::ConfigError naming the file, the key, the
 /// value and the limit.
 ControllerParams loadParams(const std::string& path, int num_joints);
-
-/// A robot configuration: which URDF and which chain of it.
-struct RobotConfig {
-  std::string urdf;       ///< path, relative ones taken from the configuration file's folder
-  std::string base_link;
-  std::string tip_link;
-};
-
-/// Load a robot configuration (keys urdf, base_link, tip_link). @throws core::ConfigError naming
-/// the file and the missing key or the YAML error.
-RobotConfig loadRobotConfig(const std::string& path);
 
 }  // namespace kitt::controller

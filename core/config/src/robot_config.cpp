@@ -1,4 +1,4 @@
-#include "kitt/sim/robot_config.hpp"
+#include "kitt/config/robot_config.hpp"
 
 #include <yaml-cpp/yaml.h>
 
@@ -8,7 +8,7 @@
 
 #include "kitt/core/check.hpp"
 
-namespace kitt::sim {
+namespace kitt::config {
 
 namespace fs = std::filesystem;
 
@@ -46,20 +46,13 @@ RobotConfig loadRobotConfig(const std::string& path) {
       v = std::numeric_limits<double>::quiet_NaN();
     }
     if (!std::isfinite(v)) {
+      const std::string given = home[i].IsScalar() ? "'" + home[i].Scalar() + "'" : "not a number";
       throw core::ConfigError("robot config '" + path + "': home[" + std::to_string(i) +
-                              "]: expected a finite angle (rad)");
+                              "] = " + given + ": expected a finite angle (rad)");
     }
     c.home.push_back(v);
   }
   return c;
 }
 
-std::string resolvePath(const std::string& path, const std::string& source_dir) {
-  const fs::path p(path);
-  if (p.is_absolute() || fs::exists(p) || source_dir.empty()) return path;
-  const fs::path in_source = fs::path(source_dir) / p;
-  if (fs::exists(in_source)) return in_source.string();
-  return path;
-}
-
-}  // namespace kitt::sim
+}  // namespace kitt::config
