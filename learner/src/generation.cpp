@@ -123,6 +123,48 @@ void anchorEnd(const HmmModel& model, Trajectory& out) {
 
 }  // namespace
 
+Matrix phaseResponsibilities(const HmmModel& model, GenerationMethod method, const Vector& t) {
+  KITT_DEMAND(method == GenerationMethod::kPhaseGmr ||
+              method == GenerationMethod::kPhaseForwardBackward);
+  KITT_DEMAND(t.size() >= 2);
+  const int L = model.num_states;
+  const int n = static_cast<int>(t.size());
+  const double t_end = t(n - 1);
+  Matrix h = Matrix::Zero(L, n);
+  HmmData data;
+  if (method == GenerationMethod::kPhaseGmr) {
+    for (int k = 0; k < n; ++k) {
+      const double phi = t(k) / t_end;
+      double m = -std::numeric_limits<double>::infinity();
+      for (int i = 0; i < L; ++i) {
+        const TimeSpaceGaussian& g = model.phase[static_cast<size_t>(i)];
+        const double occ = model.occupancy(i);
+        h(i, k) = occ > 0.0 ? std::log(occ) + logNormal(phi, g.time_mean, g.time_variance)
+                            : -std::numeric_limits<double>::infinity();
+        m = std::max(m, h(i, k));
+      }
+      h.col(k) = (h.col(k).array() - m).exp().matrix();
+      h.col(k) /= h.col(k).sum();
+    }
+  } else {
+    Vector d = model.occupancy * static_cast<double>(n);
+    const Matrix a = transitionsFor(d);
+    data.log_emission.resize(L, n);
+    for (int k = 0; k < n; ++k) {
+      const double phi = t(k) / t_end;
+      for (int i = 0; i < L; ++i) {
+        const TimeSpaceGaussian& g = model.phase[static_cast<size_t>(i)];
+        data.log_emission(i, k) = logNormal(phi, g.time_mean, g.time_variance);
+      }
+    }
+    Vector priors = Vector::Zero(L);
+    priors(0) = 1.0;
+    forwardBackwardOnEmissions(priors, a, data, n);
+    h = data.gamma;
+  }
+  return h;
+}
+
 Trajectory generate(const HmmModel& model, const GenerationRequest& request) {
   const std::string problem = checkModel(model);
   if (!problem.empty()) throw ConfigError("generate: invalid model: " + problem);
@@ -234,36 +276,7 @@ Trajectory generate(const HmmModel& model, const GenerationRequest& request) {
     }
     case GenerationMethod::kPhaseForwardBackward:
     case GenerationMethod::kPhaseGmr: {
-      if (request.method == GenerationMethod::kPhaseGmr) {
-        for (int k = 0; k < n; ++k) {
-          const double phi = out.t(k) / t_end;
-          double m = -std::numeric_limits<double>::infinity();
-          for (int i = 0; i < L; ++i) {
-            const TimeSpaceGaussian& g = model.phase[static_cast<size_t>(i)];
-            const double occ = model.occupancy(i);
-            h(i, k) = occ > 0.0 ? std::log(occ) + logNormal(phi, g.time_mean, g.time_variance)
-                                : -std::numeric_limits<double>::infinity();
-            m = std::max(m, h(i, k));
-          }
-          h.col(k) = (h.col(k).array() - m).exp().matrix();
-          h.col(k) /= h.col(k).sum();
-        }
-      } else {
-        Vector d = model.occupancy * static_cast<double>(n);
-        const Matrix a = transitionsFor(d);
-        data.log_emission.resize(L, n);
-        for (int k = 0; k < n; ++k) {
-          const double phi = out.t(k) / t_end;
-          for (int i = 0; i < L; ++i) {
-            const TimeSpaceGaussian& g = model.phase[static_cast<size_t>(i)];
-            data.log_emission(i, k) = logNormal(phi, g.time_mean, g.time_variance);
-          }
-        }
-        Vector priors = Vector::Zero(L);
-        priors(0) = 1.0;
-        forwardBackwardOnEmissions(priors, a, data, n);
-        h = data.gamma;
-      }
+      h = phaseResponsibilities(model, request.method, out.t);
       for (int k = 0; k < n; ++k) {
         const double phi = out.t(k) / t_end;
         for (int i = 0; i < L; ++i) {

@@ -1,6 +1,7 @@
 #include "kitt/learner/refinement.hpp"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 
 #include "kitt/core/check.hpp"
@@ -36,6 +37,98 @@ Trajectory resample(const Trajectory& tr, const Vector& q) {
   return out;
 }
 
+// End of the model's generation at @p request without its end point (the regression's own end).
+Vector regressionEnd(const HmmModel& model, const GenerationRequest& request) {
+  HmmModel unanchored = model;
+  unanchored.end_mean.resize(0);
+  const Trajectory tr = generate(unanchored, request);
+  return tr.position.col(tr.position.cols() - 1);
+}
+
+// Lines of the residual r (D x T) per state (intercept at the state's mu_phi: D x L; slope per
+// unit phase: D x L) under the responsibilities h (L x T) at phases phi (T).
+void residualLines(const HmmModel& model, const Matrix& h, const Vector& phi, const Matrix& r,
+                   RawUpdate update, Matrix& intercept, Matrix& slope) {
+  const int L = model.num_states;
+  const auto D = r.rows(), T = r.cols();
+  intercept = Matrix::Zero(D, L);
+  slope = Matrix::Zero(D, L);
+  if (update == RawUpdate::kResidualJoint) {
+    // Basis h_i(t) and h_i(t) (phi_t - mu_phi,i): the GMR output is linear in the lines.
+    Matrix F(T, 2 * L);
+    for (int i = 0; i < L; ++i) {
+      const double mu = model.phase[static_cast<size_t>(i)].time_mean;
+      F.col(2 * i) = h.row(i).transpose();
+      F.col(2 * i + 1) = h.row(i).transpose().cwiseProduct((phi.array() - mu).matrix());
+    }
+    Matrix normal = F.transpose() * F;
+    // A state without responsibility keeps its line (the ridge makes the system regular).
+    normal.diagonal().array() += 1e-9 * (normal.trace() / static_cast<double>(2 * L) + 1e-300);
+    const Eigen::LDLT<Matrix> ldlt(normal);
+    const Matrix c = ldlt.solve(F.transpose() * r.transpose());  // 2L x D
+    for (int i = 0; i < L; ++i) {
+      intercept.col(i) = c.row(2 * i).transpose();
+      slope.col(i) = c.row(2 * i + 1).transpose();
+    }
+    return;
+  }
+  for (int i = 0; i < L; ++i) {
+    const double w = h.row(i).sum();
+    if (!(w > 0.0)) continue;
+    const double phi_mean = h.row(i).dot(phi) / w;
+    const Vector r_mean = r * h.row(i).transpose() / w;
+    double s_pp = 0.0;
+    Vector s_rp = Vector::Zero(D);
+    for (Eigen::Index t = 0; t < T; ++t) {
+      const double d = phi(t) - phi_mean;
+      s_pp += h(i, t) * d * d;
+      s_rp += h(i, t) * d * (r.col(t) - r_mean);
+    }
+    const double mu = model.phase[static_cast<size_t>(i)].time_mean;
+    if (s_pp > 1e-12 * w) slope.col(i) = s_rp / s_pp;
+    intercept.col(i) = r_mean + slope.col(i) * (mu - phi_mean);
+  }
+}
+
+// The raw path's incremental update of the time-space terms and emissions (RawUpdate).
+HmmModel residualUpdate(const HmmModel& current, const Matrix& h, const Vector& phi,
+                        const Matrix& r, const RefinementConfig& config) {
+  HmmModel model = current;
+  Matrix intercept, slope;
+  residualLines(current, h, phi, r, config.raw_update, intercept, slope);
+  const double eta = config.eta;
+  for (int i = 0; i < model.num_states; ++i) {
+    TimeSpaceGaussian& g = model.phase[static_cast<size_t>(i)];
+    const Vector old_c = g.time_covariance;
+    g.mean += eta * intercept.col(i);
+    g.time_covariance += eta * slope.col(i) * g.time_variance;
+    // The conditional covariance Sigma_xx - c c^T / sigma_ss stays as it is (positive).
+    g.covariance += (g.time_covariance * g.time_covariance.transpose() -
+                     old_c * old_c.transpose()) / g.time_variance;
+    // Emissions and the local terms: the state's data, eta of it shifted by the residual
+    // (mixture of the old Gaussian and the shifted one).
+    const double w = h.row(i).sum();
+    if (!(w > 0.0)) continue;
+    const Vector r_mean = r * h.row(i).transpose() / w;
+    Matrix r_cov = Matrix::Zero(r.rows(), r.rows());
+    for (Eigen::Index t = 0; t < r.cols(); ++t) {
+      const Vector d = r.col(t) - r_mean;
+      r_cov += h(i, t) * d * d.transpose();
+    }
+    r_cov /= w;
+    const Matrix spread = eta * r_cov + eta * (1.0 - eta) * r_mean * r_mean.transpose();
+    for (int m = 0; m < model.num_mixtures; ++m) {
+      Gaussian& e = model.components[static_cast<size_t>(model.component(i, m))];
+      e.mean += eta * r_mean;
+      e.covariance += spread;
+    }
+    TimeSpaceGaussian& l = model.local[static_cast<size_t>(i)];
+    l.mean += eta * r_mean;
+    l.covariance += spread;
+  }
+  return model;
+}
+
 }  // namespace
 
 Trajectory spliceReference(const Trajectory& previous, const Trajectory& generated,
@@ -52,12 +145,110 @@ Trajectory spliceReference(const Trajectory& previous, const Trajectory& generat
   return out;
 }
 
+double correctionStart(const Matrix& reference, const Sequence& corrected,
+                       const CorrectionDetection& detection) {
+  const auto check = [](const char* field, double v, double lo, double hi, const char* limit) {
+    if (!std::isfinite(v) || v < lo || v > hi) {
+      throw ConfigError(std::string("correctionStart: ") + field + " = " + std::to_string(v) +
+                        ", expected " + limit);
+    }
+  };
+  check("threshold", detection.threshold, 1e-300, 1e300, "> 0");
+  check("window", detection.window, 0.0, 1e300, ">= 0");
+  check("onset", detection.onset, 0.0, detection.threshold, "0..threshold");
+  if (reference.rows() != corrected.x.rows() || reference.cols() != corrected.x.cols() ||
+      corrected.t.size() != corrected.x.cols()) {
+    throw ConfigError("correctionStart: reference is " + std::to_string(reference.rows()) + " x " +
+                      std::to_string(reference.cols()) + ", the corrected execution " +
+                      std::to_string(corrected.x.rows()) + " x " +
+                      std::to_string(corrected.x.cols()) + " (" +
+                      std::to_string(corrected.t.size()) + " times)");
+  }
+  const auto T = corrected.x.cols();
+  if (T == 0) return -1.0;
+  const Vector d = (corrected.x - reference).colwise().norm().transpose();
+  Eigen::Index above = -1;  // first sample of the current run above the threshold
+  for (Eigen::Index k = 0; k < T; ++k) {
+    if (!(d(k) > detection.threshold)) {
+      above = -1;
+      continue;
+    }
+    if (above < 0) above = k;
+    if (corrected.t(k) - corrected.t(above) >= detection.window) {
+      Eigen::Index s = above;
+      while (s > 0 && d(s) > detection.onset) --s;
+      return corrected.t(s) - corrected.t(0);
+    }
+  }
+  return -1.0;
+}
+
 Trajectory referenceTrajectory(const HmmModel& model, const Trajectory* stored,
                                const GenerationRequest& request) {
   const Trajectory gen = generate(model, request);
   if (stored == nullptr || stored->t.size() < 2) return gen;
   return resample(*stored, gen.t);
 }
+
+namespace {
+
+RefinementResult refineRaw(const HmmModel& current, const Matrix& x, const Vector& t,
+                           const Trajectory& gen, double correction_start,
+                           const RefinementConfig& config, const GenerationRequest& request,
+                           RefinementResult result) {
+  if (config.method != GenerationMethod::kPhaseGmr &&
+      config.method != GenerationMethod::kPhaseForwardBackward) {
+    throw ConfigError("refine: raw refinement needs a phase generation method (phase-gmr, "
+                      "phase-fb), the model uses '" + std::string(methodName(config.method)) +
+                      "'");
+  }
+  const std::vector<Sequence> sequences = {Sequence{x, t, config.eta}, result.generated};
+  HmmModel model;
+  HmmConfig hmm = config.hmm;
+  hmm.num_states = current.num_states;
+  hmm.num_mixtures = current.num_mixtures;
+  hmm.log_domain = true;
+  hmm.end_in_last_state = true;
+  const double floor = std::max(hmm.covariance_floor * current.data_scale, 1e-12);
+  HmmData data;
+  if (config.raw_update == RawUpdate::kRefit) {
+    BaumWelchOptions options;
+    options.floor = floor;
+    options.history = &result.history;
+    model = baumWelch(hmm, current, sequences, data, options);
+    computeTimeSpace(model, sequences, data, floor, passOptions(hmm));
+    model.data_scale = current.data_scale;
+  } else {
+    Matrix r = x - gen.position;
+    if (config.raw_time_local && correction_start >= 0.0) {
+      for (Eigen::Index k = 0; k < t.size() && t(k) < correction_start; ++k) r.col(k).setZero();
+    }
+    const Vector phi = t / t(t.size() - 1);
+    const Matrix h = phaseResponsibilities(current, config.method, t);
+    model = residualUpdate(current, h, phi, r, config);
+    for (const HmmModel* m : std::array<const HmmModel*, 2>{&current, &model}) {
+      double ll = 0.0;
+      for (const Sequence& s : sequences) {
+        ll += s.weight * forwardBackward(*m, data, s.x, passOptions(hmm)).log_likelihood;
+      }
+      result.history.push_back(ll);
+    }
+    model.log_likelihood = result.history.back();
+    model.iterations = 1;
+  }
+  if (config.raw_end == RawEnd::kNone || current.end_mean.size() != current.dim) {
+    model.end_mean.resize(0);
+  } else {
+    model.end_mean =
+        regressionEnd(model, request) + (current.end_mean - regressionEnd(current, request));
+  }
+  result.reference = generate(model, request);
+  result.reference.t = t;
+  result.model = std::move(model);
+  return result;
+}
+
+}  // namespace
 
 RefinementResult refine(const HmmModel& current, const Sequence& corrected,
                         double correction_start, const RefinementConfig& config,
@@ -99,6 +290,11 @@ RefinementResult refine(const HmmModel& current, const Sequence& corrected,
   result.generated.weight = 1.0 - config.eta;
   const std::vector<Sequence> sequences = {Sequence{corrected.x, t, config.eta},
                                            result.generated};
+
+  if (config.raw) {
+    return refineRaw(current, corrected.x, t, gen, correction_start, config, request,
+                     std::move(result));
+  }
 
   HmmData data;
   BaumWelchOptions options;

@@ -69,6 +69,12 @@ struct Trajectory {
 ///   model duration, more than 10^7 samples) or checkModel(model) fails.
 Trajectory generate(const HmmModel& model, const GenerationRequest& request);
 
+/// The responsibilities h_i(t) (L x N, columns sum to 1) that generation by a phase method
+/// (kPhaseGmr or kPhaseForwardBackward) gives the states at the times @p t (s, from 0, N >= 2;
+/// phase phi = t / t(N - 1)). Deterministic.
+/// @pre checkModel(model) is empty and method is a phase method.
+Matrix phaseResponsibilities(const HmmModel& model, GenerationMethod method, const Vector& t);
+
 /// Reproduction error of a trajectory against demonstrations: every demonstration and the
 /// trajectory are resampled (linear interpolation) on the same normalised time grid of
 /// num_grid points; the mean demonstration is the pointwise mean.

@@ -22,6 +22,32 @@
 
 namespace kitt::learner {
 
+/// How a raw refinement (RefinementConfig::raw) changes the model; learner/README.md has the
+/// measured attempts.
+enum class RawUpdate {
+  /// Weighted Baum-Welch on {O_new: eta, O_gen: 1 - eta} and new time-space terms from both
+  /// (the engineered path's model), without its splice and end anchor.
+  kRefit,
+  /// Incremental M-step of each state's time-space regression, time-aligned: the corrected
+  /// execution is O_gen plus a residual r(t) = O_new(t) - O_gen(t); O_gen's sufficient
+  /// statistics are the current model's own (not re-estimated from the generated curve), so
+  /// every state's regression line moves by eta times the weighted least-squares line of r
+  /// under the state's generation responsibility h_i(t); durations and h stay as they are.
+  kResidualState,
+  /// As kResidualState, but the lines of all states are fitted to r jointly (least squares of
+  /// sum_i h_i(t) line_i(t) against r(t)).
+  kResidualJoint,
+};
+
+/// Where the end point of a raw refinement comes from.
+enum class RawEnd {
+  /// The model's end point moves with its generation: the batch fit's end correction
+  /// (end_mean minus the regression's own end) is kept as it is.
+  kFollowGeneration,
+  /// No end point (end_mean cleared): the regression's own end.
+  kNone,
+};
+
 struct RefinementConfig {
   /// Forgetting factor eta in [0, 1]: weight of the corrected execution.
   double eta = 0.5;
@@ -42,7 +68,38 @@ struct RefinementConfig {
   /// Take the new reference from the current one before the correction start (spliceReference,
   /// RefinementResult::reference). false: the new model's generation alone.
   bool splice_reference = true;
+  /// Raw refinement (kitt-learn refine --raw, learner parameter raw): no splice, no end
+  /// anchor; the reference is the refined model's own generation (splice_reference and
+  /// freeze_before_correction are ignored). Needs a phase generation method.
+  bool raw = false;
+  RawUpdate raw_update = RawUpdate::kResidualJoint;
+  RawEnd raw_end = RawEnd::kFollowGeneration;
+  /// Raw: the residual before the correction start counts as 0 (the human did not teach
+  /// there; what remains is tracking error). Ignored when the start is unknown (< 0).
+  bool raw_time_local = true;
 };
+
+/// How the start of a correction is found when it is not given (correctionStart()).
+struct CorrectionDetection {
+  /// Deviation |O_new(t) - reference(t)| that counts as a departure, m (> 0).
+  double threshold = 0.003;
+  /// The deviation stays above threshold for at least this long, s (>= 0): a shorter excursion
+  /// (a tracking transient, noise) is not a correction.
+  double window = 0.2;
+  /// The correction starts at the last sample before the departure whose deviation is at most
+  /// this, m (0 <= onset <= threshold): where the human's push began to take the arm away.
+  double onset = 0.001;
+};
+
+/// Where the corrected execution @p corrected (D x T, times from its first sample) leaves the
+/// @p reference it executed (sampled at the same times): the first sample from which the
+/// deviation stays above detection.threshold for detection.window seconds, moved back to the
+/// last sample at or before it whose deviation is <= detection.onset. Returns that time (s,
+/// from the first sample), or -1 if the execution never leaves the reference.
+/// @throws kitt::core::ConfigError if a detection field is out of range (names field, value,
+///   limit) or the sizes differ.
+double correctionStart(const Matrix& reference, const Sequence& corrected,
+                       const CorrectionDetection& detection = {});
 
 /// Blend window after the correction start in which the reference passes from the previous
 /// reference to the new model's trajectory (quintic smoothstep), s.
