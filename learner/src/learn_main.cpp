@@ -97,13 +97,18 @@ int main(int argc, char** argv) {
   gen_cmd->add_flag("--velocity", with_velocity, "add velocity columns d<name>");
 
   double eta = 0.5, correction_start = -1.0;
+  bool raw = false;
   std::string corrected_file;
   auto* refine_cmd = app.add_subcommand("refine", "refine a model with a corrected execution");
   refine_cmd->add_option("model", model_path, "model file")->required();
   refine_cmd->add_option("corrected", corrected_file, "corrected execution CSV")->required();
   refine_cmd->add_option("--eta", eta, "forgetting factor, 0..1")->capture_default_str();
   refine_cmd->add_option("--correction-start", correction_start,
-                         "time (s) at which the correction began; the reference before it is kept");
+                         "time (s) at which the correction began; the reference before it is kept "
+                         "(default: found where the execution leaves the reference)");
+  refine_cmd->add_flag("--raw", raw,
+                       "no splice, no end anchor: the refined model's own generation is the "
+                       "reference");
   refine_cmd->add_option("--out", out_path, "refined model file to write")->required();
 
   auto* info_cmd = app.add_subcommand("info", "print a model's states, likelihood, durations, means");
@@ -160,8 +165,12 @@ int main(int argc, char** argv) {
       RefinementConfig rc;
       rc.eta = eta;
       rc.method = m.method;
+      rc.raw = raw;
       const Trajectory* ref = m.reference ? &*m.reference : nullptr;
-      const RefinementResult r = refine(m.hmm, toSequence(corrected), correction_start, rc, ref);
+      const Sequence seq = toSequence(corrected);
+      const bool detected = refine_cmd->count("--correction-start") == 0;
+      if (detected) correction_start = detectCorrectionStart(m.hmm, seq, rc.method, ref);
+      const RefinementResult r = refine(m.hmm, seq, correction_start, rc, ref);
       PrimitiveModel out = m;
       out.version = m.version + 1;
       out.origin = "refine";
@@ -169,11 +178,21 @@ int main(int argc, char** argv) {
       out.eta = eta;
       out.correction_start = correction_start;
       out.demonstrations.push_back(corrected.id);
-      out.reference = r.reference;
+      // Raw: the reference is the model's own generation, so none is stored.
+      if (raw) {
+        out.reference.reset();
+      } else {
+        out.reference = r.reference;
+      }
       writeModelFile(out_path, out);
-      std::printf("refined %s v%d -> v%d with eta %.3g: log-likelihood %.6g -> %s\n",
-                  m.name.c_str(), m.version, out.version, eta, out.hmm.log_likelihood,
-                  out_path.c_str());
+      char start[64] = "correction start not found";
+      if (correction_start >= 0.0) {
+        std::snprintf(start, sizeof start, "correction start %.3f s (%s)", correction_start,
+                      detected ? "detected" : "given");
+      }
+      std::printf("refined %s v%d -> v%d with eta %.3g%s, %s: log-likelihood %.6g -> %s\n",
+                  m.name.c_str(), m.version, out.version, eta, raw ? " (raw)" : "", start,
+                  out.hmm.log_likelihood, out_path.c_str());
     } else if (info_cmd->parsed()) {
       printInfo(readModelFile(model_path), std::cout);
     } else if (eval_cmd->parsed()) {

@@ -38,6 +38,9 @@ int main(int argc, char** argv) {
   app.add_option("--method", method, "generation method (default phase-gmr)");
   app.add_option("--eta", config.params.eta, "forgetting factor when the store has no params")
       ->capture_default_str();
+  app.add_flag("--raw", config.params.raw,
+               "raw refinement when the store has no params (no splice, no end anchor; SET_PARAMS "
+               "raw 0/1)");
   app.add_option("--states", config.params.states, "HMM states")->capture_default_str();
   app.add_option("--mixtures", config.params.mixtures, "Gaussians per state")->capture_default_str();
   app.add_option("--lcm-url,--url", url, "LCM URL (default: LCM_DEFAULT_URL)");

@@ -417,6 +417,8 @@ LearnerNode::Answer LearnerNode::takeCommand(const kitt::teach_command_t& c) {
       else limit = "an integer 1..10";
     } else if (name == "splice") {
       if (v == 0.0 || v == 1.0) p.splice = v == 1.0; else limit = "0 or 1";
+    } else if (name == "raw") {
+      if (v == 0.0 || v == 1.0) p.raw = v == 1.0; else limit = "0 or 1";
     } else {
       continue;  // a controller parameter, or no one's
     }
@@ -435,7 +437,7 @@ LearnerNode::Answer LearnerNode::takeCommand(const kitt::teach_command_t& c) {
   params_ = p;
   const std::string what = "params: eta " + std::to_string(p.eta) + ", states " +
                            std::to_string(p.states) + ", mixtures " + std::to_string(p.mixtures) +
-                           ", splice " + (p.splice ? "on" : "off");
+                           ", splice " + (p.splice ? "on" : "off") + (p.raw ? ", raw on" : "");
   event("", what, false);
   return Answer{kitt::teach_reply_t::TAKEN, what, own};
 }
@@ -667,21 +669,31 @@ LearnerNode::Result LearnerNode::learnDemonstration(const Job& job) {
   RefinementConfig rc;
   rc.eta = job.params.eta;
   rc.splice_reference = job.params.splice;
+  rc.raw = job.params.raw;
   rc.method = current.method;
-  const RefinementResult r =
-      refine(current.hmm, toSequence(d), d.correction_start, rc,
-             current.reference ? &*current.reference : nullptr);
+  const Trajectory* executed = current.reference ? &*current.reference : nullptr;
+  const Sequence corrected = toSequence(d);
+  // Raw refinement of a correction whose start is unknown: found from the execution.
+  const double start = rc.raw && !(d.correction_start >= 0.0)
+                           ? detectCorrectionStart(current.hmm, corrected, rc.method, executed)
+                           : d.correction_start;
+  const RefinementResult r = refine(current.hmm, corrected, start, rc, executed);
   PrimitiveModel m = current;
   m.version = current.version + 1;
   m.hmm = r.model;
   m.origin = "refine";
   m.eta = rc.eta;
-  m.correction_start = d.correction_start;
+  m.correction_start = start;
   m.demonstrations.push_back(d.id);
   m.last_sequence = job.sequence;
-  m.reference = r.reference;
+  // Raw: the reference is the refined model's own generation.
+  if (rc.raw) {
+    m.reference.reset();
+  } else {
+    m.reference = r.reference;
+  }
   std::string what = "refined " + job.primitive + " v" + std::to_string(current.version) +
-                     " with " + d.id + " (eta " + std::to_string(rc.eta) + ")";
+                     " with " + d.id + " (eta " + std::to_string(rc.eta) + (rc.raw ? ", raw" : "") + ")";
   if (d.base_version != current.version) {
     what += "; its base_version " + std::to_string(d.base_version) + " is not the newest";
   }

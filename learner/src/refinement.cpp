@@ -192,6 +192,33 @@ Trajectory referenceTrajectory(const HmmModel& model, const Trajectory* stored,
 
 namespace {
 
+// The request that generates a trajectory at the samples of @p t (s, from 0).
+GenerationRequest requestAt(const Vector& t, GenerationMethod method) {
+  GenerationRequest request;
+  request.method = method;
+  request.duration = t(t.size() - 1);
+  request.num_samples = static_cast<int>(t.size());
+  return request;
+}
+
+}  // namespace
+
+double detectCorrectionStart(const HmmModel& current, const Sequence& corrected,
+                             GenerationMethod method, const Trajectory* current_reference,
+                             const CorrectionDetection& detection) {
+  if (corrected.t.size() < 2 || corrected.t.size() != corrected.x.cols()) {
+    throw ConfigError("detectCorrectionStart: " + std::to_string(corrected.t.size()) +
+                      " times for " + std::to_string(corrected.x.cols()) +
+                      " samples, expected the same number, at least 2");
+  }
+  const Vector t = corrected.t.array() - corrected.t(0);
+  const Trajectory executed =
+      referenceTrajectory(current, current_reference, requestAt(t, method));
+  return correctionStart(executed.position, Sequence{corrected.x, t, 1.0}, detection);
+}
+
+namespace {
+
 RefinementResult refineRaw(const HmmModel& current, const Matrix& x, const Vector& t,
                            const Trajectory& gen, double correction_start,
                            const RefinementConfig& config, const GenerationRequest& request,
@@ -280,10 +307,7 @@ RefinementResult refine(const HmmModel& current, const Sequence& corrected,
   const auto T = corrected.x.cols();
   // Times from 0, the execution's clock.
   const Vector t = corrected.t.array() - corrected.t(0);
-  GenerationRequest request;
-  request.method = config.method;
-  request.duration = t(T - 1);
-  request.num_samples = static_cast<int>(T);
+  const GenerationRequest request = requestAt(t, config.method);
   const Trajectory gen = referenceTrajectory(current, current_reference, request);
   result.generated.x = gen.position;
   result.generated.t = t;

@@ -150,7 +150,8 @@ void Store::saveJob(const Job& job) {
                    {"eta", job.params.eta},
                    {"states", job.params.states},
                    {"mixtures", job.params.mixtures},
-                   {"splice", job.params.splice}};
+                   {"splice", job.params.splice},
+                   {"raw", job.params.raw}};
   writeFileAtomically(root_ / "jobs" /
                           (seqText(job.sequence) + "-" + kindName(job.kind) + "-" +
                            safeName(job.primitive) + ".json"),
@@ -185,6 +186,7 @@ std::vector<Job> Store::jobs(std::vector<std::string>* problems) {
       job.params.states = j.at("states").get<int>();
       job.params.mixtures = j.at("mixtures").get<int>();
       job.params.splice = j.value("splice", true);  // absent in older stores
+      job.params.raw = j.value("raw", false);
       out.push_back(job);
     } catch (const std::exception& e) {
       if (problems != nullptr) problems->push_back(f.string() + ": " + e.what());
@@ -254,7 +256,8 @@ void Store::saveParams(const LearnerParams& params) {
   nlohmann::json j{{"eta", params.eta},
                    {"states", params.states},
                    {"mixtures", params.mixtures},
-                   {"splice", params.splice}};
+                   {"splice", params.splice},
+                   {"raw", params.raw}};
   writeFileAtomically(root_ / "params.json", j.dump() + "\n");
 }
 
@@ -268,6 +271,7 @@ LearnerParams Store::loadParams() const {
     p.states = j.at("states").get<int>();
     p.mixtures = j.at("mixtures").get<int>();
     p.splice = j.value("splice", true);  // absent in older stores
+    p.raw = j.value("raw", false);
   } catch (const std::exception& e) {
     throw ConfigError(f.string() + ": " + e.what());
   }

@@ -101,6 +101,15 @@ struct CorrectionDetection {
 double correctionStart(const Matrix& reference, const Sequence& corrected,
                        const CorrectionDetection& detection = {});
 
+/// correctionStart() of @p corrected against the reference of the current version as refine()
+/// takes it (@p current_reference resampled at the corrected execution's times, or the model's
+/// generation by @p method if null). Times from the corrected execution's first sample, s;
+/// -1 if it never leaves the reference.
+/// @throws kitt::core::ConfigError as correctionStart() and generate().
+double detectCorrectionStart(const HmmModel& current, const Sequence& corrected,
+                             GenerationMethod method, const Trajectory* current_reference,
+                             const CorrectionDetection& detection = {});
+
 /// Blend window after the correction start in which the reference passes from the previous
 /// reference to the new model's trajectory (quintic smoothstep), s.
 inline constexpr double kReferenceBlendTime = 0.5;

@@ -12,7 +12,7 @@
 ///   rejected/<seq>-<id>.json (+ .bin for undecodable messages)
 ///                                  demonstrations that failed validation, with the reason
 ///   reset/<seq>-<primitive>/       what RESET put aside (models and demonstrations)
-///   params.json                    eta, states, mixtures, splice set by SET_PARAMS
+///   params.json                    eta, states, mixtures, splice, raw set by SET_PARAMS
 ///
 /// Every file is written atomically (temporary file, fsync, rename, fsync of the folder). On
 /// start, the work still to do is: every job file, and every REFINEMENT demonstration whose
@@ -44,6 +44,9 @@ struct LearnerParams {
   /// own generation (the paper's mechanism without kitt's safeguard), to measure what the
   /// splice adds.
   bool splice = true;
+  /// Raw refinement (RefinementConfig::raw): no splice, no end anchor, the refined model's own
+  /// generation is the reference; splice is then ignored. Off by default.
+  bool raw = false;
 };
 
 /// A request for the worker.
