@@ -10,3 +10,5 @@ kitt_add_test(NAME learner_generation_test LABEL unit SOURCES generation_test.cp
 # (tsan: the node's worker thread)
 kitt_add_test(NAME learner_node_test LABEL unit SOURCES node_test.cpp
   LIBS kitt::learner kitt_learner_synthetic STAGES tsan)
+kitt_add_test(NAME learner_refinement_test LABEL unit SOURCES refinement_test.cpp
+  LIBS kitt::learner kitt_learner_synthetic)
