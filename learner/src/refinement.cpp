@@ -46,9 +46,10 @@ Vector regressionEnd(const HmmModel& model, const GenerationRequest& request) {
 }
 
 // Lines of the residual r (D x T) per state (intercept at the state's mu_phi: D x L; slope per
-// unit phase: D x L) under the responsibilities h (L x T) at phases phi (T).
+// unit phase: D x L) under the responsibilities h (L x T) at phases phi (T), samples weighted
+// by w (T).
 void residualLines(const HmmModel& model, const Matrix& h, const Vector& phi, const Matrix& r,
-                   RawUpdate update, Matrix& intercept, Matrix& slope) {
+                   const Vector& w, RawUpdate update, Matrix& intercept, Matrix& slope) {
   const int L = model.num_states;
   const auto D = r.rows(), T = r.cols();
   intercept = Matrix::Zero(D, L);
@@ -61,11 +62,12 @@ void residualLines(const HmmModel& model, const Matrix& h, const Vector& phi, co
       F.col(2 * i) = h.row(i).transpose();
       F.col(2 * i + 1) = h.row(i).transpose().cwiseProduct((phi.array() - mu).matrix());
     }
-    Matrix normal = F.transpose() * F;
+    const Matrix Fw = w.asDiagonal() * F;
+    Matrix normal = F.transpose() * Fw;
     // A state without responsibility keeps its line (the ridge makes the system regular).
     normal.diagonal().array() += 1e-9 * (normal.trace() / static_cast<double>(2 * L) + 1e-300);
     const Eigen::LDLT<Matrix> ldlt(normal);
-    const Matrix c = ldlt.solve(F.transpose() * r.transpose());  // 2L x D
+    const Matrix c = ldlt.solve(Fw.transpose() * r.transpose());  // 2L x D
     for (int i = 0; i < L; ++i) {
       intercept.col(i) = c.row(2 * i).transpose();
       slope.col(i) = c.row(2 * i + 1).transpose();
@@ -73,29 +75,30 @@ void residualLines(const HmmModel& model, const Matrix& h, const Vector& phi, co
     return;
   }
   for (int i = 0; i < L; ++i) {
-    const double w = h.row(i).sum();
-    if (!(w > 0.0)) continue;
-    const double phi_mean = h.row(i).dot(phi) / w;
-    const Vector r_mean = r * h.row(i).transpose() / w;
+    const Vector hw = h.row(i).transpose().cwiseProduct(w);
+    const double n = hw.sum();
+    if (!(n > 0.0)) continue;
+    const double phi_mean = hw.dot(phi) / n;
+    const Vector r_mean = r * hw / n;
     double s_pp = 0.0;
     Vector s_rp = Vector::Zero(D);
     for (Eigen::Index t = 0; t < T; ++t) {
       const double d = phi(t) - phi_mean;
-      s_pp += h(i, t) * d * d;
-      s_rp += h(i, t) * d * (r.col(t) - r_mean);
+      s_pp += hw(t) * d * d;
+      s_rp += hw(t) * d * (r.col(t) - r_mean);
     }
     const double mu = model.phase[static_cast<size_t>(i)].time_mean;
-    if (s_pp > 1e-12 * w) slope.col(i) = s_rp / s_pp;
+    if (s_pp > 1e-12 * n) slope.col(i) = s_rp / s_pp;
     intercept.col(i) = r_mean + slope.col(i) * (mu - phi_mean);
   }
 }
 
 // The raw path's incremental update of the time-space terms and emissions (RawUpdate).
 HmmModel residualUpdate(const HmmModel& current, const Matrix& h, const Vector& phi,
-                        const Matrix& r, const RefinementConfig& config) {
+                        const Matrix& r, const Vector& w, const RefinementConfig& config) {
   HmmModel model = current;
   Matrix intercept, slope;
-  residualLines(current, h, phi, r, config.raw_update, intercept, slope);
+  residualLines(current, h, phi, r, w, config.raw_update, intercept, slope);
   const double eta = config.eta;
   for (int i = 0; i < model.num_states; ++i) {
     TimeSpaceGaussian& g = model.phase[static_cast<size_t>(i)];
@@ -247,12 +250,16 @@ RefinementResult refineRaw(const HmmModel& current, const Matrix& x, const Vecto
     model.data_scale = current.data_scale;
   } else {
     Matrix r = x - gen.position;
+    Vector w = Vector::Ones(t.size());
     if (config.raw_time_local && correction_start >= 0.0) {
-      for (Eigen::Index k = 0; k < t.size() && t(k) < correction_start; ++k) r.col(k).setZero();
+      for (Eigen::Index k = 0; k < t.size() && t(k) < correction_start; ++k) {
+        r.col(k).setZero();
+        w(k) = config.raw_before_weight;
+      }
     }
     const Vector phi = t / t(t.size() - 1);
     const Matrix h = phaseResponsibilities(current, config.method, t);
-    model = residualUpdate(current, h, phi, r, config);
+    model = residualUpdate(current, h, phi, r, w, config);
     for (const HmmModel* m : std::array<const HmmModel*, 2>{&current, &model}) {
       double ll = 0.0;
       for (const Sequence& s : sequences) {
@@ -282,6 +289,10 @@ RefinementResult refine(const HmmModel& current, const Sequence& corrected,
                         const Trajectory* current_reference) {
   if (!std::isfinite(config.eta) || config.eta < 0.0 || config.eta > 1.0) {
     throw ConfigError("refine: eta = " + std::to_string(config.eta) + ", expected 0..1");
+  }
+  if (!std::isfinite(config.raw_before_weight) || config.raw_before_weight < 1.0) {
+    throw ConfigError("refine: raw_before_weight = " + std::to_string(config.raw_before_weight) +
+                      ", expected >= 1");
   }
   const std::string problem = checkModel(current);
   if (!problem.empty()) throw ConfigError("refine: invalid model: " + problem);

@@ -121,21 +121,25 @@ TEST(RawRefinement, KeepsTheMotionBeforeTheCorrectionAndMovesTheEndByEta) {
     double before_bound;
   };
   const Scenario syn = synthetic(), rec = recorded();
+  Scenario fast = syn;
+  fast.ramp = 1.0;       // the correction builds up in 1 s
   Scenario lagged = syn;
   lagged.lag = 0.01;     // the execution trails the reference by 10 ms
   lagged.noise = 3e-4;   // and has 0.3 mm of noise per axis
   const Case cases[] = {
-      // measured: 0.14, 0.36, 0.65 mm
-      {"synthetic", syn, 0.2, 0.3e-3}, {"synthetic", syn, 0.5, 0.75e-3}, {"synthetic", syn, 0.9, 1.3e-3},
-      // measured: 0.29, 0.72, 1.29 mm
-      {"recorded", rec, 0.2, 0.6e-3}, {"recorded", rec, 0.5, 1.5e-3}, {"recorded", rec, 0.9, 2e-3},
-      // measured: 0.13, 0.33, 0.59 mm
-      {"lagged", lagged, 0.2, 0.3e-3}, {"lagged", lagged, 0.5, 0.7e-3}, {"lagged", lagged, 0.9, 1.2e-3},
+      // measured (detected start 3.26 s): 0.026, 0.065, 0.118 mm
+      {"synthetic", syn, 0.2, 0.06e-3}, {"synthetic", syn, 0.5, 0.13e-3}, {"synthetic", syn, 0.9, 0.24e-3},
+      // measured (detected start 1.08 s): 0.006, 0.015, 0.027 mm
+      {"recorded", rec, 0.2, 0.015e-3}, {"recorded", rec, 0.5, 0.03e-3}, {"recorded", rec, 0.9, 0.06e-3},
+      // measured (detected start 3.24 s): 0.026, 0.065, 0.117 mm
+      {"lagged", lagged, 0.2, 0.06e-3}, {"lagged", lagged, 0.5, 0.13e-3}, {"lagged", lagged, 0.9, 0.24e-3},
+      // measured (detected start 3.08 s): 0.276, 0.691, 1.244 mm; the last at the goal's 2 mm
+      {"fast", fast, 0.2, 0.55e-3}, {"fast", fast, 0.5, 1.4e-3}, {"fast", fast, 0.9, 2e-3},
   };
   for (const Case& c : cases) {
     const Outcome o = refineOnce(c.scenario, rawConfig(c.eta));
     EXPECT_LE(o.before, c.before_bound) << c.name << ", eta " << c.eta;
-    EXPECT_LE(o.end_error, 0.2) << c.name << ", eta " << c.eta;  // goal; measured < 0.002
+    EXPECT_LE(o.end_error, 0.2) << c.name << ", eta " << c.eta;  // goal; measured <= 0.012
     EXPECT_GT(o.gap, 0.1) << c.name;
     EXPECT_EQ(checkModel(o.result.model), "") << c.name << ", eta " << c.eta;
     // The reference is the refined model's own generation (no splice, no anchor).
@@ -151,8 +155,8 @@ TEST(RawRefinement, KeepsTheMotionBeforeTheCorrectionAndMovesTheEndByEta) {
 }
 
 // Repeated raw refinements approach the target as the forgetting factor says: the gap left
-// after n refinements is (1 - eta)^n of the first (measured: 12.51 % for eta 0.5, n = 3; bound:
-// the goal's +- 20 %), and the motion before the correction stays (measured 0.58 mm).
+// after n refinements is (1 - eta)^n of the first (measured: 12.59 % for eta 0.5, n = 3; bound:
+// the goal's +- 20 %), and the motion before the correction stays (measured 0.154 mm).
 TEST(RawRefinement, ThreeRefinementsLeaveOneMinusEtaCubedOfTheGap) {
   const Scenario s = synthetic();
   HmmModel model = s.model;
@@ -175,13 +179,14 @@ TEST(RawRefinement, ThreeRefinementsLeaveOneMinusEtaCubedOfTheGap) {
   for (Eigen::Index k = 0; k < reference.position.cols() && first.t(k) < s.start; ++k) {
     before = std::max(before, (reference.position.col(k) - first.position.col(k)).norm());
   }
-  EXPECT_LT(before, 1.2e-3);
+  EXPECT_LT(before, 0.3e-3);
 }
 
 // The rule of correctionStart(): the deviation stays above 3 mm for 0.2 s; the start is the
 // last sample before that with a deviation <= 1 mm. The smoothstep correction from 3 s reaches
-// 1 mm at 3.26 s (synthetic; 1.08 s for the recorded one from 1 s; 3.21 s when the execution
-// trails by 10 ms, which already deviates by up to 0.9 mm).
+// 1 mm at 3.26 s (synthetic; 1.08 s for the recorded one from 1 s; 3.24 s when the execution
+// trails by 10 ms with 0.3 mm noise). Bound: 0.2 of the ramp after the true start (measured
+// 0.087 of it).
 TEST(CorrectionStart, IsWhereTheExecutionLeavesTheReference) {
   const Scenario syn = synthetic(), rec = recorded();
   Scenario lagged = syn;
@@ -192,7 +197,12 @@ TEST(CorrectionStart, IsWhereTheExecutionLeavesTheReference) {
     const Sequence corrected = correctedExecution(reference, *s);
     const double start = detectCorrectionStart(s->model, corrected, kDefaultGenerationMethod, nullptr);
     EXPECT_GE(start, s->start) << "true start " << s->start;
-    EXPECT_LE(start, s->start + 0.3 * s->ramp) << "true start " << s->start;
+    EXPECT_LE(start, s->start + 0.2 * s->ramp) << "true start " << s->start;
+    // The start is the last sample within 1 mm before the departure.
+    const auto k = static_cast<Eigen::Index>(std::lround(start / 0.01));
+    ASSERT_NEAR(reference.t(k), start, 1e-9);
+    EXPECT_LE((corrected.x.col(k) - reference.position.col(k)).norm(), 1e-3);
+    EXPECT_GT((corrected.x.col(k + 1) - reference.position.col(k + 1)).norm(), 1e-3);
     // Nothing taught: never leaves.
     Scenario none = *s;
     none.ramp = 1.0;
@@ -238,6 +248,16 @@ TEST(CorrectionStart, BadSettingsNameFieldValueAndLimit) {
   RefinementConfig config = rawConfig(0.5);
   config.method = GenerationMethod::kSoft;
   EXPECT_THROW(refine(s.model, corrected, 1.0, config, &reference), core::ConfigError);
+  config = rawConfig(0.5);
+  config.raw_before_weight = 0.5;
+  try {
+    refine(s.model, corrected, 1.0, config, &reference);
+    ADD_FAILURE() << "raw_before_weight 0.5 accepted";
+  } catch (const core::ConfigError& e) {
+    EXPECT_NE(std::string(e.what()).find("raw_before_weight = 0.500000, expected >= 1"),
+              std::string::npos)
+        << e.what();
+  }
 }
 
 // The engineered path (default) is not changed by the raw option's existence: it still splices
@@ -259,3 +279,4 @@ TEST(RawRefinement, TheDefaultIsTheEngineeredPath) {
 
 }  // namespace
 }  // namespace kitt::learner
+

@@ -77,6 +77,11 @@ struct RefinementConfig {
   /// Raw: the residual before the correction start counts as 0 (the human did not teach
   /// there; what remains is tracking error). Ignored when the start is unknown (< 0).
   bool raw_time_local = true;
+  /// Raw, kResidual*: weight of each sample before the correction start in the fit of the
+  /// residual, relative to the samples after it (>= 1; with raw_time_local). Larger keeps the
+  /// motion before the correction closer to the executed one when the correction begins
+  /// abruptly, at the price of a correction that the refined motion takes up later.
+  double raw_before_weight = 1000.0;
 };
 
 /// How the start of a correction is found when it is not given (correctionStart()).
