@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include <chrono>
+#include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <lcm/lcm-cpp.hpp>
@@ -150,6 +151,28 @@ class Node : public ::testing::Test {
     const auto fit = command(kitt::teach_command_t::FIT, "ee", 1);
     lcm_.publish(channels::kTeachCommand, &fit);
     ASSERT_TRUE(pump(node, [&] { return seen_.version("ee", 1) != nullptr && node.idle(); }));
+  }
+
+  // SET_PARAMS @p name = @p value (sequence @p seq), then the same with @p bad (seq + 1);
+  // true once the refusal of the bad value has been seen and the node is idle.
+  bool setFlagAndRefuse(LearnerNode& node, int seq, const std::string& name, double value,
+                        double bad_value) {
+    const kitt::teach_command_t set = setParams(seq, {name}, {value});
+    lcm_.publish(channels::kTeachCommand, &set);
+    kitt::teach_command_t bad = set;
+    bad.sequence = seq + 1;
+    bad.param_values = {bad_value};
+    lcm_.publish(channels::kTeachCommand, &bad);
+    char refused[64];
+    std::snprintf(refused, sizeof refused, "%s = %g", name.c_str(), bad_value);
+    const std::string text = refused;
+    return pump(node, [&] { return seen_.sawEvent(text) && node.idle(); });
+  }
+
+  // Publishes @p msg (a refinement of ee v1); true once v2 is published and the node is idle.
+  bool learnV2(LearnerNode& node, const kitt::demonstration_t& msg) {
+    lcm_.publish(channels::kDemonstration, &msg);
+    return pump(node, [&] { return seen_.version("ee", 2) != nullptr && node.idle(); });
   }
 
   // A corrected execution of @p p: 5 cm along y after 3 s.
@@ -492,19 +515,11 @@ TEST_F(Node, RepublishesTheNewestVersionsOnRequest) {
 TEST_F(Node, WithoutTheSpliceTheReferenceIsTheModelsGeneration) {
   auto node = start();
   fitBatch(*node);
-  const kitt::teach_command_t set = setParams(20, {"splice"}, {0.0});
-  lcm_.publish(channels::kTeachCommand, &set);
-  kitt::teach_command_t bad = set;
-  bad.sequence = 21;
-  bad.param_values = {0.5};
-  lcm_.publish(channels::kTeachCommand, &bad);
-  ASSERT_TRUE(pump(*node, [&] { return seen_.sawEvent("splice = 0.5") && node->idle(); }));
+  ASSERT_TRUE(setFlagAndRefuse(*node, 20, "splice", 0.0, 0.5));
   EXPECT_TRUE(seen_.sawEvent("splice off"));
   EXPECT_FALSE(Store(store_).loadParams().splice);
-  const kitt::primitive_t v1 = *seen_.version("ee", 1);
-  const auto msg = correction(v1, "ee-corr-raw");
-  lcm_.publish(channels::kDemonstration, &msg);
-  ASSERT_TRUE(pump(*node, [&] { return seen_.version("ee", 2) != nullptr && node->idle(); }));
+  const auto msg = correction(*seen_.version("ee", 1), "ee-corr-raw");
+  ASSERT_TRUE(learnV2(*node, msg));
   const Demonstration d = fromMessage(msg);
   const PrimitiveModel m1 = readModelFile(store_ / "models" / "ee" / "v000001.json");
   const PrimitiveModel m2 = readModelFile(store_ / "models" / "ee" / "v000002.json");
@@ -518,6 +533,44 @@ TEST_F(Node, WithoutTheSpliceTheReferenceIsTheModelsGeneration) {
   spliced.splice_reference = true;
   const RefinementResult with = refine(m1.hmm, toSequence(d), d.correction_start, spliced);
   EXPECT_GT((with.reference.position - expected.reference.position).cwiseAbs().maxCoeff(), 1e-4);
+}
+
+// SET_PARAMS raw 1: the refined version is the raw refinement (no splice, no end anchor, no
+// stored reference: the published reference is the refined model's own generation); a
+// correction whose start is unknown gets it from correctionStart(); the motion before the
+// correction stays within the raw path's goal of 2 mm. A value other than 0 or 1 is refused.
+TEST_F(Node, RawRefinementPublishesTheRefinedModelsGeneration) {
+  auto node = start();
+  fitBatch(*node);
+  ASSERT_TRUE(setFlagAndRefuse(*node, 30, "raw", 1.0, 2.0));
+  EXPECT_TRUE(seen_.sawEvent("splice on, raw on"));
+  EXPECT_TRUE(Store(store_).loadParams().raw);
+  const kitt::primitive_t v1 = *seen_.version("ee", 1);
+  auto msg = correction(v1, "ee-corr-unknown-start");
+  msg.correction_start = -1.0;
+  ASSERT_TRUE(learnV2(*node, msg));
+  const PrimitiveModel m1 = readModelFile(store_ / "models" / "ee" / "v000001.json");
+  const PrimitiveModel m2 = readModelFile(store_ / "models" / "ee" / "v000002.json");
+  EXPECT_FALSE(m2.reference.has_value());
+  // The correction (5 cm along y, smoothstep over 2 s from 3 s) exceeds 1 mm at 3.16 s.
+  EXPECT_NEAR(m2.correction_start, 3.16, 0.005);
+  const Demonstration d = fromMessage(msg);
+  RefinementConfig raw;
+  raw.eta = Store(store_).loadParams().eta;
+  raw.raw = true;
+  const RefinementResult expected = refine(m1.hmm, toSequence(d), m2.correction_start, raw);
+  EXPECT_EQ(m2.hmm.log_likelihood, expected.model.log_likelihood);
+  const kitt::primitive_t& v2 = *seen_.version("ee", 2);
+  ASSERT_EQ(v2.num_samples, v1.num_samples);
+  const Sequence a = trajectoryAsSequence(v1), b = trajectoryAsSequence(v2);
+  double before = 0.0;
+  for (Eigen::Index k = 0; k < a.t.size() && a.t(k) < 3.0; ++k) {
+    before = std::max(before, (b.x.col(k) - a.x.col(k)).norm());
+  }
+  EXPECT_LT(before, 0.13e-3);  // measured 0.063 mm
+  // The end moves by eta of the 5 cm (measured 24.7 mm for eta 0.5; the goal's +- 20 %).
+  const Eigen::Index n = a.t.size() - 1;
+  EXPECT_NEAR(b.x(1, n) - a.x(1, n), raw.eta * 0.05, 0.2 * raw.eta * 0.05);
 }
 
 }  // namespace
