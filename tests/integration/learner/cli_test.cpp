@@ -162,6 +162,30 @@ TEST_F(Cli, FitGenerateRefineInfoRoundTrip) {
   const Eigen::Index last = m2.reference->position.cols() - 1;
   EXPECT_NEAR(m2.reference->position(1, last) - gen.position(1, last), -0.025, 0.01);
 
+  EXPECT_NE(r.output.find("correction start 1.500 s (given)"), std::string::npos) << r.output;
+
+  // --raw without --correction-start: the start is found (the push of 5 cm along y over 1 s
+  // from 1.5 s exceeds 1 mm after 1.58 s), no reference is stored (the refined model's own
+  // generation is the reference), the motion before the push stays within 2 mm (the raw path's
+  // goal) and the end moves by eta of the push +- 20 %.
+  r = run("refine " + out("m1.json") + " " + out("corrected.csv") + " --eta 0.5 --raw --out " +
+          out("m2raw.json"));
+  ASSERT_EQ(r.code, 0) << r.output;
+  EXPECT_NE(r.output.find("with eta 0.5 (raw), correction start 1.580 s (detected)"),
+            std::string::npos)
+      << r.output;
+  const PrimitiveModel raw = readModelFile(out("m2raw.json"));
+  EXPECT_FALSE(raw.reference.has_value());
+  EXPECT_NEAR(raw.correction_start, 1.58, 1e-9);
+  GenerationRequest request;
+  request.num_samples = static_cast<int>(gen.t.size());
+  request.duration = gen.t(gen.t.size() - 1);
+  const Trajectory executed = m1.trajectory(request), refined = raw.trajectory(request);
+  for (Eigen::Index k = 0; k < gen.t.size() && gen.t(k) < 1.5; ++k) {
+    EXPECT_LT((refined.position.col(k) - executed.position.col(k)).norm(), 2e-3) << "t " << gen.t(k);
+  }
+  EXPECT_NEAR(refined.position(1, last) - executed.position(1, last), 0.025, 0.005);
+
   r = run("refine " + out("m1.json") + " " + out("corrected.csv") + " --eta 2 --out " +
           out("m3.json"));
   EXPECT_NE(r.code, 0);
