@@ -110,15 +110,15 @@ HmmModel residualUpdate(const HmmModel& current, const Matrix& h, const Vector& 
                      old_c * old_c.transpose()) / g.time_variance;
     // Emissions and the local terms: the state's data, eta of it shifted by the residual
     // (mixture of the old Gaussian and the shifted one).
-    const double w = h.row(i).sum();
-    if (!(w > 0.0)) continue;
-    const Vector r_mean = r * h.row(i).transpose() / w;
+    const double mass = h.row(i).sum();
+    if (!(mass > 0.0)) continue;
+    const Vector r_mean = r * h.row(i).transpose() / mass;
     Matrix r_cov = Matrix::Zero(r.rows(), r.rows());
     for (Eigen::Index t = 0; t < r.cols(); ++t) {
       const Vector d = r.col(t) - r_mean;
       r_cov += h(i, t) * d * d.transpose();
     }
-    r_cov /= w;
+    r_cov /= mass;
     const Matrix spread = eta * r_cov + eta * (1.0 - eta) * r_mean * r_mean.transpose();
     for (int m = 0; m < model.num_mixtures; ++m) {
       Gaussian& e = model.components[static_cast<size_t>(model.component(i, m))];

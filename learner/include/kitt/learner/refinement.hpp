@@ -13,6 +13,11 @@
 /// Covariances cannot collapse onto the noise-free O_gen: the eigenvalue floor keeps the
 /// reference data scale of the first fit (model.data_scale), not the scale of the two sequences.
 ///
+/// Raw refinement (RefinementConfig::raw): no reference splice and no end anchor; the new
+/// reference is the refined model's own generation, and the model is changed by an eta-weighted,
+/// time-aligned incremental M-step (RawUpdate; learner/README.md has the measured attempts).
+/// correctionStart() finds where a corrected execution leaves the reference it executed.
+///
 /// RT-safe: no.
 
 #include <vector>
@@ -125,7 +130,8 @@ struct RefinementResult {
   /// before the correction start, then blended (kReferenceBlendTime) into the trajectory
   /// generated from the new model. Re-fitting the HMM moves its own generation by a few mm even
   /// where both sequences agree (GMR output is not a fixed point of EM), so the part before the
-  /// correction is taken from the previous reference: it stays exactly unchanged.
+  /// correction is taken from the previous reference: it stays exactly unchanged. Raw: the new
+  /// model's generation alone.
   Trajectory reference;
   /// O_gen, the trajectory generated from the current model at O_new's samples.
   Sequence generated;
