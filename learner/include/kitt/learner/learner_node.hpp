@@ -15,8 +15,10 @@
 /// (teach_reply_t, receiver "learner"): one reply per FIT, RESET and SET_PARAMS, a resend gets
 /// the same reply again and is not acted on twice (kitt/codec/teach_reply.hpp). FIT is refused
 /// without a stored batch demonstration of the primitive, RESET of a primitive with nothing
-/// stored; SET_PARAMS sets eta, states, mixtures, splice all or nothing (the other names are the
-/// controller's), and takes effect only once params.json is written. LEARNER_STATUS's
+/// stored; SET_PARAMS sets eta, states, mixtures, splice, raw all or nothing (the other names
+/// are the controller's), and takes effect only once params.json is written. raw 1: refinements
+/// are raw (RefinementConfig::raw), a correction with a negative correction_start gets it from
+/// detectCorrectionStart(). LEARNER_STATUS's
 /// last_command_sequence is the last command taken. PRIMITIVE_REQUEST (primitive_request_t, a
 /// restarted controller's): the newest version of every primitive is published again.
 ///
