@@ -51,7 +51,13 @@ if(TARGET kitt-console)
     set_tests_properties(tools_console_follow_test PROPERTIES LABELS integration TIMEOUT 180
       RUN_SERIAL TRUE
       ENVIRONMENT "KITT_SOURCE_DIR=${CMAKE_SOURCE_DIR};KITT_BINARY_DIR=${CMAKE_BINARY_DIR};LCM_DEFAULT_URL=memq://")
-    foreach(t IN ITEMS tools_console_browser_test tools_console_follow_test)
+    # The page against the real kitt-sim (--rate 1) and kitt-controller: the f_e arrow of a
+    # SIM_PUSH, STOP from the page taken by the controller (the kitt-teach process tests' set-up).
+    kitt_add_test(NAME tools_console_live_test LABEL integration
+      SOURCES console_live_test.cpp LIBS kitt::harness kitt_civetweb TIMEOUT 300)
+    target_include_directories(tools_console_live_test PRIVATE ${CMAKE_SOURCE_DIR}/tests/integration/teach)
+    add_dependencies(tools_console_live_test kitt-console kitt-sim kitt-controller)
+    foreach(t IN ITEMS tools_console_browser_test tools_console_follow_test tools_console_live_test)
       set_property(TEST ${t} APPEND PROPERTY ENVIRONMENT
         "KITT_NODE=${KITT_NODE}"
         "KITT_CHROMIUM=${KITT_CHROMIUM}"

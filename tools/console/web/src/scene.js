@@ -208,7 +208,9 @@ export class ArmScene {
   contactShown() {
     // In kitt's world frame (the arrow is in the world group); an ArrowHelper points along its +y.
     const dir = new THREE.Vector3(0, 1, 0).applyQuaternion(this.arrow.quaternion);
-    return { link: this.contactLink, arrowVisible: this.arrow.visible,
+    const m = this.linkMaterials.get(this.contactLink);
+    return { link: this.contactLink, linkHighlighted: !!m && m.color.getHex() === kContactColor,
+             arrowVisible: this.arrow.visible,
              arrowOrigin: this.arrow.position.toArray(), arrowDirection: dir.toArray() };
   }
 
