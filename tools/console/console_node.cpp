@@ -36,7 +36,7 @@ int wsData(mg_connection* conn, int bits, char* data, size_t len, void* /*cbdata
 void wsClose(const mg_connection* conn, void* /*cbdata*/) { self(conn)->onWsClose(conn); }
 
 // The LCM thread's rest between batches (a frame is 16.7 ms at 60 Hz).
-constexpr int kBatchPeriodMs = 4;
+constexpr int kBatchPeriodMs = 8;
 
 double wallSeconds() {
   return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch())
@@ -146,8 +146,8 @@ void ConsoleNode::onLcm(const lcm::ReceiveBuffer* rbuf, const std::string& chann
 void ConsoleNode::run(const std::atomic<bool>& stop) {
   Decimator decimator(config_.rate_hz);
   int64_t world_sent = 0;
-  // Two ticks per frame: an event waits at most half a frame.
-  const auto tick_period = std::chrono::duration<double>(decimator.period() / 2.0);
+  // One tick per frame: an event waits at most a frame.
+  const auto tick_period = std::chrono::duration<double>(decimator.period());
   auto next = std::chrono::steady_clock::now();
   while (!stop.load()) {
     tick(wallSeconds(), decimator, world_sent);
