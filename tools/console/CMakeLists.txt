@@ -86,3 +86,10 @@ target_link_libraries(kitt-console PRIVATE kitt::console_node kitt::sim CLI11::C
 target_compile_definitions(kitt-console PRIVATE KITT_SOURCE_DIR="${CMAKE_SOURCE_DIR}"
   KITT_CONSOLE_WEB_DIR="${KITT_CONSOLE_WEB_DIR}")
 add_dependencies(kitt-console kitt_console_web)
+
+# kitt-console-shots: screenshots of the page's views in headless chromium (shots.cjs, with the
+# build tree's puppeteer-core), for kitt-session --console-shots (./kitt demo's report).
+set(KITT_CONSOLE_NODE_MODULES ${web_build}/node_modules)
+set(KITT_CONSOLE_SHOTS_SCRIPT ${CMAKE_CURRENT_SOURCE_DIR}/shots.cjs)
+configure_file(kitt-console-shots.in ${CMAKE_BINARY_DIR}/bin/kitt-console-shots @ONLY
+  FILE_PERMISSIONS OWNER_READ OWNER_WRITE OWNER_EXECUTE GROUP_READ GROUP_EXECUTE WORLD_READ WORLD_EXECUTE)

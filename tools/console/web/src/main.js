@@ -17,6 +17,10 @@ const kc = {
   events: 0,              // events received
   errors: [],             // what went wrong on the page
   lastState: null,        // the latest "state" message
+  // true: new states are not applied (a still picture for a script's screenshots; they are
+  // still counted in frames, and the newest is applied when it is set false again)
+  held: false,
+  panelsUtime: -1,        // utime of the state the side tables show
   modelJointAngles: () => (scene ? scene.jointAngles(kc.jointNames) : []),
   // What the 3-D view shows of the contact: the highlighted link, the f_e arrow (world frame).
   contact: () => (scene ? scene.contactShown() : null),
@@ -63,7 +67,7 @@ try {
 }
 if (scene) {
   scene.beforeRender = () => {
-    if (!latestState) return;
+    if (!latestState || kc.held) return;
     const s = latestState;
     latestState = null;
     applyState(s);
@@ -114,6 +118,7 @@ function showPanels() {
   showDriver(panelState.driver);
   showContact(panelState.controller);
   showLearner(panelState.learner);
+  kc.panelsUtime = panelState.utime;
 }
 
 function applyEvent(ev) {
@@ -167,7 +172,7 @@ function connect() {
       // of falling behind the bus.
       kc.frames += 1;
       msg.recv_ms = performance.timeOrigin + performance.now();
-      if (scene) latestState = msg; else applyState(msg);
+      if (scene || kc.held) latestState = msg; else applyState(msg);
     }
     else if (msg.type === 'world') { if (scene) scene.setWorld(msg); showWorld(msg); }
     else if (msg.type === 'event') applyEvent(msg);
