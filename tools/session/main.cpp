@@ -1,11 +1,16 @@
 // kitt-session: runs teaching scenarios end to end (sim, controller, learner, LCM logger).
 
 #include <CLI/CLI.hpp>
+#include <arpa/inet.h>
+#include <netinet/in.h>
+#include <sys/socket.h>
 #include <unistd.h>
 
+#include <cerrno>
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
+#include <cstring>
 #include <ctime>
 #include <exception>
 #include <filesystem>
@@ -34,6 +39,88 @@ std::string timestamp() {
   std::strftime(buf, sizeof buf, "%Y%m%d-%H%M%S", std::localtime(&now));
   return buf;
 }
+// A TCP port of 127.0.0.1 that is free now (the kernel's choice for port 0).
+int freePort() {
+  const int fd = ::socket(AF_INET, SOCK_STREAM, 0);
+  if (fd < 0) throw std::runtime_error("no socket for a free port: " + std::string(std::strerror(errno)));
+  sockaddr_in addr{};
+  addr.sin_family = AF_INET;
+  addr.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+  socklen_t len = sizeof addr;
+  const bool ok = ::bind(fd, reinterpret_cast<sockaddr*>(&addr), sizeof addr) == 0 &&
+                  ::getsockname(fd, reinterpret_cast<sockaddr*>(&addr), &len) == 0;
+  ::close(fd);
+  if (!ok) throw std::runtime_error("no free port on 127.0.0.1: " + std::string(std::strerror(errno)));
+  return ntohs(addr.sin_port);
+}
+
+// kitt-console-shots beside the console: a headless browser that keeps the page open for the
+// whole session and writes the screenshots when the file it waits for appears. Screenshots that
+// cannot be taken (no chromium, a browser that fails) are said in one line, in the shots folder
+// (not_taken.txt) and here; the session goes on.
+class ConsoleShots {
+ public:
+  void start(const std::string& bin_dir, int port, const std::string& dir,
+             const std::string& run_dir) {
+    dir_ = dir;
+    fs::create_directories(dir_);
+    fs::remove(trigger());
+    const std::string log = (fs::path(run_dir) / "kitt-console-shots.log").string();
+    child_.start("kitt-console-shots",
+                 {(fs::path(bin_dir) / "kitt-console-shots").string(),
+                  "http://127.0.0.1:" + std::to_string(port) + "/", dir_, trigger()},
+                 log);
+    // The page must be watching before the first scenario starts (the plots need the stream).
+    const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(120);
+    while (child_.output().find("watching") == std::string::npos) {
+      if (std::chrono::steady_clock::now() > deadline || child_.waitExit(0.1)) {
+        report();
+        return;
+      }
+    }
+    std::printf("kitt-session: kitt-console-shots watches the console (screenshots into %s)\n",
+                dir_.c_str());
+    std::fflush(stdout);
+  }
+  // Asks for the screenshots and waits for them (deadline), once.
+  void finish() {
+    if (dir_.empty() || done_) return;
+    done_ = true;
+    if (child_.running()) {
+      std::FILE* f = std::fopen(trigger().c_str(), "w");
+      if (f != nullptr) std::fclose(f);
+      if (!child_.waitExit(120.0)) child_.stop();
+    }
+    report();
+  }
+
+ private:
+  std::string trigger() const { return (fs::path(dir_) / ".session-ended").string(); }
+  void report() {
+    if (child_.running()) return;
+    done_ = true;
+    if (child_.exitedWith(0)) {
+      std::printf("kitt-session: console screenshots in %s\n", dir_.c_str());
+      return;
+    }
+    std::string why = child_.describeExit();
+    std::FILE* f = std::fopen((fs::path(dir_) / "not_taken.txt").c_str(), "r");
+    if (f != nullptr) {
+      char line[512] = {0};
+      if (std::fgets(line, sizeof line, f) != nullptr) why = line;
+      std::fclose(f);
+    } else if ((f = std::fopen((fs::path(dir_) / "not_taken.txt").c_str(), "w")) != nullptr) {
+      std::fprintf(f, "kitt-console-shots: %s\n", why.c_str());
+      std::fclose(f);
+    }
+    while (!why.empty() && why.back() == '\n') why.pop_back();
+    std::printf("kitt-session: console screenshots not taken: %s (log %s)\n", why.c_str(),
+                child_.logPath().c_str());
+  }
+  std::string dir_;
+  bool done_ = false;
+  kitt::harness::Child child_;
+};
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -51,6 +138,7 @@ int main(int argc, char** argv) {
   bool no_logger = false;
   bool relay = false;
   int console_port = 0;
+  std::string shots_dir;
   app.add_option("scenarios", scenarios, "scenario files, run in order")->required();
   app.add_option("--lcm-url", url, "LCM bus (default: $LCM_DEFAULT_URL, else udpm ttl=0)");
   app.add_option("--run-dir", run_dir, "where logs go (default: logs/<timestamp>)");
@@ -69,7 +157,12 @@ int main(int argc, char** argv) {
                  "lossless relay, --relay, unless --netns: the page must be reachable from this "
                  "machine's browser)")
       ->check(CLI::Range(1, 65535));
+  app.add_option("--console-shots", shots_dir,
+                 "a headless browser watches kitt-console for the whole session and writes "
+                 "screenshots of its views into this folder (kitt-console-shots); without "
+                 "--console the console runs on the session's bus, on a free port");
   CLI11_PARSE(app, argc, argv);
+
   if (console_port > 0 && !netns) relay = true;
 
   try {
@@ -107,6 +200,7 @@ int main(int argc, char** argv) {
     kitt::tools::SessionOptions options{source_dir, bin_dir, run_dir, store_dir, url, !no_logger};
     options.relay = bus_relay.get();
     kitt::harness::Child console;
+    if (console_port == 0 && !shots_dir.empty()) console_port = freePort();
     if (console_port > 0) {
       fs::create_directories(run_dir);
       const std::string log = (fs::path(run_dir) / "kitt-console.log").string();
@@ -136,12 +230,17 @@ int main(int argc, char** argv) {
                   log.c_str());
       std::fflush(stdout);
     }
+    ConsoleShots shots;
+    if (!shots_dir.empty()) {
+      shots.start(bin_dir, console_port, shots_dir, run_dir);
+    }
     const auto t0 = std::chrono::steady_clock::now();
     for (const auto& spec : specs) {
       std::printf("[%s] %s\n", spec.name.c_str(), spec.description.c_str());
       std::fflush(stdout);
       const kitt::tools::ScenarioResult r = kitt::tools::runScenario(spec, options);
       if (!r.ok) {
+        shots.finish();
         std::fprintf(stderr, "kitt-session: scenario '%s' failed: %s\n", spec.name.c_str(),
                      r.error.c_str());
         std::fprintf(stderr, "kitt-session: logs so far in %s\n", run_dir.c_str());
@@ -151,6 +250,7 @@ int main(int argc, char** argv) {
                   r.wall_s, r.sim_s, r.log_path.c_str());
       std::fflush(stdout);
     }
+    shots.finish();
     const double total =
         std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     std::printf("kitt-session: %zu scenario(s) in %.1f s; logs in %s\n", specs.size(), total,
