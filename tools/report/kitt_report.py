@@ -570,6 +570,34 @@ def judge(log, rows, target, elbow):
         rows.setdefault(key, []).append((log.name, verdict))
 
 
+def console_section(shots_dir, out):
+    """The kitt-console screenshots of the session (kitt-session --console-shots DIR): one image
+    per line of DIR/shots.txt ("FILE<TAB>caption"), or the one line saying why there are none
+    (DIR/not_taken.txt, or that DIR holds neither)."""
+    lines = ["## kitt-console", ""]
+    listing = os.path.join(shots_dir, "shots.txt")
+    not_taken = os.path.join(shots_dir, "not_taken.txt")
+    if os.path.isfile(listing):
+        lines.append("Screenshots of the console's views taken while the session ran "
+                     "(kitt-console-shots, headless chromium).")
+        lines.append("")
+        with open(listing, encoding="utf-8") as f:
+            for row in f:
+                name, _, caption = row.rstrip("\n").partition("\t")
+                if not name:
+                    continue
+                rel = os.path.relpath(os.path.join(shots_dir, name), out)
+                lines += ["%s:" % (caption[:1].upper() + caption[1:]), "",
+                          "![%s](%s)" % (caption, rel), ""]
+    elif os.path.isfile(not_taken):
+        with open(not_taken, encoding="utf-8") as f:
+            why = f.readline().strip()
+        lines += ["kitt-console screenshots: not taken: %s" % why, ""]
+    else:
+        lines += ["kitt-console screenshots: not taken: %s has no shots.txt" % shots_dir, ""]
+    return lines
+
+
 def main(argv):
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("logs", nargs="+")
@@ -588,6 +616,9 @@ def main(argv):
                         "limit, log, measured, value, result})")
     parser.add_argument("--no-figures", action="store_true",
                         help="only the claims (claims.csv, report.md's table, --claims-json)")
+    parser.add_argument("--console-shots", default=None, metavar="DIR",
+                        help="include kitt-console's screenshots of the session from DIR "
+                             "(kitt-session --console-shots), or say why there are none")
     args = parser.parse_args(argv)
     out = args.out or os.path.join(os.path.dirname(os.path.abspath(args.logs[0])), "report")
     os.makedirs(out, exist_ok=True)
@@ -647,6 +678,8 @@ def main(argv):
                           "measured": v.measured, "value": v.value, "result": v.result})
             print("kitt-report: %-5s %s (%s): %s" % (v.result, c.text, log_name, v.measured))
     summary.append("")
+    if args.console_shots:
+        summary += console_section(args.console_shots, out)
     write_csv(os.path.join(out, "claims.csv"),
               ["key", "claim", "limit", "log", "measured", "result"], crow)
     if args.claims_json:

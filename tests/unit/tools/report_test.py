@@ -411,6 +411,31 @@ class ReportTest(unittest.TestCase):
             rows = list(csv.DictReader(f))
         self.assertEqual({(r["fi"], r["fs"]) for r in rows}, {("5.0", "30.0"), ("5.0", "5.0")})
 
+    def test_console_screenshots_or_why_not(self):
+        shots = os.path.join(self.dir, "shots")
+        os.makedirs(shots)
+        with open(os.path.join(shots, "console_view.png"), "wb") as f:
+            f.write(b"\x89PNG")
+        with open(os.path.join(shots, "shots.txt"), "w", encoding="utf-8") as f:
+            f.write("console_view.png\tthe 3-D view at t = 3.20 s\n")
+        out = os.path.join(self.dir, "with_shots")
+        self.assertEqual(kitt_report.main(["--out", out, "--console-shots", shots, "--no-figures",
+                                           self.logs["elbow"]]), 0)
+        with open(os.path.join(out, "report.md"), encoding="utf-8") as f:
+            text = f.read()
+        self.assertIn("The 3-D view at t = 3.20 s:\n\n![the 3-D view at t = 3.20 s]"
+                      "(../shots/console_view.png)", text)
+        os.remove(os.path.join(shots, "shots.txt"))
+        with open(os.path.join(shots, "not_taken.txt"), "w", encoding="utf-8") as f:
+            f.write("kitt-console-shots: chromium not found (./kitt test installs chromium)\n")
+        self.assertEqual(kitt_report.main(["--out", out, "--console-shots", shots, "--no-figures",
+                                           self.logs["elbow"]]), 0)
+        with open(os.path.join(out, "report.md"), encoding="utf-8") as f:
+            text = f.read()
+        self.assertIn("kitt-console screenshots: not taken: kitt-console-shots: chromium not found",
+                      text)
+        self.assertNotIn("![", text)
+
     def test_damaged_and_empty_logs(self):
         out = os.path.join(self.dir, "damaged")
         empty = os.path.join(self.dir, "empty.lcmlog")
