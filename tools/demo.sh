@@ -2,7 +2,9 @@
 # ./kitt demo: the simulated teaching session. kitt-session runs each scenario with kitt-sim in
 # lockstep, kitt-controller, kitt-learner and lcm-logger (in a private network namespace when
 # multicast is not available and we are root), one LCM log per scenario; kitt-report then writes
-# the figures and the summary.
+# the figures and the summary. kitt-console runs beside the session with a headless browser on
+# it (kitt-session --console-shots): the report shows a screenshot of each of its views, or says
+# in one line why it does not (no chromium: `./kitt test` installs it; no kitt-console built).
 set -euo pipefail
 build="${1:?usage: demo.sh BUILD_DIR [--console] [kitt-session options]}"
 shift
@@ -19,6 +21,13 @@ for a in "$@"; do
 done
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 run="${KITT_RUN_DIR:-$root/logs/$(date +%Y%m%d-%H%M%S)}"
+shots="$run/report/console"
+if [[ -x "$build/bin/kitt-console" && -x "$build/bin/kitt-console-shots" ]]; then
+  args+=(--console-shots "$shots")
+else
+  mkdir -p "$shots"
+  echo "kitt-console is not built (npm or CivetWeb missing at configure)" > "$shots/not_taken.txt"
+fi
 scenarios=(batch ee-refine elbow-refine thresholds impedance)
 files=()
 for s in "${scenarios[@]}"; do files+=("$root/scenarios/$s.yaml"); done
@@ -26,6 +35,6 @@ start=$(date +%s)
 "$build/bin/kitt-session" --run-dir "$run" "${args[@]}" "${files[@]}"
 logs=()
 for s in "${scenarios[@]}"; do logs+=("$run/$s.lcmlog"); done
-"$build/bin/kitt-report" --out "$run/report" "${logs[@]}"
+"$build/bin/kitt-report" --out "$run/report" --console-shots "$shots" "${logs[@]}"
 echo "kitt demo: $(( $(date +%s) - start )) s; logs in $run (one .lcmlog per scenario, process logs"
 echo "  beside them), report in $run/report/report.md"
