@@ -4,6 +4,9 @@
 // The console runs as a child process on udpm in a private network namespace (root); its CPU
 // time is read from /proc (user + system, every thread) over the measured window; the publisher
 // and the clients are this process's and not counted.
+// BM_ControllerStepWithConsole: the real kitt-sim (--rate 1) and kitt-controller on that bus;
+// the controller's step time (TTC_STATUS step_time_ns, every step) in alternating windows with
+// and without kitt-console streaming the bus to two WebSocket clients, in the same run.
 
 #include <benchmark/benchmark.h>
 #include <civetweb.h>
@@ -16,6 +19,7 @@
 #include <cmath>
 #include <cstdlib>
 #include <fstream>
+#include <memory>
 #include <iomanip>
 #include <lcm/lcm-cpp.hpp>
 #include <nlohmann/json.hpp>
@@ -36,6 +40,7 @@ namespace {
 constexpr int kPort = 8799;
 constexpr int kJoints = 7;
 constexpr double kWarmup_s = 2.0;
+constexpr double kLagBound_ms = 100.0;  // the follow bound: a console that lags more fails
 
 double windowSeconds() {
   const char* v = std::getenv("KITT_CONSOLE_BENCH_SECONDS");
@@ -112,41 +117,77 @@ int onWsData(mg_connection*, int bits, char*, size_t, void* user) {
 }
 void onWsClose(const mg_connection*, void*) {}
 
-void BM_ConsoleStreaming(benchmark::State& state) {
+// Root and a private network namespace (once per process), or the reason to skip.
+bool privateBus(benchmark::State& state) {
   if (::geteuid() != 0) {
     state.SkipWithError("needs root: the console runs on udpm in a private network namespace");
-    return;
+    return false;
   }
   static const bool netns = kitt::harness::enterPrivateNetwork();
   if (!netns) {
     state.SkipWithError("cannot enter a private network namespace");
-    return;
+    return false;
   }
-  mg_init_library(MG_FEATURES_WEBSOCKET);
-  kitt::harness::Child console;
-  console.start("kitt-console",
-                {std::string(KITT_BIN_DIR) + "/kitt-console", "--lcm-url", kitt::harness::kLoopbackUrl,
-                 "--port", std::to_string(kPort)},
-                "/tmp/kitt_console_bench.log");
+  return true;
+}
+
+// kitt-console as a child process with two WebSocket clients taking its stream.
+class StreamingConsole {
+ public:
+  ~StreamingConsole() { stop(); }
+  /// Starts the console, waits until it answers (deadline) and connects the clients; false
+  /// with the reason when it cannot.
+  bool start(std::string& why) {
+    mg_init_library(MG_FEATURES_WEBSOCKET);
+    console_ = std::make_unique<kitt::harness::Child>();
+    console_->start("kitt-console",
+                    {std::string(KITT_BIN_DIR) + "/kitt-console", "--lcm-url",
+                     kitt::harness::kLoopbackUrl, "--port", std::to_string(kPort)},
+                    "/tmp/kitt_console_bench.log");
+    const auto ready_deadline = std::chrono::steady_clock::now() + std::chrono::seconds(20);
+    while (apiState().is_null()) {
+      if (std::chrono::steady_clock::now() > ready_deadline || !console_->running()) {
+        why = "kitt-console did not answer: " + console_->output();
+        return false;
+      }
+      std::this_thread::sleep_for(std::chrono::milliseconds(50));
+    }
+    for (int k = 0; k < 2; ++k) {
+      char error[256] = {0};
+      ws_[k] = mg_connect_websocket_client("127.0.0.1", kPort, 0, error, sizeof(error), "/ws",
+                                           nullptr, onWsData, onWsClose, &clients_[k]);
+      if (ws_[k] == nullptr) {
+        why = error;
+        return false;
+      }
+    }
+    return true;
+  }
+  void stop() {
+    for (mg_connection*& c : ws_) {
+      if (c != nullptr) mg_close_connection(c);
+      c = nullptr;
+    }
+    if (console_) console_->stop();
+    console_.reset();
+  }
+  pid_t pid() const { return console_ ? console_->pid() : -1; }
+  int64_t wsMessages() const { return clients_[0].messages.load() + clients_[1].messages.load(); }
+
+ private:
+  std::unique_ptr<kitt::harness::Child> console_;
+  Client clients_[2];
+  mg_connection* ws_[2] = {nullptr, nullptr};
+};
+
+void BM_ConsoleStreaming(benchmark::State& state) {
+  if (!privateBus(state)) return;
   using Clock = std::chrono::steady_clock;
-  const auto ready_deadline = Clock::now() + std::chrono::seconds(20);
-  while (apiState().is_null()) {
-    if (Clock::now() > ready_deadline || !console.running()) {
-      state.SkipWithError(("kitt-console did not answer: " + console.output()).c_str());
-      return;
-    }
-    std::this_thread::sleep_for(std::chrono::milliseconds(50));
-  }
-  Client clients[2];
-  mg_connection* ws[2] = {nullptr, nullptr};
-  for (int k = 0; k < 2; ++k) {
-    char error[256] = {0};
-    ws[k] = mg_connect_websocket_client("127.0.0.1", kPort, 0, error, sizeof(error), "/ws",
-                                        nullptr, onWsData, onWsClose, &clients[k]);
-    if (ws[k] == nullptr) {
-      state.SkipWithError(error);
-      return;
-    }
+  StreamingConsole console;
+  std::string why;
+  if (!console.start(why)) {
+    state.SkipWithError(why.c_str());
+    return;
   }
 
   lcm::LCM lcm(kitt::harness::kLoopbackUrl);
@@ -192,6 +233,7 @@ void BM_ConsoleStreaming(benchmark::State& state) {
 
   const double window = windowSeconds();
   double cpu_percent = 0.0, busiest_percent = 0.0, msg_rate = 0.0, ws_rate = 0.0, took_rate = 0.0;
+  double lag_ms = 0.0;
   for (auto _ : state) {
     publishFor(kWarmup_s);
     const std::string stat = "/proc/" + std::to_string(console.pid()) + "/stat";
@@ -199,7 +241,7 @@ void BM_ConsoleStreaming(benchmark::State& state) {
     const std::vector<ThreadCpu> threads0 = threadSeconds(console.pid());
     const int64_t pub0 = published;
     const int64_t took0 = busStateMessages();
-    const int64_t ws0 = clients[0].messages.load() + clients[1].messages.load();
+    const int64_t ws0 = console.wsMessages();
     const auto t0 = Clock::now();
     publishFor(window);
     const double wall = std::chrono::duration<double>(Clock::now() - t0).count();
@@ -223,27 +265,139 @@ void BM_ConsoleStreaming(benchmark::State& state) {
     state.SetLabel(label.str());
     msg_rate = static_cast<double>(published - pub0) / wall;
     took_rate = static_cast<double>(busStateMessages() - took0) / wall;
-    ws_rate = static_cast<double>(clients[0].messages.load() + clients[1].messages.load() - ws0) /
-              wall / 2.0;
+    ws_rate = static_cast<double>(console.wsMessages() - ws0) / wall / 2.0;
+    // How far the console's state is behind the bus (robot time) just after the window.
+    const nlohmann::json shown = apiState();
+    lag_ms = shown.is_object() ? static_cast<double>(utime - shown.value("utime", int64_t{0})) * 1e-3
+                               : 1e9;
     state.SetIterationTime(wall);
   }
-  for (mg_connection* c : ws) mg_close_connection(c);
   console.stop();
-  // A console that did not receive the bus cost nothing and proves nothing.
-  if (took_rate < 0.9 * msg_rate) {
-    state.SkipWithError(("the console took " + std::to_string(took_rate) + " of " +
-                         std::to_string(msg_rate) + " messages/s: the bus did not reach it").c_str());
+  // A console that did not follow the bus cost little and proves nothing: its state must be
+  // recent (the state is taken once per frame, 16.7 ms, from messages at most a batch rest old)
+  // and both clients must get frames.
+  if (lag_ms > kLagBound_ms || ws_rate < 30.0) {
+    state.SkipWithError(("the console did not follow the bus: its state " + std::to_string(lag_ms) +
+                         " ms behind, " + std::to_string(ws_rate) + " messages/s per client").c_str());
   }
   state.counters["console_cpu_percent"] = cpu_percent;
   state.counters["busiest_thread_percent"] = busiest_percent;
   state.counters["limit_percent"] = 5.0;
   state.counters["bus_messages_per_s"] = msg_rate;
-  state.counters["console_took_per_s"] = took_rate;  // what the console received of them
+  // What LCM handed the console of them (the state channels' surplus is dropped in LCM's
+  // receive thread: queue capacity 1).
+  state.counters["console_took_per_s"] = took_rate;
+  state.counters["state_lag_ms"] = lag_ms;
   state.counters["ws_messages_per_client_per_s"] = ws_rate;
   state.counters["clients"] = 2;
   state.counters["window_s"] = window;
 }
 BENCHMARK(BM_ConsoleStreaming)->Iterations(1)->UseManualTime()->Unit(benchmark::kSecond);
+
+// Percentile @p p (0..1) of @p v (sorted in place); 0 when empty.
+double percentile(std::vector<double>& v, double p) {
+  if (v.empty()) return 0.0;
+  std::sort(v.begin(), v.end());
+  const size_t k = std::min(v.size() - 1, static_cast<size_t>(p * static_cast<double>(v.size())));
+  return v[k];
+}
+
+// The step times (µs) of the controller's TTC_STATUS while collecting.
+struct StepLog {
+  bool collecting = false;
+  std::vector<double> step_us;
+  int64_t seen = 0;
+  void onTtc(const lcm::ReceiveBuffer*, const std::string&, const kitt::ttc_status_t* t) {
+    ++seen;
+    if (collecting) step_us.push_back(static_cast<double>(t->step_time_ns) * 1e-3);
+  }
+};
+
+void BM_ControllerStepWithConsole(benchmark::State& state) {
+  if (!privateBus(state)) return;
+  using Clock = std::chrono::steady_clock;
+  const std::string url = kitt::harness::kLoopbackUrl;
+  kitt::harness::Child sim;
+  kitt::harness::Child controller;
+  sim.start("kitt-sim",
+            {std::string(KITT_BIN_DIR) + "/kitt-sim", "--lcm-url", url, "--rate", "1", "--config",
+             std::string(KITT_SOURCE_DIR) + "/scenarios/robot_task.yaml"},
+            "/tmp/kitt_console_bench_sim.log", {.lcm_url = url});
+  controller.start("kitt-controller",
+                   {std::string(KITT_BIN_DIR) + "/kitt-controller", "--lcm-url", url},
+                   "/tmp/kitt_console_bench_controller.log", {.lcm_url = url});
+  lcm::LCM lcm(url);
+  StepLog log;
+  lcm.subscribe("TTC_STATUS", &StepLog::onTtc, &log)->setQueueCapacity(10000);
+  // Handles the bus until @p end (the wait of this loop is LCM's own).
+  auto handleUntil = [&](Clock::time_point end) {
+    while (Clock::now() < end) {
+      const auto left = std::chrono::duration_cast<std::chrono::milliseconds>(end - Clock::now()).count();
+      lcm.handleTimeout(static_cast<int>(std::max<int64_t>(1, std::min<int64_t>(left, 50))));
+    }
+  };
+  const auto ready = Clock::now() + std::chrono::seconds(30);
+  while (log.seen < 1000 && Clock::now() < ready) lcm.handleTimeout(50);
+  if (log.seen < 1000) {
+    state.SkipWithError(("no TTC_STATUS from kitt-controller:\n" + controller.output()).c_str());
+    return;
+  }
+  const double window = windowSeconds();
+  // Alternating windows: off, on, off, on (a trend of the machine's load falls on both).
+  std::vector<double> off_us, on_us;
+  double controller_cpu[2] = {0.0, 0.0};  // % of one core: off, on
+  double console_cpu = 0.0;
+  double wall_on = 0.0, wall_off = 0.0;
+  const std::string controller_stat = "/proc/" + std::to_string(controller.pid()) + "/stat";
+  for (auto _ : state) {
+    for (int k = 0; k < 4; ++k) {
+      const bool on = k % 2 == 1;
+      StreamingConsole console;
+      std::string why;
+      if (on && !console.start(why)) {
+        state.SkipWithError(why.c_str());
+        return;
+      }
+      handleUntil(Clock::now() + std::chrono::duration_cast<Clock::duration>(
+                                     std::chrono::duration<double>(kWarmup_s)));
+      const std::string console_stat = "/proc/" + std::to_string(console.pid()) + "/stat";
+      const double c0 = cpuSeconds(controller_stat);
+      const double k0 = on ? cpuSeconds(console_stat) : 0.0;
+      const auto t0 = Clock::now();
+      log.step_us.clear();
+      log.collecting = true;
+      handleUntil(t0 + std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(window)));
+      log.collecting = false;
+      const double wall = std::chrono::duration<double>(Clock::now() - t0).count();
+      controller_cpu[on ? 1 : 0] += 100.0 * (cpuSeconds(controller_stat) - c0);
+      if (on) console_cpu += 100.0 * (cpuSeconds(console_stat) - k0);
+      (on ? wall_on : wall_off) += wall;
+      std::vector<double>& into = on ? on_us : off_us;
+      into.insert(into.end(), log.step_us.begin(), log.step_us.end());
+    }
+    state.SetIterationTime(wall_on + wall_off);
+  }
+  if (!controller.running() || !sim.running()) {
+    state.SkipWithError(("a process ended: " + controller.describeExit() + ", " + sim.describeExit()).c_str());
+    return;
+  }
+  // Steps seen per second (TTC_STATUS, one per step: below 1000 when the simulator, paced by
+  // the wall clock, falls behind on a loaded machine or a datagram is lost).
+  state.counters["steps_per_s_off"] = static_cast<double>(off_us.size()) / std::max(wall_off, 1e-9);
+  state.counters["steps_per_s_on"] = static_cast<double>(on_us.size()) / std::max(wall_on, 1e-9);
+  for (auto [name, v] : {std::pair<const char*, std::vector<double>*>{"off", &off_us}, {"on", &on_us}}) {
+    const std::string n = name;
+    state.counters["step_p50_us_" + n] = percentile(*v, 0.5);
+    state.counters["step_p99_us_" + n] = percentile(*v, 0.99);
+    state.counters["step_p999_us_" + n] = percentile(*v, 0.999);
+    state.counters["step_max_us_" + n] = percentile(*v, 1.0);
+  }
+  state.counters["controller_cpu_percent_off"] = controller_cpu[0] / std::max(wall_off, 1e-9);
+  state.counters["controller_cpu_percent_on"] = controller_cpu[1] / std::max(wall_on, 1e-9);
+  state.counters["console_cpu_percent"] = console_cpu / std::max(wall_on, 1e-9);
+  state.counters["window_s"] = window;
+}
+BENCHMARK(BM_ControllerStepWithConsole)->Iterations(1)->UseManualTime()->Unit(benchmark::kSecond);
 
 }  // namespace
 
