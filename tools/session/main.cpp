@@ -66,10 +66,15 @@ class ConsoleShots {
     fs::create_directories(dir_);
     fs::remove(trigger());
     const std::string log = (fs::path(run_dir) / "kitt-console-shots.log").string();
-    child_.start("kitt-console-shots",
-                 {(fs::path(bin_dir) / "kitt-console-shots").string(),
-                  "http://127.0.0.1:" + std::to_string(port) + "/", dir_, trigger()},
-                 log);
+    try {
+      child_.start("kitt-console-shots",
+                   {(fs::path(bin_dir) / "kitt-console-shots").string(),
+                    "http://127.0.0.1:" + std::to_string(port) + "/", dir_, trigger()},
+                   log);
+    } catch (const std::exception& e) {
+      notTaken(e.what());
+      return;
+    }
     // The page must be watching before the first scenario starts (the plots need the stream).
     const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(120);
     while (child_.output().find("watching") == std::string::npos) {
@@ -105,17 +110,25 @@ class ConsoleShots {
     }
     std::string why = child_.describeExit();
     std::FILE* f = std::fopen((fs::path(dir_) / "not_taken.txt").c_str(), "r");
-    if (f != nullptr) {
-      char line[512] = {0};
-      if (std::fgets(line, sizeof line, f) != nullptr) why = line;
-      std::fclose(f);
-    } else if ((f = std::fopen((fs::path(dir_) / "not_taken.txt").c_str(), "w")) != nullptr) {
-      std::fprintf(f, "kitt-console-shots: %s\n", why.c_str());
-      std::fclose(f);
+    if (f == nullptr) {
+      notTaken(why + " (log " + child_.logPath() + ")");
+      return;
     }
+    char line[512] = {0};
+    if (std::fgets(line, sizeof line, f) != nullptr) why = line;
+    std::fclose(f);
     while (!why.empty() && why.back() == '\n') why.pop_back();
     std::printf("kitt-session: console screenshots not taken: %s (log %s)\n", why.c_str(),
                 child_.logPath().c_str());
+  }
+  // Says why in DIR/not_taken.txt (for the report) and here.
+  void notTaken(const std::string& why) {
+    done_ = true;
+    if (std::FILE* f = std::fopen((fs::path(dir_) / "not_taken.txt").c_str(), "w")) {
+      std::fprintf(f, "kitt-console-shots: %s\n", why.c_str());
+      std::fclose(f);
+    }
+    std::printf("kitt-session: console screenshots not taken: %s\n", why.c_str());
   }
   std::string dir_;
   bool done_ = false;
