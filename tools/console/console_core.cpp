@@ -25,24 +25,10 @@ namespace kitt::console {
 
 using nlohmann::json;
 
-const std::vector<std::string>& stateChannels() {
-  static const std::vector<std::string> kChannels = {channels::kLwrStatus, channels::kLwrCommand,
-                                                     channels::kTtcStatus, channels::kLwrFriState,
-                                                     channels::kSimWorld};
-  return kChannels;
-}
-
 bool isStateChannel(const std::string& channel) {
-  const std::vector<std::string>& all = stateChannels();
-  return std::find(all.begin(), all.end(), channel) != all.end();
-}
-
-std::string otherChannelsPattern() {
-  // A negative lookahead (GLib's regexes are PCRE); channel names hold no metacharacters
-  // (core/channels.hpp).
-  std::string names;
-  for (const std::string& c : stateChannels()) names += (names.empty() ? "" : "|") + c;
-  return "(?!(?:" + names + ")$).*";
+  return channel == channels::kLwrStatus || channel == channels::kLwrCommand ||
+         channel == channels::kTtcStatus || channel == channels::kLwrFriState ||
+         channel == channels::kSimWorld;
 }
 
 bool isEventChannel(const std::string& channel) {

@@ -24,13 +24,8 @@
 
 namespace kitt::console {
 
-/// Channels whose latest message is the state (a newer one replaces an older one not yet shown):
-/// LWR_STATUS, LWR_COMMAND, TTC_STATUS, LWR_FRI_STATE, SIM_WORLD.
-const std::vector<std::string>& stateChannels();
+/// Channels whose latest message is the state (a newer one replaces an older one not yet shown).
 bool isStateChannel(const std::string& channel);
-/// An LCM subscription pattern (LCM anchors it: ^...$) that matches every channel except the
-/// state channels.
-std::string otherChannelsPattern();
 /// Channels whose every message is an event (kept in order, each shown).
 bool isEventChannel(const std::string& channel);
 

@@ -71,17 +71,9 @@ ConsoleNode::ConsoleNode(const ConsoleConfig& config)
   state_json_ = model_.state().dump();
 
   lcm_ = bus::open(config_.lcm_url, "kitt-console");
-  // The state channels: only the latest message is shown, so LCM keeps the first message or
-  // two of each between two batches of the bus thread (queue capacity 1; LCM 1.3.1 holds one
-  // more) and its receive thread drops the rest before they are queued, signalled or
-  // dispatched: on a 1 kHz bus a few messages per batch are handled instead of every one.
-  // (tcpq:// and memq:// dispatch every message: there the inbox keeps the latest.)
-  for (const std::string& channel : stateChannels()) {
-    lcm_->subscribe(channel, &ConsoleNode::onLcm, this)->setQueueCapacity(1);
-  }
-  // Every other channel, every message (the events); a deep queue covers the bus thread's
-  // rests and scheduling stalls.
-  lcm_->subscribe(otherChannelsPattern(), &ConsoleNode::onLcm, this)->setQueueCapacity(100000);
+  lcm::Subscription* sub = lcm_->subscribe(".*", &ConsoleNode::onLcm, this);
+  // The LCM thread only copies into the inbox; a deep queue covers its scheduling stalls.
+  sub->setQueueCapacity(100000);
 
   mg_init_library(MG_FEATURES_WEBSOCKET);
   const std::string ports = config_.bind + ":" + std::to_string(config_.port);

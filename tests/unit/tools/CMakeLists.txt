@@ -21,7 +21,6 @@ set_tests_properties(scenarios_generated_test PROPERTIES LABELS unit TIMEOUT 60)
 kitt_add_test(NAME tools_teach_test LABEL unit SOURCES teach_test.cpp teach_script_test.cpp
   LIBS kitt::teach)
 
-# kitt-console's core: inbox, decimation, decoding, validation and JSON (no sockets; the
-# subscription pattern on LCM's memq://).
+# kitt-console's core: inbox, decimation, decoding, validation and JSON (no LCM, no sockets).
 kitt_add_test(NAME tools_console_core_test LABEL unit SOURCES console_core_test.cpp
-  LIBS kitt::console_core PkgConfig::LCM)
+  LIBS kitt::console_core)

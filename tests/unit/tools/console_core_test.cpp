@@ -1,9 +1,8 @@
 // kitt-console's core (tools/console/console_core.hpp): the inbox between the LCM thread and the
 // streamer, the decimation, and the model that decodes, validates and encodes what the browser
-// and GET /api/state get; the subscription pattern of the console's bus thread (on memq://).
+// and GET /api/state get.
 
 #include <gtest/gtest.h>
-#include <lcm/lcm-cpp.hpp>
 
 #include <cmath>
 #include <limits>
@@ -85,30 +84,6 @@ TEST(BusInbox, KeepsTheLatestStatePerChannelAndEveryEventInOrder) {
   inbox.drain(states, events);
   EXPECT_TRUE(states.empty());
   EXPECT_TRUE(events.empty());
-}
-
-// The console subscribes to each state channel on its own (a short queue) and to everything
-// else with otherChannelsPattern(): on LCM's memq://, which matches subscriptions as udpm does,
-// that pattern takes every channel but the state channels.
-TEST(BusInbox, TheOtherChannelsPatternTakesEverythingButTheStateChannels) {
-  lcm::LCM lcm("memq://");
-  ASSERT_TRUE(lcm.good());
-  struct Seen {
-    std::vector<std::string> channels;
-    void on(const lcm::ReceiveBuffer*, const std::string& channel) { channels.push_back(channel); }
-  } seen;
-  lcm.subscribe(kitt::console::otherChannelsPattern(), &Seen::on, &seen);
-  const uint8_t byte = 0;
-  std::vector<std::string> sent = kitt::console::stateChannels();
-  ASSERT_EQ(sent.size(), 5u);
-  for (const char* other : {"TEACH_COMMAND", "TEACH_REPLY", "LWR_STATUS_2", "X_LWR_STATUS", "OTHER"}) {
-    sent.push_back(other);
-  }
-  for (const std::string& c : sent) lcm.publish(c, &byte, 1);
-  while (lcm.handleTimeout(0) > 0) {
-  }
-  EXPECT_EQ(seen.channels, std::vector<std::string>({"TEACH_COMMAND", "TEACH_REPLY",
-                                                     "LWR_STATUS_2", "X_LWR_STATUS", "OTHER"}));
 }
 
 TEST(BusInbox, AFullEventQueueDropsTheOldestAndCountsIt) {
