@@ -70,6 +70,15 @@ if(TARGET kitt-console)
   endif()
 endif()
 
+# The README's replay: lcm-logplayer of a session log into a running kitt-console (udpm in a
+# private network namespace; root).
+if(TARGET kitt-console)
+  add_test(NAME tools_console_logplayer_test
+    COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/console_logplayer.sh ${CMAKE_BINARY_DIR}/bin
+            ${CMAKE_SOURCE_DIR}/tests/data/replay/controller.lcmlog ${CMAKE_BINARY_DIR}/lcmtypes/python)
+  set_tests_properties(tools_console_logplayer_test PROPERTIES LABELS integration TIMEOUT 120)
+endif()
+
 # `kitt-session --console` (./kitt demo --console): a short session watched by the console.
 if(TARGET kitt-console)
   kitt_add_test(NAME tools_console_session_test LABEL integration

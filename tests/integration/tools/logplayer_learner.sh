@@ -7,27 +7,8 @@
 set -euo pipefail
 bin="${1:?usage: logplayer_learner.sh BIN_DIR LOG}"
 log="${2:?usage: logplayer_learner.sh BIN_DIR LOG}"
-if [[ -z "${KITT_PRIVATE_NETNS:-}" ]]; then
-  exec "$bin/kitt-netns" bash "$0" "$@"  # tools/harness: the namespace with udpm on loopback
-fi
-url='udpm://239.255.76.67:7667?ttl=0'
-tmp="$(mktemp -d)"
-pids=()
-cleanup() {
-  for p in "${pids[@]}"; do kill "$p" 2>/dev/null || true; done
-  wait 2>/dev/null || true
-  rm -rf "$tmp"
-}
-trap cleanup EXIT
+source "$(dirname "$0")/shell_test_lib.sh" "$bin" "$0" "$@"
 
-# Polls a condition every 0.1 s until it holds or the deadline (s) passes.
-wait_for() {
-  local deadline=$(( $(date +%s) + $1 )); shift
-  until "$@"; do
-    (( $(date +%s) < deadline )) || return 1
-    sleep 0.1
-  done
-}
 logged() { [[ -f "$tmp/bus.lcmlog" ]] && grep -aq "$1" "$tmp/bus.lcmlog"; }
 
 lcm-logger --lcm-url="$url" -c 'PRIMITIVE|LEARNER_STATUS' -f "$tmp/bus.lcmlog" >"$tmp/logger.txt" 2>&1 &
