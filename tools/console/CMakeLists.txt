@@ -89,3 +89,10 @@ add_dependencies(kitt-console kitt_console_web)
 file(CREATE_LINK ${KITT_CONSOLE_WEB_DIR} ${KITT_BUILD_DATA_DIR}/console SYMBOLIC)
 install(DIRECTORY ${KITT_CONSOLE_WEB_DIR}/ DESTINATION ${KITT_INSTALL_DATA_DIR}/console)
 install(TARGETS kitt-console RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+
+# kitt-console-shots: screenshots of the page's views in headless chromium (shots.cjs, with the
+# build tree's puppeteer-core), for kitt-session --console-shots (./kitt demo's report).
+set(KITT_CONSOLE_NODE_MODULES ${web_build}/node_modules)
+set(KITT_CONSOLE_SHOTS_SCRIPT ${CMAKE_CURRENT_SOURCE_DIR}/shots.cjs)
+configure_file(kitt-console-shots.in ${CMAKE_BINARY_DIR}/bin/kitt-console-shots @ONLY
+  FILE_PERMISSIONS OWNER_READ OWNER_WRITE OWNER_EXECUTE GROUP_READ GROUP_EXECUTE WORLD_READ WORLD_EXECUTE)
