@@ -10,8 +10,13 @@ build="${1:?usage: demo.sh BUILD_DIR [--console] [kitt-session options]}"
 shift
 # --console: kitt-console on port KITT_CONSOLE_PORT (default 8765) for the whole session, on
 # kitt-session's lossless relay bus (reachable from this machine's browser).
+# The bus is kitt-session's lossless relay (--relay) unless an --lcm-url is given: every process
+# gets every message whatever the machine's load, so two demos give the same claims table
+# (docs/testing.md); on udpm a loaded machine drops datagrams and the numbers differ.
 args=()
+relay=(--relay)
 for a in "$@"; do
+  [[ "$a" == --lcm-url* ]] && relay=()
   if [[ "$a" == "--console" ]]; then
     [[ -x "$build/bin/kitt-console" ]] || { echo "kitt demo: --console: $build/bin/kitt-console is not built (npm missing at configure?)" >&2; exit 1; }
     args+=(--console "${KITT_CONSOLE_PORT:-8765}")
@@ -32,7 +37,7 @@ scenarios=(batch ee-refine elbow-refine thresholds impedance)
 files=()
 for s in "${scenarios[@]}"; do files+=("$root/scenarios/$s.yaml"); done
 start=$(date +%s)
-"$build/bin/kitt-session" --run-dir "$run" "${args[@]}" "${files[@]}"
+"$build/bin/kitt-session" --run-dir "$run" "${relay[@]}" "${args[@]}" "${files[@]}"
 logs=()
 for s in "${scenarios[@]}"; do logs+=("$run/$s.lcmlog"); done
 "$build/bin/kitt-report" --out "$run/report" --console-shots "$shots" "${logs[@]}"

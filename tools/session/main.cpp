@@ -185,6 +185,8 @@ int main(int argc, char** argv) {
       }
       bus_relay = std::make_unique<kitt::harness::BusRelay>();
       url = bus_relay->url();
+      std::printf("kitt-session: the bus is the lossless relay %s (lcm-spy -l %s)\n", url.c_str(),
+                  url.c_str());
     } else if (url.rfind("udpm://", 0) != 0) {
       std::fprintf(stderr, "kitt-session: the processes need a shared bus; '%s' is not udpm://\n",
                    url.c_str());
