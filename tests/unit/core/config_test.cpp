@@ -19,8 +19,6 @@ namespace fs = std::filesystem;
 using kitt::config::loadRobotConfig;
 using kitt::core::ConfigError;
 
-namespace {
-
 class TempDir : public ::testing::Test {
  protected:
   void SetUp() override {
@@ -49,8 +47,6 @@ class TempDir : public ::testing::Test {
   }
   fs::path dir_;
 };
-
-}  // namespace
 
 TEST(RobotConfig, LoadsTheLwrConfiguration) {
   const auto c = loadRobotConfig(kitt::test::sourcePath("robots/lwr4plus.yaml"));
