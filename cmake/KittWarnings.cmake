@@ -32,6 +32,8 @@ elseif(KITT_SANITIZE STREQUAL "thread")
   target_compile_options(kitt_sanitizers INTERFACE -fsanitize=thread -fno-omit-frame-pointer)
   target_link_options(kitt_sanitizers INTERFACE -fsanitize=thread)
   # The suppressions of races inside uninstrumented glib (reasons in the file).
+  # (The tsan preset builds file by file: in a unity build this source joins each target's batch
+  # object, which is always linked, and every library then defines the hook once more.)
   target_sources(kitt_sanitizers INTERFACE ${CMAKE_CURRENT_LIST_DIR}/tsan_suppressions.cpp)
 elseif(NOT KITT_SANITIZE STREQUAL "")
   message(FATAL_ERROR "KITT_SANITIZE: expected '', 'address' or 'thread', got '${KITT_SANITIZE}'")
