@@ -46,7 +46,10 @@ for exe in "$tmp"/moved/bin/*; do
   objcopy --strip-debug "$exe" "$tmp/stripped" || fail "objcopy $exe"
   for tree in "$(realpath "$source")" "$(realpath "$build")"; do
     if grep -aqF "$tree/" "$tmp/stripped"; then
-      fail "$(basename "$exe") contains the path $tree/: $(grep -aoF "$tree/" "$tmp/stripped" | head -1)"
+      found="$(grep -aoE "[^[:cntrl:]]*$tree/[^[:cntrl:]]*" "$tmp/stripped" | head -1)"
+      hint=""
+      [[ "$found" == ../* ]] && hint=" (a relative __FILE__: was this tree built by ccache with CCACHE_BASEDIR set? docs/install.md)"
+      fail "$(basename "$exe") contains the path $tree/: $found$hint"
     fi
   done
 done
