@@ -46,3 +46,14 @@ target_link_libraries(kitt_options INTERFACE kitt_warnings kitt_sanitizers)
 # __FILE__ (the always-on checks' messages) relative to the source tree: no executable carries
 # the path of the tree it was built from (kitt/core/data_dir.hpp).
 target_compile_options(kitt_options INTERFACE -fmacro-prefix-map=${CMAKE_SOURCE_DIR}/=)
+
+# kitt_setup_source(<files>): a process's main.cpp is setup code (options, configuration, wiring
+# the node; every loop and every step is in the libraries), so with GCC it is compiled at -Og.
+# Most of a main's compile time at -O2 is optimising CLI11's inline App code, which runs once:
+# controller/src/main.cpp takes 12.2 s user at -O2 and 7.1 s at -Og (docs/testing.md). The
+# option comes after the build type's -O2 on the command line, so it wins; clang's sanitizer
+# tree keeps its -O1. (A file with its own options leaves the unity batch: each main is its
+# executable's only source but one.)
+function(kitt_setup_source)
+  set_source_files_properties(${ARGN} PROPERTIES COMPILE_OPTIONS "$<$<CXX_COMPILER_ID:GNU>:-Og>")
+endfunction()

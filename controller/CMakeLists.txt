@@ -72,6 +72,7 @@ target_link_libraries(kitt_controller_node
   PRIVATE yaml-cpp kitt::options)
 
 add_executable(kitt-controller src/main.cpp)
+kitt_setup_source(src/main.cpp)
 target_link_libraries(kitt-controller PRIVATE kitt::bus kitt::controller_node kitt::config CLI11::CLI11
   kitt::options)
 

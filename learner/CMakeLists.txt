@@ -14,9 +14,11 @@ target_link_libraries(kitt_learner
   PRIVATE nlohmann_json::nlohmann_json kitt::options)
 
 add_executable(kitt-learn src/learn_main.cpp)
+kitt_setup_source(src/learn_main.cpp)
 target_link_libraries(kitt-learn PRIVATE kitt::learner CLI11::CLI11 kitt::options)
 
 add_executable(kitt-learner src/learner_main.cpp)
+kitt_setup_source(src/learner_main.cpp)
 target_link_libraries(kitt-learner PRIVATE kitt::bus kitt::learner CLI11::CLI11 PkgConfig::LCM kitt::options)
 
 # The E-step's loops over whole sequences (emissions, sufficient statistics) are vectorised only

@@ -14,4 +14,5 @@ target_link_libraries(kitt_sim
   PRIVATE yaml-cpp kitt::options)
 
 add_executable(kitt-sim src/main.cpp)
+kitt_setup_source(src/main.cpp)
 target_link_libraries(kitt-sim PRIVATE kitt::bus kitt::sim kitt::config CLI11::CLI11 Threads::Threads kitt::options)

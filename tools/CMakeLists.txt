@@ -1,6 +1,7 @@
 # kitt-info: loads a robot description and prints its chain (joints, limits, masses, the tip at
 # the home pose). Used by `./kitt demo` until the simulated teaching session exists.
 add_executable(kitt-info info_main.cpp)
+kitt_setup_source(info_main.cpp)
 target_link_libraries(kitt-info PRIVATE kitt::core CLI11::CLI11 kitt::options)
 
 # kitt_harness: child processes, private network namespaces, bus monitors (tools/harness/).
@@ -14,10 +15,12 @@ target_include_directories(kitt_session PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/sessi
 target_link_libraries(kitt_session PUBLIC kitt::bus kitt::harness kitt::core kitt::lcmtypes PkgConfig::LCM
   yaml-cpp PRIVATE kitt::codec kitt::options)
 add_executable(kitt-session session/main.cpp)
+kitt_setup_source(session/main.cpp)
 target_link_libraries(kitt-session PRIVATE kitt::session CLI11::CLI11 kitt::options)
 
 # kitt-logger: records an LCM bus into a log without dropping messages (tools/logger/logger.hpp).
 add_executable(kitt-logger logger/logger.cpp logger/main.cpp)
+kitt_setup_source(logger/main.cpp)
 target_link_libraries(kitt-logger PRIVATE kitt::bus kitt::core kitt::codec PkgConfig::LCM CLI11::CLI11
   kitt::options)
 

@@ -27,6 +27,7 @@ target_link_libraries(kitt_fri_driver
   PRIVATE kitt::options)
 
 add_executable(kitt-fri src/fri_main.cpp)
+kitt_setup_source(src/fri_main.cpp)
 target_link_libraries(kitt-fri PRIVATE kitt::bus kitt::fri_driver kitt::config CLI11::CLI11
   kitt::options)
 
@@ -37,6 +38,7 @@ target_include_directories(kitt_fri_emulator PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/
 target_link_libraries(kitt_fri_emulator PUBLIC kitt::fri_protocol kitt::fri_udp kitt::core PRIVATE kitt::options)
 
 add_executable(kitt-krc-emulator src/emulator_main.cpp)
+kitt_setup_source(src/emulator_main.cpp)
 target_link_libraries(kitt-krc-emulator PRIVATE kitt::fri_emulator CLI11::CLI11 kitt::options)
 
 # libFuzzer target for the datagram decoders.

@@ -81,6 +81,7 @@ target_link_libraries(kitt_console_node PUBLIC kitt::bus kitt::console_core PkgC
   kitt_civetweb Threads::Threads PRIVATE kitt::core kitt::teach kitt::options)
 
 add_executable(kitt-console main.cpp)
+kitt_setup_source(main.cpp)
 target_link_libraries(kitt-console PRIVATE kitt::console_node kitt::config CLI11::CLI11
   kitt::options)
 add_dependencies(kitt-console kitt_console_web)

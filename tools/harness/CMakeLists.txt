@@ -14,6 +14,7 @@ target_link_libraries(kitt_harness PUBLIC kitt::core kitt::lcmtypes PkgConfig::L
 # kitt-netns: runs a command in a private network namespace with udpm on loopback (root), for
 # the shell-driven tests.
 add_executable(kitt-netns src/netns_main.cpp)
+kitt_setup_source(src/netns_main.cpp)
 target_link_libraries(kitt-netns PRIVATE kitt::harness kitt::options)
 set_target_properties(kitt-netns PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
 

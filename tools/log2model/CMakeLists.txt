@@ -7,4 +7,5 @@ target_link_libraries(kitt_log_replay PUBLIC kitt::learner kitt::lcmtypes PkgCon
   PRIVATE kitt::options)
 
 add_executable(kitt-log2model main.cpp)
+kitt_setup_source(main.cpp)
 target_link_libraries(kitt-log2model PRIVATE kitt::log_replay CLI11::CLI11 kitt::options)

@@ -12,4 +12,5 @@ add_library(kitt::teach ALIAS kitt_teach)
 target_link_libraries(kitt_teach PUBLIC kitt::teach_core kitt::core kitt::lcmtypes PkgConfig::LCM
   PRIVATE kitt::codec PkgConfig::READLINE kitt::options)
 add_executable(kitt-teach main.cpp)
+kitt_setup_source(main.cpp)
 target_link_libraries(kitt-teach PRIVATE kitt::bus kitt::teach CLI11::CLI11 kitt::options)

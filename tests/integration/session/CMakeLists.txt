@@ -7,3 +7,6 @@
 kitt_add_test(NAME session_test LABEL integration SOURCES session_test.cpp
   LIBS kitt::lcmtypes PkgConfig::LCM nlohmann_json::nlohmann_json TIMEOUT 900)
 add_dependencies(session_test kitt-session kitt-sim kitt-controller kitt-learner kitt-logger)
+# The longest test (two sessions at once, ~200 s on two cores) first, so that the others run
+# beside it; without COST a clean tree (no CTestCostData.txt yet) starts it in the order added.
+set_tests_properties(session_test PROPERTIES COST 10000)

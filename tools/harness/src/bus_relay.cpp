@@ -260,12 +260,6 @@ void BusRelay::run() {
           const ssize_t n = ::recv(c.fd, buf, sizeof buf, 0);
           if (n > 0) {
             c.in.append(buf, static_cast<size_t>(n));
-            // lcm_tcpq.c writes a message in five send() calls on a socket with Nagle's
-            // algorithm on: each call after the first waits for the ACK of the previous bytes.
-            // An ACK at once (TCP_QUICKACK, which the kernel clears again, so after every read)
-            // instead of the delayed one (~40 ms) keeps a lockstep loop at its speed.
-            const int one = 1;
-            ::setsockopt(c.fd, IPPROTO_TCP, TCP_QUICKACK, &one, sizeof one);
             // A short read took all there was: the next poll() says when there is more (else
             // every wake-up costs one more recv() that only answers EAGAIN).
             if (static_cast<size_t>(n) < sizeof buf) break;
@@ -275,6 +269,17 @@ void BusRelay::run() {
           break;
         }
         if (!parse(c)) c.closed = true;
+        // lcm_tcpq.c writes a message in five send() calls; on a socket with Nagle's algorithm
+        // on (lcm-spy, lcm-logger, any client but kitt's) each call after the first waits for
+        // the ACK of the bytes before it. When a read ends inside a message, an ACK at once
+        // (TCP_QUICKACK, which the kernel clears again, so after such a read) instead of the
+        // delayed one (~40 ms) keeps a lockstep loop at its speed. kitt's processes send each
+        // message as one segment (bus::OneSegment), so their reads end on a message's end and
+        // cost no setsockopt().
+        if (!c.closed && !c.in.empty()) {
+          const int one = 1;
+          ::setsockopt(c.fd, IPPROTO_TCP, TCP_QUICKACK, &one, sizeof one);
+        }
       }
     }
     // Write what each client can take now; the rest waits for POLLOUT.
