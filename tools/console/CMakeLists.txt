@@ -75,7 +75,7 @@ add_custom_command(
 add_custom_target(kitt_console_web ALL
   DEPENDS ${KITT_CONSOLE_WEB_DIR}/console.js ${KITT_CONSOLE_WEB_DIR}/index.html)
 
-add_library(kitt_console_node STATIC console_node.cpp)
+add_library(kitt_console_node STATIC console_node.cpp udpm_reader.cpp)
 add_library(kitt::console_node ALIAS kitt_console_node)
 target_link_libraries(kitt_console_node PUBLIC kitt::bus kitt::console_core PkgConfig::LCM
   kitt_civetweb Threads::Threads PRIVATE kitt::core kitt::teach kitt::options)

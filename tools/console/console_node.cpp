@@ -5,6 +5,7 @@
 #include <pthread.h>
 
 #include <chrono>
+#include <cstdio>
 #include <cstring>
 #include <filesystem>
 
@@ -71,9 +72,23 @@ ConsoleNode::ConsoleNode(const ConsoleConfig& config)
   state_json_ = model_.state().dump();
 
   lcm_ = bus::open(config_.lcm_url, "kitt-console");
-  lcm::Subscription* sub = lcm_->subscribe(".*", &ConsoleNode::onLcm, this);
-  // The LCM thread only copies into the inbox; a deep queue covers its scheduling stalls.
-  sub->setQueueCapacity(100000);
+  UdpmUrl udpm;
+  if (parseUdpmUrl(config_.lcm_url, udpm)) {
+    // udpm://: the group read in batches (udpm_reader.hpp); LCM only publishes, and with no
+    // subscription it never starts its receive thread.
+    udpm_ = std::make_unique<UdpmReceiver>(udpm);
+    if (udpm_->receiveBufferBytes() < (1 << 20)) {
+      std::fprintf(stderr,
+                   "kitt-console: the bus socket's receive buffer is %d bytes (net.core.rmem_max): "
+                   "large messages (demonstrations) may be lost while the console rests; "
+                   "counted as bus_kernel_dropped in /api/state\n",
+                   udpm_->receiveBufferBytes());
+    }
+  } else {
+    lcm::Subscription* sub = lcm_->subscribe(".*", &ConsoleNode::onLcm, this);
+    // The LCM thread only copies into the inbox; a deep queue covers its scheduling stalls.
+    sub->setQueueCapacity(100000);
+  }
 
   mg_init_library(MG_FEATURES_WEBSOCKET);
   const std::string ports = config_.bind + ":" + std::to_string(config_.port);
@@ -123,6 +138,22 @@ void ConsoleNode::lcmLoop() {
   // message of a 1 kHz bus; the subscription's queue holds far more than a period's worth).
   const auto batch_period = std::chrono::milliseconds(kBatchPeriodMs);
   pthread_setname_np(pthread_self(), "console-bus");  // for top -H and bench_console
+  if (udpm_ != nullptr) {
+    const UdpmAssembler::Sink sink = [this](const std::string& channel, const uint8_t* data,
+                                            size_t size) { inbox_.post(channel, data, size); };
+    while (!lcm_stop_.load()) {
+      if (!udpm_->wait(50)) continue;
+      udpm_->drain(assembler_, sink);
+      {
+        const std::lock_guard<std::mutex> lock(udpm_mutex_);
+        udpm_counters_ = assembler_.counters();
+      }
+      // A fragmented message in progress is read on at once: its other fragments are already
+      // on their way and would fill the socket's buffer during a rest.
+      if (!assembler_.pending()) std::this_thread::sleep_for(batch_period);
+    }
+    return;
+  }
   while (!lcm_stop_.load()) {
     if (lcm_->handleTimeout(50) <= 0) continue;
     while (!lcm_stop_.load() && lcm_->handleTimeout(0) > 0) {
@@ -219,7 +250,17 @@ void ConsoleNode::broadcast(const std::string& text) {
 
 json ConsoleNode::counters() const {
   const InboxCounters ic = inbox_.counters();
-  return {{"bus_state_messages", ic.state_messages},
+  UdpmCounters uc;
+  {
+    const std::lock_guard<std::mutex> lock(udpm_mutex_);
+    uc = udpm_counters_;
+  }
+  return {{"bus_reader", udpm_ != nullptr ? "udpm batches" : "lcm"},
+          {"bus_datagrams", uc.datagrams},
+          {"bus_malformed", uc.malformed},
+          {"bus_incomplete", uc.incomplete},
+          {"bus_kernel_dropped", uc.kernel_dropped},
+          {"bus_state_messages", ic.state_messages},
           {"bus_state_replaced", ic.state_replaced},
           {"bus_events", ic.events},
           {"bus_events_dropped", ic.events_dropped},

@@ -3,11 +3,12 @@
 /// kitt-console's edge: the LCM bus in, an HTTP + WebSocket server (CivetWeb) out.
 ///
 /// Threads:
-/// - the LCM thread ("console-bus") handles the bus in batches (everything queued, then a rest
-///   of 4 ms while LCM queues what arrives: a 1 kHz bus wakes it about 200 times a second, not
-///   3000) and only copies each message into the BusInbox (the latest state per channel, the
-///   events in a bounded queue): it never waits for a browser, so a slow or stalled browser
-///   costs frames, never bus messages;
+/// - the bus thread ("console-bus") reads the bus in batches: on udpm:// the multicast group
+///   itself (udpm_reader.hpp: everything the socket holds, then a rest of 8 ms, so a 1 kHz bus
+///   wakes it about 120 times a second, not 3000; LCM then only publishes), on other providers
+///   LCM's subscription (everything queued, then the same rest). It only copies each message
+///   into the BusInbox (the latest state per channel, the events in a bounded queue): it never
+///   waits for a browser, so a slow or stalled browser costs frames, never bus messages;
 /// - the streamer thread (run()) takes the events from the inbox twice per frame and the state
 ///   once per frame, decodes and validates (ConsoleModel), sends every event and the state frames
 ///   to each WebSocket client, and keeps the JSON of GET /api/state;
@@ -30,6 +31,7 @@
 
 #include "console_core.hpp"
 #include "operator_desk.hpp"
+#include "udpm_reader.hpp"
 
 struct mg_context;
 struct mg_connection;
@@ -93,6 +95,10 @@ class ConsoleNode {
   BusInbox inbox_;
   ConsoleModel model_;
   std::unique_ptr<lcm::LCM> lcm_;
+  std::unique_ptr<UdpmReceiver> udpm_;  // udpm:// only: the bus read in batches
+  UdpmAssembler assembler_;             // the bus thread's
+  mutable std::mutex udpm_mutex_;
+  UdpmCounters udpm_counters_;          // a copy for counters(), guarded by udpm_mutex_
   std::atomic<bool> lcm_stop_{false};
   std::thread lcm_thread_;
   mg_context* ctx_ = nullptr;

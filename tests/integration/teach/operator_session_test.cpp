@@ -35,7 +35,7 @@
 #include "kitt/demonstration_t.hpp"
 #include "kitt/sim_push_t.hpp"
 #include "kitt/ttc_status_t.hpp"
-#include "teach_process.hpp"
+#include "kitt/test/teach_process.hpp"
 
 namespace kitt::teach {
 namespace {

@@ -24,7 +24,7 @@
 #include <vector>
 
 #include "fault_support.hpp"
-#include "teach_process.hpp"
+#include "kitt/test/teach_process.hpp"
 #include "kitt/core/channels.hpp"
 #include "kitt/harness/bus_monitor.hpp"
 #include "kitt/harness/child.hpp"

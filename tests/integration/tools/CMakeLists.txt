@@ -38,6 +38,10 @@ if(TARGET kitt-console)
   kitt_add_test(NAME tools_console_test LABEL integration SOURCES console_test.cpp
     LIBS kitt::harness kitt_civetweb TIMEOUT 120)
   add_dependencies(tools_console_test kitt-console)
+  # The console's batched udpm reader: the assembler on hand-made datagrams, the socket against
+  # LCM's own publisher (a private network namespace; root).
+  kitt_add_test(NAME tools_console_udpm_test LABEL integration SOURCES console_udpm_test.cpp
+    LIBS kitt::console_node kitt::harness TIMEOUT 60)
 endif()
 
 # kitt-console's page in Debian's headless chromium, driven by puppeteer-core (from the page's
@@ -61,7 +65,6 @@ if(TARGET kitt-console)
     # SIM_PUSH, STOP from the page taken by the controller (the kitt-teach process tests' set-up).
     kitt_add_test(NAME tools_console_live_test LABEL integration
       SOURCES console_live_test.cpp LIBS kitt::harness kitt_civetweb TIMEOUT 300)
-    target_include_directories(tools_console_live_test PRIVATE ${CMAKE_SOURCE_DIR}/tests/integration/teach)
     add_dependencies(tools_console_live_test kitt-console kitt-sim kitt-controller)
     foreach(t IN ITEMS tools_console_browser_test tools_console_follow_test tools_console_live_test)
       set_property(TEST ${t} APPEND PROPERTY ENVIRONMENT

@@ -26,7 +26,7 @@
 #include "kitt/teach_command_t.hpp"
 #include "kitt/teach_reply_t.hpp"
 #include "kitt/ttc_status_t.hpp"
-#include "teach_process.hpp"
+#include "kitt/test/teach_process.hpp"
 
 namespace kitt::teach {
 namespace {
