@@ -4,7 +4,11 @@
 // browser tests (tests/integration/tools/console_browser_lib.cjs).
 const puppeteer = require('puppeteer-core');
 
-const kLoadTimeout = 60000;  // ms for the page to load (a loaded machine)
+// ms for the page to load: a deadline against a hang, not a performance bound (the follow test
+// times the page after it loaded). Loading the bundle and starting SwiftShader's WebGL took
+// 40-143 s per browser test at load average 13 (two test suites and a build on two cores,
+// 2026-12-20), and one live test's load passed 60 s there.
+const kLoadTimeout = 180000;
 
 // Runs body(page, errors) on URL in a fresh browser of VIEWPORT ({width, height}); errors:
 // console errors and page errors. The browser is KITT_CHROMIUM, else /usr/bin/chromium.

@@ -53,7 +53,7 @@ if(TARGET kitt-console)
     # The follow lag (TheModelFollows...) is a timing test: tools_console_follow_test runs it
     # alone (RUN_SERIAL), not beside a lockstep session that takes both cores.
     kitt_add_test(NAME tools_console_browser_test LABEL integration
-      SOURCES console_browser_test.cpp LIBS kitt::harness kitt::codec kitt_civetweb TIMEOUT 300
+      SOURCES console_browser_test.cpp LIBS kitt::harness kitt::codec kitt_civetweb TIMEOUT 600
       ARGS --gtest_filter=-ConsoleBrowser.TheModelFollows*)
     add_dependencies(tools_console_browser_test kitt-console)
     add_test(NAME tools_console_follow_test
@@ -64,7 +64,7 @@ if(TARGET kitt-console)
     # The page against the real kitt-sim (--rate 1) and kitt-controller: the f_e arrow of a
     # SIM_PUSH, STOP from the page taken by the controller (the kitt-teach process tests' set-up).
     kitt_add_test(NAME tools_console_live_test LABEL integration
-      SOURCES console_live_test.cpp LIBS kitt::harness kitt_civetweb TIMEOUT 300)
+      SOURCES console_live_test.cpp LIBS kitt::harness kitt_civetweb TIMEOUT 600)
     add_dependencies(tools_console_live_test kitt-console kitt-sim kitt-controller)
     foreach(t IN ITEMS tools_console_browser_test tools_console_follow_test tools_console_live_test)
       set_property(TEST ${t} APPEND PROPERTY ENVIRONMENT
