@@ -4,10 +4,10 @@
 // browser tests (tests/integration/tools/console_browser_lib.cjs).
 const puppeteer = require('puppeteer-core');
 
-// ms for the page to load: a deadline against a hang, not a performance bound (the follow test
-// times the page after it loaded). Loading the bundle and starting SwiftShader's WebGL took
-// 40-143 s per browser test at load average 13 (two test suites and a build on two cores,
-// 2026-12-20), and one live test's load passed 60 s there.
+// ms for chromium to start and for the page to load, each: deadlines against a hang, not
+// performance bounds (the follow test times the page after it loaded). At load average 13 (two
+// test suites and a build on two cores, 2026-12-20) a browser test took 40-143 s, one live
+// test's page load passed 60 s, and one chromium start passed puppeteer's default 30 s.
 const kLoadTimeout = 180000;
 
 // Runs body(page, errors) on URL in a fresh browser of VIEWPORT ({width, height}); errors:
@@ -16,6 +16,7 @@ async function withPage(url, body, viewport = { width: 1280, height: 800 }) {
   const browser = await puppeteer.launch({
     executablePath: process.env.KITT_CHROMIUM || '/usr/bin/chromium',
     headless: true,
+    timeout: kLoadTimeout,
     args: ['--no-sandbox', '--use-angle=swiftshader', '--enable-unsafe-swiftshader',
            `--window-size=${viewport.width},${viewport.height}`],
   });

@@ -38,7 +38,7 @@ constexpr int kPort = 8767;  // free: the namespace is this test's own
 constexpr double kPushN = 20.0;      // N along +y (world): well above the arrow's 0.5 N
 constexpr double kPushS = 1.5;       // s of robot time
 constexpr int kPageTimeoutMs = 60000;  // per step of the page script once it loaded (a loaded machine)
-constexpr int kPageLoadMs = 180000;    // the page's load (tools/console/browser.cjs, kLoadTimeout)
+constexpr int kPageLoadMs = 180000;    // chromium's start, the page's load: each (browser.cjs, kLoadTimeout)
 
 std::string env(const char* name) {
   const char* v = std::getenv(name);
@@ -87,7 +87,7 @@ TEST_F(TeachProcess, ConsoleShowsThePushAndTheControllerTakesItsStop) {
   };
   const auto ended = [&] { return !page.running(); };
   // The page took TEACH through the controller and shows no arrow.
-  waitFor([&] { return said("READY") || ended(); }, (kPageLoadMs + 2.0 * kPageTimeoutMs) / 1000.0);
+  waitFor([&] { return said("READY") || ended(); }, (2.0 * kPageLoadMs + 2.0 * kPageTimeoutMs) / 1000.0);
   ASSERT_TRUE(said("READY")) << page.output() << "\n" << logs() << console.child().output();
   EXPECT_EQ(bus_->ttc.mode, Ttc::MODE_TEACH);
 
