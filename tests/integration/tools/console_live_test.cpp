@@ -120,9 +120,15 @@ TEST_F(TeachProcess, ConsoleShowsThePushAndTheControllerTakesItsStop) {
   ASSERT_TRUE(waitFor([&] { return bus_->ttc.mode == Ttc::MODE_IDLE; }, 10.0))
       << "mode " << static_cast<int>(bus_->ttc.mode) << "\n" << logs();
   ASSERT_FALSE(log.stops.empty()) << "no STOP on TEACH_COMMAND";
-  bool taken = false;
-  for (int64_t s : log.taken) taken = taken || s == log.stops.front();
-  EXPECT_TRUE(taken) << "the controller did not take STOP " << log.stops.front();
+  // The reply may still wait in this process's queue when the mode already reads IDLE (the
+  // monitor has its own thread): wait for it (a deadline), do not look once.
+  const auto stop_taken = [&] {
+    for (int64_t s : log.taken) {
+      if (s == log.stops.front()) return true;
+    }
+    return false;
+  };
+  EXPECT_TRUE(waitFor(stop_taken, 10.0)) << "the controller did not take STOP " << log.stops.front();
 }
 
 }  // namespace
