@@ -38,6 +38,7 @@ include(KittWarnings)
 include(KittDependencies)
 include(KittLcmTypes)
 include(KittTesting)
+include(KittLayers)
 
 add_subdirectory(lcmtypes)
 add_subdirectory(core)

@@ -22,40 +22,8 @@ if(KITT_SANITIZE STREQUAL "" AND NOT KITT_FUZZ AND CMAKE_CXX_COMPILER_ID STREQUA
     src/controller.cpp PROPERTIES COMPILE_OPTIONS "$<$<CONFIG:RelWithDebInfo,Release>:-O3>")
 endif()
 
-# The core must not reach LCM: walk its link closure at configure time and fail on any LCM
-# target (the runtime, the generated types, or the codec that brings them).
-function(kitt_forbid_links target)
-  set(queue ${target})
-  set(seen "")
-  while(queue)
-    list(POP_FRONT queue item)
-    if(item IN_LIST seen)
-      continue()
-    endif()
-    list(APPEND seen ${item})
-    if(TARGET ${item})
-      get_target_property(aliased ${item} ALIASED_TARGET)
-      if(aliased)
-        list(APPEND queue ${aliased})
-        continue()
-      endif()
-      get_target_property(links ${item} LINK_LIBRARIES)
-      get_target_property(iface ${item} INTERFACE_LINK_LIBRARIES)
-      foreach(l IN LISTS links iface)
-        if(l AND NOT l MATCHES "NOTFOUND$")
-          string(REGEX REPLACE "^\\$<LINK_ONLY:(.*)>$" "\\1" l "${l}")
-          list(APPEND queue ${l})
-        endif()
-      endforeach()
-    endif()
-    if(item MATCHES "(^|::|_)(LCM|lcm|lcmtypes|kitt_lcmtypes|kitt_codec|codec|yaml-cpp)$")
-      message(FATAL_ERROR "${target} links ${item}: the controller core must stay free of LCM "
-        "(message conversions belong in kitt_controller_node)")
-    endif()
-  endwhile()
-endfunction()
-# Deferred to the end of the configure, so a link added anywhere later is seen as well.
-cmake_language(DEFER DIRECTORY ${CMAKE_SOURCE_DIR} CALL kitt_forbid_links kitt_controller_core)
+# The core must not reach LCM, nor YAML (the parameter file is read by the node).
+kitt_core_layer(kitt_controller_core NODE kitt_controller_node FORBID yaml-cpp)
 
 # kitt_controller_node: the LCM edge (message codec, raw subscriptions, preallocated messages)
 # and the YAML configuration.

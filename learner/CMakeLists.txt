@@ -1,21 +1,32 @@
-# kitt_learner: HMM primitives (fit, generation, refinement), files, store and LCM node.
-add_library(kitt_learner STATIC
+# kitt_learner_core: HMM primitives (fit, generation, refinement), demonstrations, the model
+# files and the store. Eigen, kitt::core and JSON: no LCM (kitt_core_layer, and
+# learner_core_no_lcm_test).
+add_library(kitt_learner_core STATIC
   src/hmm.cpp
   src/generation.cpp
   src/refinement.cpp
   src/demonstration.cpp
   src/model_file.cpp
-  src/store.cpp
-  src/learner_node.cpp)
-add_library(kitt::learner ALIAS kitt_learner)
-target_include_directories(kitt_learner PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-target_link_libraries(kitt_learner
-  PUBLIC kitt::core kitt::codec kitt::lcmtypes Eigen3::Eigen PkgConfig::LCM Threads::Threads
+  src/store.cpp)
+add_library(kitt::learner_core ALIAS kitt_learner_core)
+target_include_directories(kitt_learner_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_link_libraries(kitt_learner_core PUBLIC kitt::core Eigen3::Eigen
+  PRIVATE nlohmann_json::nlohmann_json kitt::options)
+kitt_core_layer(kitt_learner_core NODE kitt_learner_node)
+
+# kitt_learner_node: the LCM edge (DEMONSTRATION, TEACH_COMMAND and PRIMITIVE_REQUEST in;
+# PRIMITIVE, LEARNER_STATUS and TEACH_REPLY out) and its worker thread.
+add_library(kitt_learner_node STATIC src/learner_node.cpp)
+add_library(kitt::learner_node ALIAS kitt_learner_node)
+# kitt::learner: everything (tests and tools that drive the node).
+add_library(kitt::learner ALIAS kitt_learner_node)
+target_link_libraries(kitt_learner_node
+  PUBLIC kitt::learner_core kitt::core kitt::codec kitt::lcmtypes PkgConfig::LCM Threads::Threads
   PRIVATE nlohmann_json::nlohmann_json kitt::options)
 
 add_executable(kitt-learn src/learn_main.cpp)
 kitt_setup_source(src/learn_main.cpp)
-target_link_libraries(kitt-learn PRIVATE kitt::learner CLI11::CLI11 kitt::options)
+target_link_libraries(kitt-learn PRIVATE kitt::learner_core CLI11::CLI11 kitt::options)
 
 add_executable(kitt-learner src/learner_main.cpp)
 kitt_setup_source(src/learner_main.cpp)

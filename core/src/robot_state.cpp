@@ -21,4 +21,16 @@ void JointCommand::resize(int n) {
   tau.setZero(n);
 }
 
+const char* toString(DecodeStatus status) {
+  switch (status) {
+    case DecodeStatus::kOk: return "ok";
+    case DecodeStatus::kWrongJointCount: return "wrong_joint_count";
+    case DecodeStatus::kSizeMismatch: return "size_mismatch";
+    case DecodeStatus::kNonFinite: return "non_finite";
+    case DecodeStatus::kBadTime: return "bad_time";
+    case DecodeStatus::kNoContent: return "no_content";
+  }
+  return "unknown";
+}
+
 }  // namespace kitt::core

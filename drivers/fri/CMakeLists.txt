@@ -15,15 +15,24 @@ add_library(kitt::fri_udp ALIAS kitt_fri_udp)
 target_include_directories(kitt_fri_udp PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(kitt_fri_udp PUBLIC kitt::core PRIVATE kitt::options)
 
-# The driver: pure step function and command admission (driver.cpp), and the node that owns the
-# FRI socket and the LCM edge (fri_node.cpp).
-add_library(kitt_fri_driver STATIC
-  src/driver.cpp
-  src/fri_node.cpp)
-add_library(kitt::fri_driver ALIAS kitt_fri_driver)
-target_include_directories(kitt_fri_driver PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-target_link_libraries(kitt_fri_driver
-  PUBLIC kitt::fri_protocol kitt::fri_udp kitt::codec kitt::core kitt::lcmtypes PkgConfig::LCM
+# kitt_fri_driver_core: the driver's pure step function and command admission (driver.cpp) on
+# plain structs; the wire codec and kitt::core only, no LCM (kitt_core_layer, and
+# fri_driver_core_no_lcm_test).
+add_library(kitt_fri_driver_core STATIC src/driver.cpp)
+add_library(kitt::fri_driver_core ALIAS kitt_fri_driver_core)
+target_include_directories(kitt_fri_driver_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_link_libraries(kitt_fri_driver_core PUBLIC kitt::fri_protocol kitt::core
+  PRIVATE kitt::options)
+kitt_core_layer(kitt_fri_driver_core NODE kitt_fri_node)
+
+# kitt_fri_node: the node that owns the FRI socket and the LCM edge (fri_node.cpp).
+add_library(kitt_fri_node STATIC src/fri_node.cpp)
+add_library(kitt::fri_node ALIAS kitt_fri_node)
+# kitt::fri_driver: everything (tests and tools that drive the node).
+add_library(kitt::fri_driver ALIAS kitt_fri_node)
+target_link_libraries(kitt_fri_node
+  PUBLIC kitt::fri_driver_core kitt::fri_protocol kitt::fri_udp kitt::codec kitt::core
+  kitt::lcmtypes PkgConfig::LCM
   PRIVATE kitt::options)
 
 add_executable(kitt-fri src/fri_main.cpp)

@@ -53,18 +53,6 @@ void copyTo(const core::JointVector& from, std::vector<double>& to) {
 
 }  // namespace
 
-const char* toString(DecodeStatus status) {
-  switch (status) {
-    case DecodeStatus::kOk: return "ok";
-    case DecodeStatus::kWrongJointCount: return "wrong_joint_count";
-    case DecodeStatus::kSizeMismatch: return "size_mismatch";
-    case DecodeStatus::kNonFinite: return "non_finite";
-    case DecodeStatus::kBadTime: return "bad_time";
-    case DecodeStatus::kNoContent: return "no_content";
-  }
-  return "unknown";
-}
-
 DecodeStatus decodeStatus(const kitt::lwr_status_t& msg, int num_joints, core::RobotStatus& out) {
   if (msg.num_joints != num_joints || num_joints > core::kMaxJoints) {
     return DecodeStatus::kWrongJointCount;

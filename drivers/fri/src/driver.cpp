@@ -251,10 +251,10 @@ double maxStep(const DriverParams& params, int j, double cycle) {
 
 void requestShutdown(DriverState& state) { state.shutdown_requested = true; }
 
-Admission admitCommand(const DriverParams& params, codec::DecodeStatus decode,
+Admission admitCommand(const DriverParams& params, core::DecodeStatus decode,
                        const core::JointCommand& command, DriverState& state) {
   ++state.counters.commands_received;
-  if (decode != codec::DecodeStatus::kOk || !command.has_position) {
+  if (decode != core::DecodeStatus::kOk || !command.has_position) {
     ++state.counters.commands_rejected;
     return Admission::kRejected;
   }

@@ -8,3 +8,6 @@ if(KITT_FRI_FUZZ_BINARY AND NOT KITT_FUZZ)
     -rss_limit_mb=1024 -print_final_stats=1)
   set_tests_properties(fri_decode_fuzz PROPERTIES LABELS unit TIMEOUT 60)
 endif()
+# Built against the driver's core alone: fails to compile if an LCM header is reachable from it.
+kitt_add_test(NAME fri_driver_core_no_lcm_test LABEL unit SOURCES core_no_lcm_test.cpp
+  LIBS kitt::fri_driver_core)

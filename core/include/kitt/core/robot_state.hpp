@@ -36,4 +36,18 @@ struct JointCommand {
   void resize(int n);
 };
 
+/// Outcome of validating a message against a robot (kitt::codec's decoders; the FRI driver's
+/// command admission takes it too, without the message types).
+enum class DecodeStatus : uint8_t {
+  kOk = 0,
+  kWrongJointCount,  ///< num_joints (or num_torques) differs from the robot's joint count
+  kSizeMismatch,     ///< an array's length differs from its declared count
+  kNonFinite,        ///< NaN or Inf where a finite value is required
+  kBadTime,          ///< utime < 0 (no valid sample yet)
+  kNoContent,        ///< a command with neither positions nor torques
+};
+
+/// Short stable name of a status, for counters and logs ("ok", "wrong_joint_count", ...).
+const char* toString(DecodeStatus status);
+
 }  // namespace kitt::core

@@ -16,18 +16,9 @@
 
 namespace kitt::codec {
 
-/// Outcome of validating a decoded message.
-enum class DecodeStatus : uint8_t {
-  kOk = 0,
-  kWrongJointCount,  ///< num_joints (or num_torques) differs from the robot's joint count
-  kSizeMismatch,     ///< an array's length differs from its declared count
-  kNonFinite,        ///< NaN or Inf where a finite value is required
-  kBadTime,          ///< utime < 0 (no valid sample yet)
-  kNoContent,        ///< a command with neither positions nor torques
-};
-
-/// Short stable name of a status, for counters and logs ("ok", "wrong_joint_count", ...).
-const char* toString(DecodeStatus status);
+/// Outcome of validating a decoded message (kitt/core/robot_state.hpp).
+using DecodeStatus = core::DecodeStatus;
+using core::toString;
 
 /// Validate @p msg for a robot with @p num_joints joints and fill @p out.
 /// Accepts NaN in joint_position_ipo only (sources without an interpolator publish NaN there).

@@ -64,7 +64,6 @@
 #include <array>
 #include <cstdint>
 
-#include "kitt/codec/codec.hpp"
 #include "kitt/core/kinematics.hpp"
 #include "kitt/core/robot_state.hpp"
 #include "kitt/core/types.hpp"
@@ -231,7 +230,7 @@ enum class Admission : uint8_t { kAccepted = 0, kRejected, kGuarded, kStale };
 
 /// Decide whether a decoded LCM command may be used (see the file comment); @p decode is the
 /// result of codec::decodeCommand for @p command. Counts the outcome. RT-safe: yes.
-Admission admitCommand(const DriverParams& params, codec::DecodeStatus decode,
+Admission admitCommand(const DriverParams& params, core::DecodeStatus decode,
                        const core::JointCommand& command, DriverState& state);
 
 /// Ask the KRL side to leave command mode (friStop) from the next answer on. RT-safe: yes.
