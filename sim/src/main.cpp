@@ -18,10 +18,7 @@
 #include "kitt/core/channels.hpp"
 #include "kitt/core/check.hpp"
 #include "kitt/core/kinematics.hpp"
-#include "kitt/fri/emulator.hpp"
-#include "kitt/fri/udp.hpp"
-#include "kitt/sim/fri_plant.hpp"
-#include "kitt/sim_push_t.hpp"
+#include "kitt/sim/fri_sim_node.hpp"
 #include "kitt/core/data_dir.hpp"
 #include "kitt/config/robot_config.hpp"
 #include "kitt/sim/scenario.hpp"
@@ -31,91 +28,13 @@
 namespace {
 
 std::atomic<bool> g_stop{false};
+std::atomic<kitt::sim::FriSimNode*> g_fri_node{nullptr};
 
 void onSignal(int /*sig*/) { g_stop.store(true); }
-
-// --fri: SIM_PUSH (the only LCM traffic kitt-sim takes in this mode) into the plant.
-class PushReceiver {
- public:
-  PushReceiver(lcm::LCM& lcm, kitt::sim::FriPlant& plant) : plant_(plant) {
-    lcm.subscribe(kitt::channels::kSimPush, &PushReceiver::onPush, this);
-  }
-  int64_t received = 0;
-
- private:
-  void onPush(const lcm::ReceiveBuffer* rbuf, const std::string& /*channel*/) {
-    ++received;
-    kitt::sim::Push p;
-    bool ok = msg_.decode(rbuf->data, 0, static_cast<int>(rbuf->data_size)) >= 0;
-    if (ok) {
-      const kitt::core::Vector3 point(msg_.point[0], msg_.point[1], msg_.point[2]);
-      const kitt::core::Vector3 force(msg_.force[0], msg_.force[1], msg_.force[2]);
-      ok = plant_.simulator().makePush(msg_.link, point, force, msg_.duration, p);
-    }
-    if (!ok) p.body = 0;  // the Simulator counts it as rejected
-    plant_.addPush(p);
-  }
-  kitt::sim::FriPlant& plant_;
-  kitt::sim_push_t msg_;
-};
-
-// --fri: the KRC side of FRI 1.x toward kitt-fri at `remote`, the Simulator as the plant.
-int runFri(lcm::LCM& lcm, kitt::sim::Simulator& sim, const std::string& remote,
-           const std::string& bind, double cycle, const kitt::sim::SimNodeConfig& node_cfg) {
-  kitt::sim::FriPlant plant(sim);
-  PushReceiver pushes(lcm, plant);
-  kitt::fri::EmulatorConfig ec;
-  ec.remote = remote;
-  ec.bind_address = bind;
-  ec.cycle = cycle;
-  ec.lockstep = node_cfg.lockstep;
-  kitt::fri::KrcEmulator krc(ec, plant);
-  const int timeout_ms =
-      std::max(1, static_cast<int>(std::lround(node_cfg.lockstep_timeout * 1e3)));
-  const auto period = std::chrono::duration_cast<std::chrono::steady_clock::duration>(
-      std::chrono::duration<double>(cycle));
-  auto deadline = std::chrono::steady_clock::now();
-  kitt::fri::State last_state = krc.state();
-  while (!g_stop.load()) {
-    if (node_cfg.duration > 0 && krc.robotTime() >= node_cfg.duration) break;
-    krc.tick();
-    if (node_cfg.lockstep) {
-      krc.awaitAnswer(krc.answerExpected() ? timeout_ms : 1);
-    } else {
-      deadline += period;
-      const auto now = std::chrono::steady_clock::now();
-      if (now > deadline + std::chrono::milliseconds(100)) deadline = now;  // re-synchronise
-      // Wait for the answer until the cycle's deadline, rounded up to whole ms (awaitAnswer
-      // returns as soon as it arrives; a missing answer may overrun the deadline by < 1 ms).
-      const auto left_us =
-          std::chrono::duration_cast<std::chrono::microseconds>(deadline - now).count();
-      if (krc.answerExpected() && left_us > 0) {
-        krc.awaitAnswer(static_cast<int>((left_us + 999) / 1000));
-      }
-    }
-    lcm.handleTimeout(0);
-    if (!node_cfg.lockstep) std::this_thread::sleep_until(deadline);
-    if (krc.state() != last_state) {
-      last_state = krc.state();
-      std::fprintf(stderr, "kitt-sim: FRI state %s at robot time %.3f s\n",
-                   last_state == kitt::fri::State::kCmd
-                       ? "command"
-                       : (last_state == kitt::fri::State::kMon ? "monitor" : "off"),
-                   krc.robotTime());
-    }
-  }
-  const kitt::fri::EmulatorStats& st = krc.stats();
-  std::fprintf(stderr,
-               "kitt-sim: FRI cycles %lld, answers %lld (on time %lld), missed %lld, "
-               "interpolation errors %lld, command entries %lld, cycles in command %lld, "
-               "pushes %lld\n",
-               static_cast<long long>(st.cycles), static_cast<long long>(st.answers),
-               static_cast<long long>(st.answers_on_time), static_cast<long long>(st.missed),
-               static_cast<long long>(st.interpolation_errors),
-               static_cast<long long>(st.command_entries),
-               static_cast<long long>(st.cycles_in_command),
-               static_cast<long long>(pushes.received));
-  return 0;
+// --fri: SIGUSR1 starts a fault burst (requestBurst is a lock-free atomic store).
+void onBurstSignal(int /*sig*/) {
+  kitt::sim::FriSimNode* node = g_fri_node.load();
+  if (node != nullptr) node->requestBurst();
 }
 
 }  // namespace
@@ -185,6 +104,19 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   app.add_option("--fri-bind", fri_bind, "--fri: local IPv4 address of the KRC's UDP socket")
       ->capture_default_str();
+  kitt::sim::FriSimConfig fri_cfg;
+  app.add_option("--fri-burst-loss", fri_cfg.burst.loss,
+                 "--fri: during a fault burst, the probability of losing each measurement "
+                 "datagram and, independently, each answer (0..1; 0.4 for 0.4 s drops the KRC "
+                 "to monitor mode)")
+      ->capture_default_str();
+  app.add_option("--fri-burst-for", fri_cfg.burst_duration,
+                 "--fri: robot seconds a fault burst lasts")
+      ->capture_default_str();
+  app.add_option("--fri-burst-at", fri_cfg.burst_at,
+                 "--fri: robot time of a fault burst, s (-1: none; SIGUSR1 starts one at any "
+                 "time)")
+      ->capture_default_str();
   CLI11_PARSE(app, argc, argv);
 
   try {
@@ -207,13 +139,6 @@ int main(int argc, char** argv) {
     }
     params.mode = mode == "torque" ? ControlMode::kTorque : ControlMode::kPosition;
     if (!fri_remote.empty()) {
-      try {
-        (void)kitt::fri::Endpoint::parse(fri_remote);
-      } catch (const kitt::core::ConfigError& e) {
-        throw kitt::core::ConfigError("--fri '" + fri_remote +
-                                      "': expected HOST:PORT (IPv4 or localhost, port "
-                                      "1..65535): " + e.what());
-      }
       if (node_cfg.gate) {
         throw kitt::core::ConfigError("--gate with --fri: the gate paces the LCM lockstep only "
                                       "(kitt-fri answers the FRI cycle)");
@@ -221,15 +146,6 @@ int main(int argc, char** argv) {
       if (params.mode != ControlMode::kPosition) {
         throw kitt::core::ConfigError("--mode " + mode + " with --fri: FRI plays joint "
                                       "position control, use --mode position");
-      }
-      if (!(fri_cycle >= 0.001 && fri_cycle <= 0.1)) {
-        throw kitt::core::ConfigError("--fri-cycle " + std::to_string(fri_cycle) +
-                                      ": must be within 0.001..0.1 s");
-      }
-      if (!(node_cfg.lockstep_timeout > 0)) {
-        throw kitt::core::ConfigError("--lockstep-timeout " +
-                                      std::to_string(node_cfg.lockstep_timeout) +
-                                      ": must be > 0 s");
       }
     }
     kitt::sim::Simulator sim(model, q0, params, scenario);
@@ -247,12 +163,26 @@ int main(int argc, char** argv) {
                    urdf_path.c_str(), model.numJoints(), fri_remote.c_str(), fri_cycle,
                    node_cfg.lockstep ? "lockstep" : "paced to wall clock",
                    scenario_path.empty() ? "(none)" : scenario_path.c_str());
-      const int rc_fri = runFri(lcm, sim, fri_remote, fri_bind, fri_cycle, node_cfg);
+      fri_cfg.remote = fri_remote;
+      fri_cfg.bind_address = fri_bind;
+      fri_cfg.cycle = fri_cycle;
+      fri_cfg.lockstep = node_cfg.lockstep;
+      fri_cfg.lockstep_timeout = node_cfg.lockstep_timeout;
+      fri_cfg.duration = node_cfg.duration;
+      kitt::sim::FriSimNode fri_node(lcm, sim, fri_cfg);
+      g_fri_node.store(&fri_node);
+      struct sigaction usr {};
+      usr.sa_handler = &onBurstSignal;
+      sigemptyset(&usr.sa_mask);
+      sigaction(SIGUSR1, &usr, nullptr);
+      fri_node.run(g_stop);
+      signal(SIGUSR1, SIG_IGN);
+      g_fri_node.store(nullptr);
       if (!sim.output().healthy) {
         std::fprintf(stderr, "kitt-sim: the simulation became non-finite and was frozen\n");
         return 2;
       }
-      return rc_fri;
+      return 0;
     }
     kitt::sim::SimNode node(lcm, sim, node_cfg);
 

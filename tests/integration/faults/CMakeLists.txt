@@ -24,3 +24,8 @@ add_dependencies(faults_malformed_lcm_test kitt-sim kitt-controller kitt-learner
 kitt_add_test(NAME faults_fri_burst_test LABEL integration SOURCES fri_burst_test.cpp
   LIBS kitt::fault_support kitt::controller kitt::sim kitt::harness_fri
   TIMEOUT 120)
+# The FRI path as processes (kitt-sim --fri, kitt-fri, kitt-controller, kitt-teach) with a burst
+# of datagram loss during HOME that drops the KRC to monitor mode.
+kitt_add_test(NAME faults_fri_process_test LABEL integration SOURCES fri_process_test.cpp
+  LIBS kitt::harness kitt::lcmtypes PkgConfig::LCM TIMEOUT 240)
+add_dependencies(faults_fri_process_test kitt-sim kitt-fri kitt-controller kitt-teach)

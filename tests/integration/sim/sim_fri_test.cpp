@@ -31,6 +31,8 @@
 #include "kitt/lwr_command_t.hpp"
 #include "kitt/lwr_status_t.hpp"
 #include "kitt/sim/fri_plant.hpp"
+#include "kitt/sim/fri_sim_node.hpp"
+#include "kitt/sim_push_t.hpp"
 #include "kitt/sim/simulator.hpp"
 #include "kitt/harness/fri_lockstep.hpp"
 #include "kitt/test/paths.hpp"
@@ -282,6 +284,97 @@ TEST_F(SimFriTest, KittSimExecutableDrivesKittFri) {
   EXPECT_NEAR(controller_->last.q(0), controller_->target, 1e-3);
   EXPECT_NEAR(controller_->last.q(1), kHome[1], 1e-3);
   EXPECT_GT(controller_->last.utime, 1'000'000'000'000'000);  // host clock, not sim time
+}
+
+// kitt-sim --fri's node in-process, on one thread with kitt-fri's node: FriSimNode plays the KRC
+// toward the FriNode over loopback UDP and takes the simulated human's pushes from SIM_PUSH on
+// the bus (memq); a push on the bus shows on kitt-fri's LWR_STATUS as external torque, and bad
+// pushes are counted, not applied.
+class FriSimNodeTest : public ::testing::Test {
+ protected:
+  static core::JointVector home() {
+    core::JointVector q0(7);
+    for (int j = 0; j < 7; ++j) q0(j) = kHome[static_cast<size_t>(j)];
+    return q0;
+  }
+  core::KinematicModel model{
+      core::KinematicModel::fromUrdfFile(test::lwrUrdfPath(), "link_0", "link_7")};
+  Simulator sim{model, home()};
+  lcm::LCM lcm{"memq://"};
+};
+
+TEST_F(FriSimNodeTest, PushesFromTheBusShowOnKittFrisStatus) {
+  fri::NodeConfig nc;
+  nc.bind_address = "127.0.0.1";
+  nc.port = 0;
+  fri::DriverParams params = fri::DriverParams::fromModel(model);
+  params.start_guard = 0.3;
+  fri::FriNode driver(lcm, params, nc);
+  Controller controller(lcm);
+  FriSimConfig config;
+  config.remote = "127.0.0.1:" + std::to_string(driver.port());
+  config.lockstep = true;
+  config.log_state_changes = false;
+  FriSimNode node(lcm, sim, config);
+  const auto cycle = [&] {
+    node.tick();
+    const bool expect = node.krc().answerExpected();
+    driver.spinOnce(expect ? 500 : 1);
+    node.finishCycle(expect ? 500 : 1);
+  };
+  int cycles = 0;
+  while (!(node.krc().state() == fri::State::kCmd && node.krc().drivesOn()) && cycles < 3000) {
+    cycle();
+    ++cycles;
+  }
+  ASSERT_LT(cycles, 3000) << "no command mode";
+  EXPECT_GE(node.stats().state_changes, 2);  // off -> monitor -> command
+  for (int i = 0; i < 50; ++i) cycle();
+  const double before = std::fabs(controller.last.tau_ext(0));
+
+  kitt::sim_push_t push;
+  push.utime = controller.last.utime;
+  push.link = "link_7";
+  push.point[0] = push.point[1] = push.point[2] = 0.0;
+  push.force[0] = 0.0;
+  push.force[1] = 30.0;
+  push.force[2] = 0.0;
+  push.duration = 0.2;
+  lcm.publish(channels::kSimPush, &push);
+  double peak = 0.0;
+  for (int i = 0; i < 150; ++i) {
+    cycle();
+    peak = std::max(peak, std::fabs(controller.last.tau_ext(0)));
+  }
+  std::printf("A1 |tau_ext| before the push on SIM_PUSH %.3g Nm, peak %.3g Nm\n", before, peak);
+  EXPECT_LT(before, 1e-3);  // measured 7e-10 Nm: no push, the observer reads rounding
+  EXPECT_GT(peak, 8.0);     // measured 16.5 Nm (30 N at the flange about A1); half of it
+  EXPECT_EQ(node.stats().pushes_received, 1);
+
+  // An unknown link and an undecodable message: counted by the Simulator as rejected pushes.
+  const int64_t rejected = sim.output().counters.pushes_rejected;
+  push.link = "no_such_link";
+  lcm.publish(channels::kSimPush, &push);
+  const char garbage[5] = {1, 2, 3, 4, 5};
+  lcm.publish(channels::kSimPush, garbage, sizeof garbage);
+  for (int i = 0; i < 5; ++i) cycle();
+  EXPECT_EQ(node.stats().pushes_received, 3);
+  EXPECT_EQ(node.stats().pushes_undecodable, 1);
+  EXPECT_EQ(sim.output().counters.pushes_rejected, rejected + 2);
+  EXPECT_EQ(node.krc().stats().interpolation_errors, 0);
+  EXPECT_TRUE(sim.output().healthy);
+}
+
+TEST_F(FriSimNodeTest, BadOptionsNameTheOption) {
+  FriSimConfig config;
+  config.remote = "nonsense";
+  KITT_EXPECT_THROW_MSG(FriSimNode(lcm, sim, config), "--fri 'nonsense': expected HOST:PORT");
+  config.remote = "127.0.0.1:49938";
+  config.cycle = 0.5;
+  KITT_EXPECT_THROW_MSG(FriSimNode(lcm, sim, config), "--fri-cycle 0.5");
+  config.cycle = 0.001;
+  config.lockstep_timeout = 0.0;
+  KITT_EXPECT_THROW_MSG(FriSimNode(lcm, sim, config), "--lockstep-timeout");
 }
 
 }  // namespace
