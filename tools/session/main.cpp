@@ -147,6 +147,9 @@ int main(int argc, char** argv) {
   bool relay = false;
   int console_port = 0;
   std::string shots_dir;
+  std::string robot = "sim";
+  int fri_port = 49938;
+  double fri_cycle = 0.004;
   app.add_option("scenarios", scenarios, "scenario files, run in order")->required();
   app.add_option("--lcm-url", url, "LCM bus (default: $LCM_DEFAULT_URL, else udpm ttl=0)");
   app.add_option("--run-dir", run_dir, "where logs go (default: logs/<timestamp>)");
@@ -170,6 +173,21 @@ int main(int argc, char** argv) {
                  "a headless browser watches kitt-console for the whole session and writes "
                  "screenshots of its views into this folder (kitt-console-shots); without "
                  "--console the console runs on the session's bus, on a free port");
+  app.add_option("--robot", robot,
+                 "sim: kitt-sim in gated lockstep (reproducible); fri-sim: kitt-fri with "
+                 "kitt-sim --fri as the KRC and arm, at the robot's pace; attach: a kitt-fri "
+                 "already on the bus (the real robot). Without the lockstep sim there is no "
+                 "SIM_WORLD: scenarios waiting on human_idle or human_inactive are refused")
+      ->check(CLI::IsMember({"sim", "fri-sim", "attach"}))
+      ->capture_default_str();
+  app.add_option("--fri-port", fri_port, "fri-sim: kitt-fri's UDP port on 127.0.0.1")
+      ->check(CLI::Range(1, 65535))
+      ->capture_default_str();
+  app.add_option("--fri-cycle", fri_cycle,
+                 "fri-sim: the FRI cycle of kitt-sim --fri, s (4 ms: without SCHED_FIFO a loaded "
+                 "machine misses 1 ms answers and the KRC falls back to monitor mode)")
+      ->check(CLI::Range(0.001, 0.1))
+      ->capture_default_str();
   CLI11_PARSE(app, argc, argv);
 
   if (console_port > 0 && !netns) relay = true;
@@ -206,11 +224,27 @@ int main(int argc, char** argv) {
 
     std::vector<kitt::tools::ScenarioSpec> specs;
     for (const std::string& s : scenarios) specs.push_back(kitt::tools::loadScenario(s));
+    if (robot != "sim") {
+      for (const kitt::tools::ScenarioSpec& spec : specs) {
+        if (const kitt::tools::PhaseSpec* p = kitt::tools::phaseNeedingSimWorld(spec)) {
+          std::fprintf(stderr,
+                       "kitt-session: %s: phase '%s' waits on the simulated human (SIM_WORLD), "
+                       "which only the lockstep sim publishes: --robot sim\n",
+                       spec.path.c_str(), p->name.c_str());
+          return 2;
+        }
+      }
+    }
     if (data_dir.empty()) data_dir = kitt::core::dataDir().string();
     if (run_dir.empty()) run_dir = (fs::path("logs") / timestamp()).string();
     if (store_dir.empty()) store_dir = (fs::path(run_dir) / "store").string();
     kitt::tools::SessionOptions options{data_dir, bin_dir, run_dir, store_dir, url, !no_logger};
     options.relay = bus_relay.get();
+    options.robot = robot == "fri-sim"  ? kitt::tools::SessionRobot::kFriSim
+                    : robot == "attach" ? kitt::tools::SessionRobot::kAttach
+                                        : kitt::tools::SessionRobot::kSim;
+    options.fri_port = fri_port;
+    options.fri_cycle = fri_cycle;
     kitt::harness::Child console;
     if (console_port == 0 && !shots_dir.empty()) console_port = freePort();
     if (console_port > 0) {

@@ -23,6 +23,7 @@
 #include "kitt/lwr_status_t.hpp"
 #include "kitt/primitive_t.hpp"
 #include "kitt/sim_gate_t.hpp"
+#include "kitt/lwr_fri_state_t.hpp"
 #include "kitt/sim_world_t.hpp"
 #include "kitt/teach_command_t.hpp"
 #include "kitt/ttc_status_t.hpp"
@@ -191,7 +192,7 @@ namespace {
 // What the session has seen on the bus.
 class BusWatcher {
  public:
-  explicit BusWatcher(lcm::LCM& lcm) : lcm_(lcm) {
+  BusWatcher(lcm::LCM& lcm, bool watch_driver) : lcm_(lcm) {
     // The session's clock and its sync points come from TTC_STATUS alone: the controller
     // publishes it in the status handler right after the command answering that status, with
     // the status's utime (status_decimation 1, the default), so it marks the same moment as the
@@ -202,7 +203,12 @@ class BusWatcher {
     lcm_.subscribe(channels::kPrimitive, &BusWatcher::onPrimitive, this);
     lcm_.subscribe(channels::kDemonstration, &BusWatcher::onDemonstration, this);
     lcm_.subscribe(channels::kSimWorld, &BusWatcher::onWorld, this);
+    // On the FRI path the session starts once the driver follows the controller (LWR_FRI_STATE
+    // at 100 Hz); the lockstep sim's session does not watch it.
+    if (watch_driver) lcm_.subscribe(channels::kLwrFriState, &BusWatcher::onFriState, this);
   }
+  // The driver is in command mode and follows the controller's commands.
+  bool driverFollowing() const { return driver_following_; }
 
   // Phase-relative state: only messages of a later simulated time than the phase's start count
   // for it (those of the start's step may still be arriving when the phase starts).
@@ -375,6 +381,12 @@ class BusWatcher {
     }
   }
 
+  void onFriState(const lcm::ReceiveBuffer* rbuf, const std::string& /*channel*/) {
+    kitt::lwr_fri_state_t m;
+    if (m.decode(rbuf->data, 0, static_cast<int>(rbuf->data_size)) < 0) return;
+    driver_following_ = m.fri_state == kitt::lwr_fri_state_t::FRI_STATE_CMD && !m.holding;
+  }
+
   void onWorld(const lcm::ReceiveBuffer* rbuf, const std::string& /*channel*/) {
     kitt::sim_world_t m;
     if (m.decode(rbuf->data, 0, static_cast<int>(rbuf->data_size)) < 0) return;
@@ -399,6 +411,7 @@ class BusWatcher {
   bool human_idle_ = false;
   bool saw_world_ = false;
   bool human_now_ = false;
+  bool driver_following_ = false;
   std::map<std::string, int> versions_;
   std::map<std::string, int> delivered_;  // newest version per primitive seen on PRIMITIVE
   int64_t command_utime_ = -1;
@@ -422,8 +435,37 @@ double secondsSince(std::chrono::steady_clock::time_point t0) {
 
 }  // namespace
 
+const char* toString(SessionRobot robot) {
+  switch (robot) {
+    case SessionRobot::kSim:
+      return "sim";
+    case SessionRobot::kFriSim:
+      return "fri-sim";
+    case SessionRobot::kAttach:
+      return "attach";
+  }
+  return "unknown";
+}
+
+const PhaseSpec* phaseNeedingSimWorld(const ScenarioSpec& scenario) {
+  for (const PhaseSpec& p : scenario.phases) {
+    if (p.until.human_idle || p.until.human_inactive) return &p;
+  }
+  return nullptr;
+}
+
 ScenarioResult runScenario(const ScenarioSpec& scenario, const SessionOptions& options) {
   ScenarioResult result;
+  const bool lockstep = options.robot == SessionRobot::kSim;
+  if (!lockstep) {
+    if (const PhaseSpec* p = phaseNeedingSimWorld(scenario)) {
+      result.error = scenario.path + ": phase '" + p->name + "' waits on " +
+                     (p->until.human_idle ? "human_idle" : "human_inactive") +
+                     ", which needs the simulator's SIM_WORLD: only with the robot 'sim' (got '" +
+                     toString(options.robot) + "')";
+      return result;
+    }
+  }
   const auto t0 = std::chrono::steady_clock::now();
   fs::create_directories(options.run_dir);
   fs::create_directories(options.store_dir);
@@ -435,7 +477,7 @@ ScenarioResult runScenario(const ScenarioSpec& scenario, const SessionOptions& o
     return result;
   }
   bus::setNoDelay(lcm, options.lcm_url);
-  BusWatcher bus(lcm);
+  BusWatcher bus(lcm, !lockstep);
 
   ProcessGroup group;
   // The relay's recording ends once what the stopped processes sent has been relayed: their
@@ -486,10 +528,22 @@ ScenarioResult runScenario(const ScenarioSpec& scenario, const SessionOptions& o
     std::vector<std::string> controller;
     for (std::string& a : args("controller")) controller.push_back(std::move(a));
     group.start(spec("kitt-controller", options.bin_dir + "/kitt-controller", controller));
-    // Gated lockstep: the sim steps only when this process lets it (runPhase below).
-    std::vector<std::string> sim = {"--lockstep", "--gate", "--rate", "0"};
-    for (std::string& a : args("sim")) sim.push_back(std::move(a));
-    group.start(spec("kitt-sim", options.bin_dir + "/kitt-sim", sim));
+    if (options.robot == SessionRobot::kSim) {
+      // Gated lockstep: the sim steps only when this process lets it (runPhase below).
+      std::vector<std::string> sim = {"--lockstep", "--gate", "--rate", "0"};
+      for (std::string& a : args("sim")) sim.push_back(std::move(a));
+      group.start(spec("kitt-sim", options.bin_dir + "/kitt-sim", sim));
+    } else if (options.robot == SessionRobot::kFriSim) {
+      // The FRI path: kitt-fri publishes LWR_STATUS and takes LWR_COMMAND; kitt-sim plays the
+      // KRC and the arm toward it, paced by the wall clock (the robot's own pace).
+      const std::string port = std::to_string(options.fri_port);
+      group.start(spec("kitt-fri", options.bin_dir + "/kitt-fri",
+                       {"--bind", "127.0.0.1", "--port", port}));
+      std::vector<std::string> sim = {"--fri", "127.0.0.1:" + port, "--fri-cycle",
+                                      std::to_string(options.fri_cycle)};
+      for (std::string& a : args("sim")) sim.push_back(std::move(a));
+      group.start(spec("kitt-sim", options.bin_dir + "/kitt-sim", sim));
+    }
   } catch (const std::exception& e) {
     result.error = e.what();
     group.stopAll(2.0, {"kitt-logger"});
@@ -541,6 +595,8 @@ ScenarioResult runScenario(const ScenarioSpec& scenario, const SessionOptions& o
                "start-up: status and controller on the bus", error)) {
     return fail(error);
   }
+  // The robot's time at the start: the lockstep sim's starts at 0, kitt-fri's is the host's.
+  const int64_t robot_t0 = lockstep ? 0 : bus.utime();
   // The learner starts last: it republishes its stored primitives when it starts, and the
   // controller must already be listening then.
   try {
@@ -553,6 +609,11 @@ ScenarioResult runScenario(const ScenarioSpec& scenario, const SessionOptions& o
   if (!waitFor([&] { return bus.sawLearner(); }, 30.0, "start-up: learner on the bus", error)) {
     return fail(error);
   }
+  if (!lockstep && !waitFor([&] { return bus.driverFollowing(); }, 60.0,
+                            "start-up: the driver in command mode, following the controller",
+                            error)) {
+    return fail(error);
+  }
   // The gate (sim_gate_t): the largest step_until sent so far. The sim stops at the first
   // status of utime >= step_until; the command answering it is the next sync point.
   int64_t granted = 0;
@@ -560,6 +621,9 @@ ScenarioResult runScenario(const ScenarioSpec& scenario, const SessionOptions& o
     bus.syncAt(std::max(until, granted));
     if (until <= granted) return;
     granted = until;
+    // Without the lockstep sim nothing waits for the gate: the sync points are only the times
+    // at which the conditions are judged.
+    if (!lockstep) return;
     kitt::sim_gate_t g;
     g.utime = bus.utime();
     g.step_until = until;
@@ -614,13 +678,14 @@ ScenarioResult runScenario(const ScenarioSpec& scenario, const SessionOptions& o
       if (!waitFor(done, phase.timeout, label, error)) {
         return fail(error);
       }
-      std::printf("[%s] %d/%d %-40s done in %6.1f s wall, %6.1f s simulated\n",
-                  scenario.name.c_str(), phase_number, phase_total, label.c_str(),
-                  secondsSince(phase_t0), static_cast<double>(bus.utime() - sim_t0) * 1e-6);
+      std::printf("[%s] %d/%d %-40s done in %6.1f s wall, %6.1f s %s\n", scenario.name.c_str(),
+                  phase_number, phase_total, label.c_str(), secondsSince(phase_t0),
+                  static_cast<double>(bus.utime() - sim_t0) * 1e-6,
+                  lockstep ? "simulated" : "robot time");
       std::fflush(stdout);
     }
   }
-  result.sim_s = static_cast<double>(bus.utime()) * 1e-6;
+  result.sim_s = static_cast<double>(bus.utime() - robot_t0) * 1e-6;
   const std::vector<ChildExit> exits = group.stopAll(5.0, {"kitt-logger"});
   endRecording();
   if (!result.error.empty()) {

@@ -40,6 +40,13 @@
 /// human_idle (SIM_WORLD's human became inactive after being active in this phase),
 /// human_inactive (SIM_WORLD's human is inactive now).
 /// Relative paths in process arguments are taken from the project's source directory.
+///
+/// The robot (SessionOptions::robot): kitt-sim in gated lockstep (the default, above), or the FRI
+/// path: kitt-fri with kitt-sim --fri as the KRC and arm (paced by the wall clock), or a kitt-fri
+/// already on the bus (a real robot). Then time is the robot's, run at its own pace: commands go
+/// out at the wall-clock time a condition was seen, so two runs differ in timing, and
+/// SIM_WORLD does not exist: a scenario with human_idle or human_inactive is refused naming the
+/// phase (its simulated human, the sim's --scenario, still pushes through kitt-sim --fri).
 
 #include <cstdint>
 #include <map>
@@ -98,6 +105,19 @@ int8_t commandFromName(const std::string& name);
 int8_t modeFromName(const std::string& name);
 
 /// Where and how a session runs.
+/// Which robot the session drives.
+enum class SessionRobot {
+  kSim,      ///< kitt-sim --lockstep --gate (the reproducible session)
+  kFriSim,   ///< kitt-fri + kitt-sim --fri toward it (the FRI path, simulated KRC and arm)
+  kAttach,   ///< neither: a kitt-fri (on the robot) already publishes on the bus
+};
+/// "sim", "fri-sim", "attach".
+const char* toString(SessionRobot robot);
+
+/// The first phase of @p scenario that waits on the simulator's SIM_WORLD (human_idle,
+/// human_inactive), or null.
+const PhaseSpec* phaseNeedingSimWorld(const ScenarioSpec& scenario);
+
 struct SessionOptions {
   std::string data_dir;  ///< where relative file arguments of the scenarios are (data_dir.hpp)
   std::string bin_dir;     ///< kitt-sim, kitt-controller, kitt-learner
@@ -111,6 +131,13 @@ struct SessionOptions {
   /// Clients of the relay besides this process that stay for the whole session (kitt-console):
   /// a scenario's recording ends once only they and this process are still connected.
   int relay_watchers = 0;
+  SessionRobot robot = SessionRobot::kSim;
+  int fri_port = 49938;  ///< kFriSim: kitt-fri's UDP port on 127.0.0.1
+  /// kFriSim: the FRI cycle of kitt-sim --fri, s. 4 ms, not the LWR's usual 1 ms: none of the
+  /// processes runs under SCHED_FIFO here, and the KRC falls back to monitor mode after 5 cycles
+  /// without an answer, which a loaded 2-core machine reaches by scheduling alone at 1 ms (seen:
+  /// 3 fallbacks and 8 % of the cycles missed in a 63 s session beside builds).
+  double fri_cycle = 0.004;
 };
 
 /// Result of one scenario.

@@ -53,7 +53,9 @@ class FriProcess : public ::testing::Test {
   void SetUp() override {
     std::string why;
     ASSERT_TRUE(harness::enterPrivateNetwork(&why)) << why;
-    dir_ = (fs::temp_directory_path() / ("kitt_fri_process_" + std::to_string(::getpid())))
+    dir_ = (fs::temp_directory_path() /
+            ("kitt_fri_process_" + std::to_string(::getpid()) + "_" +
+             ::testing::UnitTest::GetInstance()->current_test_info()->name()))
                .string();
     fs::remove_all(dir_);
     fs::create_directories(dir_);

@@ -10,3 +10,7 @@ add_dependencies(session_test kitt-session kitt-sim kitt-controller kitt-learner
 # The longest test (two sessions at once, ~200 s on two cores) first, so that the others run
 # beside it; without COST a clean tree (no CTestCostData.txt yet) starts it in the order added.
 set_tests_properties(session_test PROPERTIES COST 10000)
+# kitt-session --robot fri-sim: the phases against kitt-fri with kitt-sim --fri as the KRC.
+kitt_add_test(NAME session_fri_test LABEL integration SOURCES session_fri_test.cpp
+  LIBS kitt::lcmtypes PkgConfig::LCM TIMEOUT 300)
+add_dependencies(session_fri_test kitt-session kitt-sim kitt-fri kitt-controller kitt-learner)
