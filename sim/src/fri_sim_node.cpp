@@ -8,22 +8,12 @@
 
 #include "kitt/core/channels.hpp"
 #include "kitt/core/check.hpp"
+#include "kitt/fri/protocol.hpp"
 #include "kitt/fri/udp.hpp"
 
 namespace kitt::sim {
 
 namespace {
-
-const char* stateName(fri::State s) {
-  switch (s) {
-    case fri::State::kCmd:
-      return "command";
-    case fri::State::kMon:
-      return "monitor";
-    default:
-      return "off";
-  }
-}
 
 fri::EmulatorConfig emulatorConfig(const FriSimConfig& c) {
   try {
@@ -135,7 +125,7 @@ void FriSimNode::endCycle() {
     ++stats_.state_changes;
     if (config_.log_state_changes) {
       std::fprintf(stderr, "kitt-sim: FRI state %s at robot time %.3f s\n",
-                   stateName(last_state_), krc_->robotTime());
+                   fri::toString(last_state_), krc_->robotTime());
     }
   }
 }
@@ -154,10 +144,7 @@ void FriSimNode::cycle() {
   }
   const int64_t period_ns = std::llround(config_.cycle * 1e9);
   const int64_t now = steadyNs();
-  if (!paced_started_) {
-    paced_started_ = true;
-    deadline_ns_ = now;
-  }
+  if (deadline_ns_ == 0) deadline_ns_ = now;  // the first cycle
   tick();
   deadline_ns_ += period_ns;
   if (now > deadline_ns_ + 100'000'000) deadline_ns_ = now;  // re-synchronise

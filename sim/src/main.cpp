@@ -152,12 +152,12 @@ int main(int argc, char** argv) {
 
     const std::unique_ptr<lcm::LCM> bus = kitt::bus::open(lcm_url, "kitt-sim");
     lcm::LCM& lcm = *bus;
+    struct sigaction sa {};
+    sa.sa_handler = &onSignal;
+    sigemptyset(&sa.sa_mask);
+    sigaction(SIGINT, &sa, nullptr);
+    sigaction(SIGTERM, &sa, nullptr);
     if (!fri_remote.empty()) {
-      struct sigaction sa {};
-      sa.sa_handler = &onSignal;
-      sigemptyset(&sa.sa_mask);
-      sigaction(SIGINT, &sa, nullptr);
-      sigaction(SIGTERM, &sa, nullptr);
       std::fprintf(stderr, "kitt-sim: %s (%d joints), FRI robot side toward %s, cycle %.3f s, %s, "
                    "scenario %s\n",
                    urdf_path.c_str(), model.numJoints(), fri_remote.c_str(), fri_cycle,
@@ -185,12 +185,6 @@ int main(int argc, char** argv) {
       return 0;
     }
     kitt::sim::SimNode node(lcm, sim, node_cfg);
-
-    struct sigaction sa {};
-    sa.sa_handler = &onSignal;
-    sigemptyset(&sa.sa_mask);
-    sigaction(SIGINT, &sa, nullptr);
-    sigaction(SIGTERM, &sa, nullptr);
 
     std::fprintf(stderr,
                  "kitt-sim: %s (%d joints, %s to %s), mode %s, %s, scenario %s\n",

@@ -224,15 +224,16 @@ int main(int argc, char** argv) {
 
     std::vector<kitt::tools::ScenarioSpec> specs;
     for (const std::string& s : scenarios) specs.push_back(kitt::tools::loadScenario(s));
-    if (robot != "sim") {
-      for (const kitt::tools::ScenarioSpec& spec : specs) {
-        if (const kitt::tools::PhaseSpec* p = kitt::tools::phaseNeedingSimWorld(spec)) {
-          std::fprintf(stderr,
-                       "kitt-session: %s: phase '%s' waits on the simulated human (SIM_WORLD), "
-                       "which only the lockstep sim publishes: --robot sim\n",
-                       spec.path.c_str(), p->name.c_str());
-          return 2;
-        }
+    const kitt::tools::SessionRobot robot_kind =
+        robot == "fri-sim"  ? kitt::tools::SessionRobot::kFriSim
+        : robot == "attach" ? kitt::tools::SessionRobot::kAttach
+                            : kitt::tools::SessionRobot::kSim;
+    // Refused before anything starts (runScenario checks again for its other callers).
+    for (const kitt::tools::ScenarioSpec& spec : specs) {
+      const std::string why = kitt::tools::robotRefusal(spec, robot_kind);
+      if (!why.empty()) {
+        std::fprintf(stderr, "kitt-session: %s\n", why.c_str());
+        return 2;
       }
     }
     if (data_dir.empty()) data_dir = kitt::core::dataDir().string();
@@ -240,9 +241,7 @@ int main(int argc, char** argv) {
     if (store_dir.empty()) store_dir = (fs::path(run_dir) / "store").string();
     kitt::tools::SessionOptions options{data_dir, bin_dir, run_dir, store_dir, url, !no_logger};
     options.relay = bus_relay.get();
-    options.robot = robot == "fri-sim"  ? kitt::tools::SessionRobot::kFriSim
-                    : robot == "attach" ? kitt::tools::SessionRobot::kAttach
-                                        : kitt::tools::SessionRobot::kSim;
+    options.robot = robot_kind;
     options.fri_port = fri_port;
     options.fri_cycle = fri_cycle;
     kitt::harness::Child console;

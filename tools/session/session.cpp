@@ -20,10 +20,10 @@
 #include "kitt/core/check.hpp"
 #include "kitt/demonstration_t.hpp"
 #include "kitt/learner_status_t.hpp"
+#include "kitt/lwr_fri_state_t.hpp"
 #include "kitt/lwr_status_t.hpp"
 #include "kitt/primitive_t.hpp"
 #include "kitt/sim_gate_t.hpp"
-#include "kitt/lwr_fri_state_t.hpp"
 #include "kitt/sim_world_t.hpp"
 #include "kitt/teach_command_t.hpp"
 #include "kitt/ttc_status_t.hpp"
@@ -447,25 +447,24 @@ const char* toString(SessionRobot robot) {
   return "unknown";
 }
 
-const PhaseSpec* phaseNeedingSimWorld(const ScenarioSpec& scenario) {
+std::string robotRefusal(const ScenarioSpec& scenario, SessionRobot robot) {
+  if (robot == SessionRobot::kSim) return "";
   for (const PhaseSpec& p : scenario.phases) {
-    if (p.until.human_idle || p.until.human_inactive) return &p;
+    if (p.until.human_idle || p.until.human_inactive) {
+      return scenario.path + ": phase '" + p.name + "' waits on the simulated human (" +
+             (p.until.human_idle ? "human_idle" : "human_inactive") +
+             ", SIM_WORLD), which only the lockstep sim publishes: --robot sim, not " +
+             toString(robot);
+    }
   }
-  return nullptr;
+  return "";
 }
 
 ScenarioResult runScenario(const ScenarioSpec& scenario, const SessionOptions& options) {
   ScenarioResult result;
   const bool lockstep = options.robot == SessionRobot::kSim;
-  if (!lockstep) {
-    if (const PhaseSpec* p = phaseNeedingSimWorld(scenario)) {
-      result.error = scenario.path + ": phase '" + p->name + "' waits on " +
-                     (p->until.human_idle ? "human_idle" : "human_inactive") +
-                     ", which needs the simulator's SIM_WORLD: only with the robot 'sim' (got '" +
-                     toString(options.robot) + "')";
-      return result;
-    }
-  }
+  result.error = robotRefusal(scenario, options.robot);
+  if (!result.error.empty()) return result;
   const auto t0 = std::chrono::steady_clock::now();
   fs::create_directories(options.run_dir);
   fs::create_directories(options.store_dir);

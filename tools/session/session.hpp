@@ -114,9 +114,9 @@ enum class SessionRobot {
 /// "sim", "fri-sim", "attach".
 const char* toString(SessionRobot robot);
 
-/// The first phase of @p scenario that waits on the simulator's SIM_WORLD (human_idle,
-/// human_inactive), or null.
-const PhaseSpec* phaseNeedingSimWorld(const ScenarioSpec& scenario);
+/// Why @p scenario cannot run on @p robot ("" when it can): without the lockstep sim there is
+/// no SIM_WORLD, so a phase waiting on human_idle or human_inactive is refused, named.
+std::string robotRefusal(const ScenarioSpec& scenario, SessionRobot robot);
 
 struct SessionOptions {
   std::string data_dir;  ///< where relative file arguments of the scenarios are (data_dir.hpp)

@@ -16,30 +16,27 @@
 // Every wait is a deadline on the bus or on a child's exit, never a sleep.
 
 #include <gtest/gtest.h>
-#include <lcm/lcm-cpp.hpp>
 #include <signal.h>
 #include <unistd.h>
 
 #include <algorithm>
 #include <chrono>
 #include <cmath>
-#include <filesystem>
+#include <functional>
 #include <memory>
 #include <string>
 #include <vector>
 
-#include "kitt/core/channels.hpp"
 #include "kitt/harness/bus_monitor.hpp"
 #include "kitt/harness/child.hpp"
-#include "kitt/harness/netns.hpp"
 #include "kitt/lwr_fri_state_t.hpp"
 #include "kitt/test/paths.hpp"
+#include "kitt/test/teach_process.hpp"
 #include "kitt/ttc_status_t.hpp"
 
 namespace kitt {
 namespace {
 
-namespace fs = std::filesystem;
 using harness::BusMonitor;
 using harness::Child;
 
@@ -48,24 +45,17 @@ using harness::Child;
 constexpr double kHome[7] = {0.0, 0.85, 0.0, -1.6, 0.0, 0.7, 0.0};
 constexpr int kFriPort = 49938;  // inside the test's own network namespace
 
-class FriProcess : public ::testing::Test {
+// The kitt-teach process fixture (namespace, folder, bus monitor, kitt-teach runs), with
+// kitt-fri and kitt-sim --fri instead of the free-running sim, and no learner.
+class FriProcess : public teach::test_process::TeachProcess {
  protected:
-  void SetUp() override {
-    std::string why;
-    ASSERT_TRUE(harness::enterPrivateNetwork(&why)) << why;
-    dir_ = (fs::temp_directory_path() /
-            ("kitt_fri_process_" + std::to_string(::getpid()) + "_" +
-             ::testing::UnitTest::GetInstance()->current_test_info()->name()))
-               .string();
-    fs::remove_all(dir_);
-    fs::create_directories(dir_);
-    lcm_ = std::make_unique<lcm::LCM>(url_);
-    ASSERT_TRUE(lcm_->good());
-    bus_ = std::make_unique<BusMonitor>(*lcm_, BusMonitor::kStatus | BusMonitor::kTtc |
-                                                   BusMonitor::kFriState);
-    lcm_->subscribe(channels::kLwrFriState, &FriProcess::onFriState, this);
-    lcm_->subscribe(channels::kTtcStatus, &FriProcess::onTtc, this);
+  FriProcess() { bus_channels_ = BusMonitor::kStatus | BusMonitor::kTtc | BusMonitor::kFriState; }
 
+  void SetUp() override {
+    TeachProcess::SetUp();
+    if (HasFatalFailure()) return;
+    bus_->on_fri_state = [this](const kitt::lwr_fri_state_t& m) { onFriState(m); };
+    bus_->on_ttc = [this](const kitt::ttc_status_t& m) { onTtc(m); };
     fri_ = std::make_unique<Child>();
     fri_->start("kitt-fri",
                 {test::binDir() + "/kitt-fri", "--lcm-url", url_, "--port",
@@ -84,16 +74,15 @@ class FriProcess : public ::testing::Test {
                        dir_ + "/controller.log", {.lcm_url = url_});
     // Command mode, the driver following the controller's commands.
     ASSERT_TRUE(waitFor([&] { return following() && bus_->ttcs > 0; }, 60.0))
-        << "kitt-fri never followed the controller\n" << logs();
+        << "kitt-fri never followed the controller\n" << allLogs();
   }
 
   void TearDown() override {
-    controller_.reset();
-    sim_.reset();
     fri_.reset();
-    if (!HasFailure()) fs::remove_all(dir_);
+    TeachProcess::TearDown();
   }
 
+  // The base's wait, ended early when a process dies.
   bool waitFor(const std::function<bool()>& done, double timeout_s) {
     return harness::waitFor(*lcm_, done, timeout_s, [&] {
       return !fri_->running() || !sim_->running() || !controller_->running();
@@ -116,26 +105,13 @@ class FriProcess : public ::testing::Test {
     return d;
   }
 
-  std::string logs() {
-    std::string s;
-    for (Child* c : {fri_.get(), sim_.get(), controller_.get()}) {
-      if (c != nullptr) s += "--- " + c->name() + " (" + c->describeExit() + ")\n" + c->output();
-    }
-    return s;
-  }
+  std::string allLogs() { return "--- kitt-fri\n" + fri_->output() + logs(); }
 
-  // kitt-teach WORDS; its exit code (-1 when it did not end).
-  int teach(const std::vector<std::string>& words, std::string* output = nullptr) {
-    std::vector<std::string> argv = {test::binDir() + "/kitt-teach", "--lcm-url", url_,
-                                     "--timeout", "5"};
-    argv.insert(argv.end(), words.begin(), words.end());
-    Child tool;
-    tool.start("kitt-teach", argv, dir_ + "/teach." + std::to_string(++teach_runs_) + ".log",
-               {.lcm_url = url_});
-    const bool ended = harness::waitFor(*lcm_, [&] { return !tool.running(); }, 40.0);
-    if (output != nullptr) *output = tool.output();
-    if (!ended || tool.exit().signal != 0) return -1;
-    return tool.exit().exit_code;
+  // kitt-teach WORDS (5 s timeout); its exit code (-1 when it did not end), output in @p out.
+  int teach(const std::vector<std::string>& words, std::string* out) {
+    const teach::test_process::ToolRun r = TeachProcess::teach(words, 5.0);
+    *out = r.output;
+    return r.exit_code;
   }
 
   // HOME moving the arm (with @p require_motion; else at most 5 s of waiting for it), then the
@@ -147,28 +123,24 @@ class FriProcess : public ::testing::Test {
     ASSERT_EQ(teach({"home"}, &out), 0) << out;
     const bool moved = waitFor([&] { return fromHome() < start - 0.05; }, require_motion ? 20 : 5);
     if (require_motion) {
-      ASSERT_TRUE(moved) << "HOME did not move the arm\n" << logs();
+      ASSERT_TRUE(moved) << "HOME did not move the arm\n" << allLogs();
       ASSERT_GT(fromHome(), 0.1) << "the burst should come while the arm moves";
     }
     saw_monitor_ = false;
     held_before_burst_ = held_entries_;
     sim_->signal(SIGUSR1);
     ASSERT_TRUE(waitFor([&] { return saw_monitor_; }, 20.0))
-        << "the burst did not drop the KRC to monitor mode\n" << logs();
+        << "the burst did not drop the KRC to monitor mode\n" << allLogs();
     ASSERT_TRUE(waitFor(
         [&] { return bus_->fri_state.fri_state == kitt::lwr_fri_state_t::FRI_STATE_CMD; }, 30.0))
-        << "the KRC did not return to command mode\n" << logs();
+        << "the KRC did not return to command mode\n" << allLogs();
   }
 
-  void onFriState(const lcm::ReceiveBuffer* rbuf, const std::string& /*channel*/) {
-    kitt::lwr_fri_state_t m;
-    if (m.decode(rbuf->data, 0, static_cast<int>(rbuf->data_size)) < 0) return;
+  void onFriState(const kitt::lwr_fri_state_t& m) {
     if (m.fri_state == kitt::lwr_fri_state_t::FRI_STATE_MON) saw_monitor_ = true;
     onFriMode(m);
   }
-  void onTtc(const lcm::ReceiveBuffer* rbuf, const std::string& /*channel*/) {
-    kitt::ttc_status_t m;
-    if (m.decode(rbuf->data, 0, static_cast<int>(rbuf->data_size)) < 0) return;
+  void onTtc(const kitt::ttc_status_t& m) {
     if (m.mode != last_mode_) {
       // Entries into HELD, counted in the order of the messages (a reset flag would be set
       // again by the HELD statuses still queued from before a command).
@@ -184,17 +156,10 @@ class FriProcess : public ::testing::Test {
     }
   }
 
-  std::string url_ = harness::kLoopbackUrl;
-  std::string dir_;
-  std::unique_ptr<lcm::LCM> lcm_;
-  std::unique_ptr<BusMonitor> bus_;
   std::unique_ptr<Child> fri_;
-  std::unique_ptr<Child> sim_;
-  std::unique_ptr<Child> controller_;
   bool saw_monitor_ = false;
   int held_entries_ = 0;  // times the controller entered mode HELD
   int held_before_burst_ = 0;
-  int teach_runs_ = 0;
   std::string modes_;  // controller mode and FRI state changes, "mode@utime"
   int last_mode_ = -1;
   int last_fri_ = -1;
@@ -206,7 +171,7 @@ TEST_F(FriProcess, AfterAFallbackToMonitorModeCommandsAreTakenAndFollowedWithout
   ASSERT_TRUE(waitFor([&] { return held_entries_ > held_before_burst_ && following(); }, 30.0))
       << "the driver did not follow again after the fallback (hold reason '"
       << bus_->fri_state.hold_reason << "', controller mode " << int{bus_->ttc.mode} << ")\n"
-      << logs();
+      << allLogs();
   const double after = fromHome();
   // Home within 1 mrad (the controller's HOME ends on the pose; the position servo settles
   // within a few cycles), kitt-fri following. A new hold (a fallback by load) takes another
@@ -215,7 +180,7 @@ TEST_F(FriProcess, AfterAFallbackToMonitorModeCommandsAreTakenAndFollowedWithout
   int attempts = 0;
   while (!home && attempts < 5) {
     ++attempts;
-    ASSERT_TRUE(waitFor([&] { return following(); }, 30.0)) << logs();
+    ASSERT_TRUE(waitFor([&] { return following(); }, 30.0)) << allLogs();
     std::string out;
     ASSERT_EQ(teach({"home"}, &out), 0) << out << "modes:" << modes_;
     const int held = held_entries_;
@@ -230,9 +195,9 @@ TEST_F(FriProcess, AfterAFallbackToMonitorModeCommandsAreTakenAndFollowedWithout
               static_cast<long long>(bus_->fri_state.commands_far),
               static_cast<long long>(bus_->fri_state.datagrams_lost));
   EXPECT_TRUE(home) << "the arm is " << fromHome() << " rad from home, kitt-fri '"
-                    << bus_->fri_state.hold_reason << "'\n" << logs();
+                    << bus_->fri_state.hold_reason << "'\n" << allLogs();
   EXPECT_GT(bus_->fri_state.datagrams_lost, 0);
-  EXPECT_TRUE(fri_->running() && sim_->running() && controller_->running()) << logs();
+  EXPECT_TRUE(fri_->running() && sim_->running() && controller_->running()) << allLogs();
 }
 
 // The check above fails without the mechanism it is about: with the set-point watch off the

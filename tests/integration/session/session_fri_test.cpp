@@ -136,7 +136,8 @@ TEST_F(SessionFri, PhasesRunAgainstKittFriAndEndAtHome) {
 TEST_F(SessionFri, AScenarioWithTheSimulatedHumanIsRefusedNamingThePhase) {
   std::string out;
   EXPECT_EQ(session(test::sourcePath("scenarios/batch.yaml"), out), 2) << out;
-  EXPECT_NE(out.find("phase 'demonstration 1' waits on the simulated human (SIM_WORLD)"),
+  EXPECT_NE(out.find("phase 'demonstration 1' waits on the simulated human (human_idle, "
+                     "SIM_WORLD)"),
             std::string::npos)
       << out;
   EXPECT_FALSE(fs::exists(dir_ / "run" / "batch.lcmlog")) << out;

@@ -277,7 +277,7 @@ TEST_F(SimFriTest, KittSimExecutableDrivesKittFri) {
   ASSERT_TRUE(exited) << out;
   EXPECT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 0) << out;
   std::printf("%s", out.c_str());
-  EXPECT_NE(out.find("FRI state command"), std::string::npos) << out;
+  EXPECT_NE(out.find("FRI state CMD"), std::string::npos) << out;
   EXPECT_NE(out.find("interpolation errors 0, command entries 1"), std::string::npos) << out;
   EXPECT_GT(node_->state().counters.commands_accepted, 100);
   // The last LWR_STATUS (from kitt-fri) reports the simulated A1 at the target.

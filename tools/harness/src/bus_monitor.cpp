@@ -111,6 +111,7 @@ void BusMonitor::onTtc(const lcm::ReceiveBuffer* rbuf, const std::string&) {
     return;
   }
   ++ttcs;
+  if (on_ttc) on_ttc(ttc);
 }
 
 void BusMonitor::onFriState(const lcm::ReceiveBuffer* rbuf, const std::string&) {
@@ -120,6 +121,7 @@ void BusMonitor::onFriState(const lcm::ReceiveBuffer* rbuf, const std::string&) 
     return;
   }
   ++fri_states;
+  if (on_fri_state) on_fri_state(fri_state);
 }
 
 void BusMonitor::onLearner(const lcm::ReceiveBuffer* rbuf, const std::string&) {

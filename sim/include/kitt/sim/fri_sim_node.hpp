@@ -83,8 +83,6 @@ class FriSimNode {
   bool finished() const;
   /// Start a fault burst at the next cycle. Async-signal-safe (a lock-free atomic store).
   void requestBurst() { burst_requested_.store(true, std::memory_order_relaxed); }
-  /// A burst is running.
-  bool bursting() const { return bursting_; }
 
   const fri::KrcEmulator& krc() const { return *krc_; }
   const FriPlant& plant() const { return plant_; }
@@ -103,8 +101,7 @@ class FriSimNode {
   lcm::Subscription* sub_push_ = nullptr;
   kitt::sim_push_t push_msg_;
   fri::State last_state_;
-  bool paced_started_ = false;
-  int64_t deadline_ns_ = 0;  // steady clock, paced mode
+  int64_t deadline_ns_ = 0;  // steady clock, paced mode (0: before the first cycle)
   std::atomic<bool> burst_requested_{false};
   bool bursting_ = false;
   double burst_end_ = 0.0;  // robot time, s

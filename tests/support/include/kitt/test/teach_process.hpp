@@ -37,14 +37,16 @@ class TeachProcess : public ::testing::Test {
   void SetUp() override {
     std::string why;
     ASSERT_TRUE(harness::enterPrivateNetwork(&why)) << why;
-    dir_ = (fs::temp_directory_path() / ("kitt_teach_process_" + std::to_string(::getpid())))
+    // One folder per test case: a later case's SetUp must not remove a failed one's logs.
+    dir_ = (fs::temp_directory_path() /
+            ("kitt_teach_process_" + std::to_string(::getpid()) + "_" +
+             ::testing::UnitTest::GetInstance()->current_test_info()->name()))
                .string();
     fs::remove_all(dir_);
     fs::create_directories(dir_);
     lcm_ = std::make_unique<lcm::LCM>(url_);
     ASSERT_TRUE(lcm_->good());
-    bus_ = std::make_unique<BusMonitor>(*lcm_, BusMonitor::kAll & ~BusMonitor::kStatus &
-                                                   ~BusMonitor::kCommand);
+    bus_ = std::make_unique<BusMonitor>(*lcm_, bus_channels_);
   }
 
   void TearDown() override {
@@ -124,6 +126,9 @@ class TeachProcess : public ::testing::Test {
   }
 
   std::string url_ = harness::kLoopbackUrl;
+  /// What the monitor watches (a derived fixture may set it in its constructor): all but the
+  /// 1 kHz LWR_STATUS and LWR_COMMAND by default.
+  unsigned bus_channels_ = BusMonitor::kAll & ~BusMonitor::kStatus & ~BusMonitor::kCommand;
   std::string dir_;
   std::unique_ptr<lcm::LCM> lcm_;
   std::unique_ptr<BusMonitor> bus_;

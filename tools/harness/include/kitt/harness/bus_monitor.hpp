@@ -57,6 +57,9 @@ class BusMonitor {
   /// Called for every decoded LWR_STATUS / LWR_COMMAND (after the fields above are updated).
   std::function<void(const kitt::lwr_status_t&)> on_status;
   std::function<void(const kitt::lwr_command_t&)> on_command;
+  /// Called for every decoded TTC_STATUS / LWR_FRI_STATE (after the fields above are updated).
+  std::function<void(const kitt::ttc_status_t&)> on_ttc;
+  std::function<void(const kitt::lwr_fri_state_t&)> on_fri_state;
   /// Called for every decoded LEARNER_STATUS / PRIMITIVE / DEMONSTRATION (after the fields above
   /// are updated).
   std::function<void(const kitt::learner_status_t&)> on_learner;
