@@ -6,6 +6,7 @@
 #include <Eigen/Cholesky>
 
 #include "kitt/core/check.hpp"
+#include "positive_definite.hpp"
 
 namespace kitt::controller {
 
@@ -33,8 +34,7 @@ void ForceEstimator::solveForce(const core::KinematicModel& model,
   const double eps2 = eps * eps;
   // Undamped fast path when every sigma^2 > eps^2 (G - eps^2 I positive definite): f = G^-1 J tau,
   // equal to the damped formula there. Otherwise the closed-form 3 x 3 eigendecomposition.
-  const Eigen::LLT<core::Matrix3> shifted(G - eps2 * core::Matrix3::Identity());
-  if (shifted.info() == Eigen::Success) {
+  if (detail::shiftedPositiveDefinite(G, eps2)) {
     f_W = G.llt().solve(b);
     sigma_min = eps;  // a lower bound
   } else {

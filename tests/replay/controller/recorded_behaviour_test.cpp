@@ -142,6 +142,9 @@ TEST(ControllerRecordedBehaviour, AnswersEveryStatusAsRecorded) {
   EXPECT_GT(r.interaction_first, 100);
   RecordProperty("commands", static_cast<int>(r.logged.size()));
   RecordProperty("not_bit_identical", c.inexact);
+  char max_relative[32];
+  std::snprintf(max_relative, sizeof max_relative, "%.3g", c.max_relative);
+  RecordProperty("max_relative_difference", max_relative);
 }
 
 // The controller is a deterministic function of its inputs: a session recorded now by this

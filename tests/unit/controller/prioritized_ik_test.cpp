@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <random>
 
 #include "kitt/controller/prioritized_ik.hpp"
@@ -220,6 +221,127 @@ TEST_F(LwrIk, LastLevelGivesTheSameVelocityBitForBit) {
     }
   }
   EXPECT_GT(damped, 100);  // the eigendecomposition path is covered too
+}
+
+// The damped inverse of the header for a level below exact levels, from a full SVD of
+// Jt = J N (n x n JacobiSVD in long double is not available in Eigen's fixed types, so double
+// with singular values below 1e-9 treated as the structural zeros they are).
+core::JointVector referenceLevel(const TaskJacobian& J, const TaskVector& x,
+                                 const core::JointMatrix& N, const core::JointVector& qdot,
+                                 double eps) {
+  const Eigen::MatrixXd Jt = Eigen::MatrixXd(J) * Eigen::MatrixXd(N);
+  const Eigen::VectorXd r = Eigen::VectorXd(x) - Eigen::MatrixXd(J) * Eigen::VectorXd(qdot);
+  const Eigen::JacobiSVD<Eigen::MatrixXd> svd(Jt, Eigen::ComputeFullU | Eigen::ComputeFullV);
+  Eigen::VectorXd step = Eigen::VectorXd::Zero(Jt.cols());
+  for (int i = 0; i < svd.singularValues().size(); ++i) {
+    const double s = svd.singularValues()(i);
+    if (s < 1e-9) continue;
+    step += svd.matrixV().col(i) * (s / std::max(s * s, eps * eps)) *
+            svd.matrixU().col(i).dot(r);
+  }
+  return qdot + step;
+}
+
+// The levels with more rows than the null space left to them ([T_ic, T_ee]: 6 rows in 4
+// dimensions; [T_ee, T_ic]: 3 rows in 1) are solved in a basis of that null space; they must
+// give the damped inverse of the header, in the damped and the undamped regime, and meet the
+// first task exactly.
+TEST_F(LwrIk, RankDeficientLevelsMatchTheSvdOfTheProjectedJacobian) {
+  std::mt19937 rng(17);
+  StackSolver solver(7, kEps);
+  int basis_damped = 0, basis_exact = 0;
+  double worst = 0.0;
+  for (int trial = 0; trial < 400; ++trial) {
+    Eigen::VectorXd q = randomQ(rng);
+    if (trial % 3 == 0) q(5) = 1e-6 * (trial % 7);  // aligned wrist axes: damped directions
+    core::forwardKinematics(model_, data_, q);
+    const TaskJacobian J_ee = eeJacobian();
+    const TaskJacobian J_ic = pointJacobian(trial % 2 == 0 ? 4 : 3);
+    const TaskVector x_ee = randomVector(6, rng, 0.3);
+    const TaskVector x_ic = randomVector(3, rng, 0.3);
+    for (const bool ic_first : {false, true}) {
+      const TaskJacobian& J1 = ic_first ? J_ic : J_ee;
+      const TaskJacobian& J2 = ic_first ? J_ee : J_ic;
+      const TaskVector& a = ic_first ? x_ic : x_ee;
+      const TaskVector& b = ic_first ? x_ee : x_ic;
+      solver.reset();
+      if (solver.addLevel(J1, a).damped) continue;  // the basis needs an exact first level
+      const core::JointMatrix N1 = solver.nullspace();
+      const core::JointVector qdot1 = solver.qdot();
+      const LevelReport rep = solver.addLastLevel(J2, b);
+      EXPECT_TRUE(rep.damped);
+      EXPECT_EQ(rep.sigma_min, 0.0);
+      const core::JointVector ref = referenceLevel(J2, b, N1, qdot1, kEps);
+      const double err = (solver.qdot() - ref).norm() / std::max(1.0, ref.norm());
+      worst = std::max(worst, err);
+      // Measured 6.6e-12 (GCC, release): the SVD reference's own rounding; other compilers
+      // round differently.
+      ASSERT_LE(err, 2e-11) << "trial " << trial << (ic_first ? " ic first" : " ee first");
+      // The first task is untouched by the second level.
+      ASSERT_LE((J1 * (solver.qdot() - qdot1)).norm(), 1e-9 * std::max(1.0, ref.norm()));
+      const Eigen::VectorXd sv =
+          Eigen::JacobiSVD<Eigen::MatrixXd>(Eigen::MatrixXd(J2) * Eigen::MatrixXd(N1))
+              .singularValues();
+      const double s_small = sv(7 - static_cast<int>(J1.rows()) - 1);
+      (s_small < kEps ? basis_damped : basis_exact) += 1;
+    }
+  }
+  EXPECT_GT(basis_damped, 20);  // both regimes of the basis path are exercised
+  EXPECT_GT(basis_exact, 200);
+  std::printf("worst relative difference to the SVD reference: %.2e\n", worst);
+}
+
+// A level below the basis path: after [T_ic, three rows of T_ee] (exact, 1 dimension left), a
+// further 3-row task is solved in that 1-D basis; with the projector updates in between, the
+// whole three-level stack must match the SVD reference level by level.
+TEST(StackSolverBasis, ThreeLevelStackMatchesReferenceAndDoesNotAllocate) {
+  std::mt19937 rng(23);
+  std::normal_distribution<double> normal;
+  StackSolver solver(7, 0.05);
+  int checked = 0;
+  for (int trial = 0; trial < 100; ++trial) {
+    TaskJacobian J1(3, 7), J2(3, 7), J3(3, 7);
+    for (int i = 0; i < 21; ++i) {
+      J1.data()[i] = normal(rng);
+      J2.data()[i] = normal(rng);
+      J3.data()[i] = normal(rng);
+    }
+    TaskVector x1(3), x2(3), x3(3);
+    for (int i = 0; i < 3; ++i) {
+      x1(i) = normal(rng);
+      x2(i) = normal(rng);
+      x3(i) = normal(rng);
+    }
+    core::JointMatrix N2;
+    core::JointVector qdot2;
+    LevelReport r1, r2, r3;
+    {
+      test::AllocationCounter counter;
+      solver.reset();
+      r1 = solver.addLevel(J1, x1);
+      r2 = solver.addLevel(J2, x2);
+      N2 = solver.nullspace();
+      qdot2 = solver.qdot();
+      r3 = solver.addLevel(J3, x3);  // 3 rows, 1 dimension left: the basis path
+      EXPECT_EQ(counter.allocations(), 0);
+    }
+    if (r1.damped || r2.damped) continue;
+    EXPECT_TRUE(r3.damped);
+    const core::JointVector ref = referenceLevel(J3, x3, N2, qdot2, 0.05);
+    ASSERT_LE((solver.qdot() - ref).norm(), 1e-10 * std::max(1.0, ref.norm())) << trial;
+    // The projector after the basis level: what is left of the 1-D null space.
+    const Eigen::VectorXd z = Eigen::JacobiSVD<Eigen::MatrixXd>(
+                                  Eigen::MatrixXd(N2), Eigen::ComputeFullU)
+                                  .matrixU()
+                                  .col(0);
+    const double a2 = (Eigen::MatrixXd(J3) * z).squaredNorm();
+    const double removed = a2 / std::max(a2, 0.05 * 0.05);
+    const Eigen::MatrixXd N_expected = (1.0 - removed) * z * z.transpose();
+    ASSERT_LE((Eigen::MatrixXd(solver.nullspace()) - N_expected).cwiseAbs().maxCoeff(), 1e-10)
+        << trial;
+    ++checked;
+  }
+  EXPECT_GT(checked, 80);
 }
 
 // Every task size, 1..6 (the controller's 3 and 6 have fixed-size kernels, the others share the

@@ -23,6 +23,12 @@
 /// - the projector update uses the same inverse, so a damped direction is only partly removed
 ///   from the null space (continuity again, at the price of a small coupling in that direction).
 ///
+/// A level with more rows than the remaining null space has dimensions (m > n - m_1 - ... when
+/// every level above was undamped, e.g. the 6-D T_ee below the 3-D T_ic on a 7-joint arm) is
+/// rank deficient by construction; it is solved in an orthonormal basis Z of that null space
+/// (N = Z Z^T), where the same damped inverse needs only a (n - m_1 - ...)-sized
+/// eigendecomposition, and reported as damped with sigma_min = 0.
+///
 /// Units: rows of a task are whatever the task uses (m/s for positions, rad/s for orientations);
 /// eps has the units of the Jacobian's singular values (m/rad for positional rows, 1 for
 /// rotational ones).
@@ -85,10 +91,18 @@ class StackSolver {
   /// One level with M x M (or, M = Eigen::Dynamic, capacity-bounded) kernels.
   template <int M>
   LevelReport addLevelKernel(const TaskJacobian& J, const TaskVector& x_dot, bool last);
+  /// A level with more rows than N has dimensions (m > exact_rank_ >= 0), solved in an
+  /// orthonormal basis of N's range: exact_rank_ x exact_rank_ kernels.
+  LevelReport addLevelInBasis(const TaskJacobian& J, const TaskVector& x_dot, bool last);
+  template <int K>
+  LevelReport addLevelInBasisKernel(const TaskJacobian& J, const TaskVector& x_dot, bool last);
 
   int n_;
   double eps_;
   bool first_ = true;  // no level yet: N = I and q_dot = 0 exactly
+  // Rank of N while it is an exact orthogonal projector (every level so far undamped; n after
+  // reset()), -1 once a damped level has only partly removed a direction.
+  int exact_rank_ = 0;
   core::JointVector qdot_;
   core::JointMatrix N_;
 };
