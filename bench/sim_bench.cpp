@@ -1,6 +1,8 @@
 // Real-time factor of kitt-sim: the bare simulator step, the node unpaced (rate 0, no
 // controller; what `kitt-sim --rate 0` does), and the node in lockstep with a trivial commander
-// in the same process over memq://. The counter "rtf" is simulated seconds per wall second.
+// and with kitt-controller's node in the same process over memq://. The counter "rtf" is
+// simulated seconds per wall second. Every benchmark runs with both engines: argument 0 = the
+// reduced engine (the default), 1 = ODE (the engine before issue 19).
 
 #include <benchmark/benchmark.h>
 
@@ -11,6 +13,9 @@
 
 #include "kitt/core/channels.hpp"
 #include "kitt/core/kinematics.hpp"
+#include "kitt/controller/controller.hpp"
+#include "kitt/controller/controller_node.hpp"
+#include "kitt/controller/params.hpp"
 #include "kitt/lwr_command_t.hpp"
 #include "kitt/lwr_status_t.hpp"
 #include "kitt/sim/sim_node.hpp"
@@ -31,6 +36,13 @@ JointVector home() {
   return q;
 }
 
+kitt::sim::SimParams paramsFor(benchmark::State& state) {
+  kitt::sim::SimParams p;
+  p.engine = state.range(0) == 1 ? kitt::sim::Engine::kOde : kitt::sim::Engine::kReduced;
+  state.counters["engine_ode"] = static_cast<double>(state.range(0));
+  return p;
+}
+
 void setRtf(benchmark::State& state, double dt) {
   state.counters["rtf"] =
       benchmark::Counter(static_cast<double>(state.iterations()) * dt, benchmark::Counter::kIsRate);
@@ -38,16 +50,16 @@ void setRtf(benchmark::State& state, double dt) {
 
 // Simulator::step alone, holding the start pose (position servo, observer on).
 void BM_SimulatorStep(benchmark::State& state) {
-  kitt::sim::Simulator sim(lwr(), home());
+  kitt::sim::Simulator sim(lwr(), home(), paramsFor(state));
   const kitt::sim::SimInput in;
   for (auto _ : state) benchmark::DoNotOptimize(sim.step(in));
   setRtf(state, sim.params().dt);
 }
-BENCHMARK(BM_SimulatorStep);
+BENCHMARK(BM_SimulatorStep)->Arg(0)->Arg(1);
 
 // Simulator::step in torque mode with a command and an active push (the heaviest step).
 void BM_SimulatorStepTorqueWithPush(benchmark::State& state) {
-  kitt::sim::SimParams p;
+  kitt::sim::SimParams p = paramsFor(state);
   p.mode = kitt::sim::ControlMode::kTorque;
   p.start_guard = 0.0;
   kitt::sim::Simulator sim(lwr(), home(), p);
@@ -66,20 +78,20 @@ void BM_SimulatorStepTorqueWithPush(benchmark::State& state) {
   }
   setRtf(state, p.dt);
 }
-BENCHMARK(BM_SimulatorStepTorqueWithPush);
+BENCHMARK(BM_SimulatorStepTorqueWithPush)->Arg(0)->Arg(1);
 
 // The node unpaced with no controller: step + encode + publish LWR_STATUS (and the 100 Hz /
 // 10 Hz messages) on memq://, as `kitt-sim --rate 0` does.
 void BM_SimNodeUnpaced(benchmark::State& state) {
   lcm::LCM lcm("memq://");
-  kitt::sim::Simulator sim(lwr(), home());
+  kitt::sim::Simulator sim(lwr(), home(), paramsFor(state));
   kitt::sim::SimNodeConfig cfg;
   cfg.rate = 0.0;
   kitt::sim::SimNode node(lcm, sim, cfg);
   for (auto _ : state) node.spinOnce(0);
   setRtf(state, sim.params().dt);
 }
-BENCHMARK(BM_SimNodeUnpaced);
+BENCHMARK(BM_SimNodeUnpaced)->Arg(0)->Arg(1);
 
 // A trivial commander: answers each status with the measured position.
 class EchoCommander {
@@ -105,7 +117,7 @@ class EchoCommander {
 // Lockstep with the commander in the same process (one memq:// instance).
 void BM_SimNodeLockstepWithCommander(benchmark::State& state) {
   lcm::LCM lcm("memq://");
-  kitt::sim::Simulator sim(lwr(), home());
+  kitt::sim::Simulator sim(lwr(), home(), paramsFor(state));
   kitt::sim::SimNodeConfig cfg;
   cfg.lockstep = true;
   kitt::sim::SimNode node(lcm, sim, cfg);
@@ -119,7 +131,42 @@ void BM_SimNodeLockstepWithCommander(benchmark::State& state) {
   state.counters["rtf"] = benchmark::Counter(static_cast<double>(sim.utime() - t0) * 1e-6,
                                              benchmark::Counter::kIsRate);
 }
-BENCHMARK(BM_SimNodeLockstepWithCommander);
+BENCHMARK(BM_SimNodeLockstepWithCommander)->Arg(0)->Arg(1);
+
+// Lockstep with kitt-controller's node in the same process (one memq:// instance), the
+// controller in teach mode: every status is answered by a full controller step (kinematics,
+// force estimate, the teach stack) and TTC_STATUS is published, as in a teaching session.
+void BM_SimNodeLockstepWithController(benchmark::State& state) {
+  lcm::LCM lcm("memq://");
+  const kitt::core::KinematicModel model = lwr();
+  kitt::sim::Simulator sim(model, home(), paramsFor(state));
+  kitt::sim::SimNodeConfig cfg;
+  cfg.lockstep = true;
+  kitt::sim::SimNode node(lcm, sim, cfg);
+  kitt::controller::Controller controller(model, kitt::controller::defaultParams(7));
+  kitt::controller::ControllerNode controller_node(lcm, controller);
+  node.spinOnce(0);
+  // Past the start guard, so the sim takes the controller's commands.
+  while (sim.utime() < 300'000) node.spinOnce(10);
+  kitt::controller::TeachCommand teach;
+  teach.kind = kitt::controller::CommandKind::kTeach;
+  teach.sequence = 1;
+  std::string reason;
+  controller.applyCommand(teach, &reason);
+  if (controller.mode() != kitt::controller::Mode::kTeach) {
+    state.SkipWithError(("the controller did not enter teach mode: " + reason).c_str());
+    return;
+  }
+  const int64_t t0 = sim.utime();
+  for (auto _ : state) {
+    const int64_t target = sim.utime() + 1000;
+    while (sim.utime() < target) node.spinOnce(10);
+  }
+  if (sim.output().counters.accepted == 0) state.SkipWithError("no command was accepted");
+  state.counters["rtf"] = benchmark::Counter(static_cast<double>(sim.utime() - t0) * 1e-6,
+                                             benchmark::Counter::kIsRate);
+}
+BENCHMARK(BM_SimNodeLockstepWithController)->Arg(0)->Arg(1);
 
 }  // namespace
 

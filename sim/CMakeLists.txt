@@ -1,9 +1,12 @@
-# kitt_sim_core: the simulated arm + driver (ODE world, safety, momentum observer, simulated
-# human, scenarios) and its FRI plant (the KRC emulator's joint model). ODE, Eigen, kitt::core and
+# kitt_sim_core: the simulated arm + driver (the arm's engines: kitt's reduced dynamics and ODE;
+# safety, momentum observer, simulated human, scenarios) and its FRI plant (the KRC emulator's
+# joint model). ODE, Eigen, kitt::core and
 # YAML (the scenario files): no LCM (kitt_core_layer, and sim_core_no_lcm_test).
 add_library(kitt_sim_core STATIC
+  src/arm_world.cpp
   src/fri_plant.cpp
   src/ode_arm.cpp
+  src/reduced_arm.cpp
   src/scenario.cpp
   src/simulator.cpp)
 add_library(kitt::sim_core ALIAS kitt_sim_core)

@@ -52,6 +52,7 @@ int main(int argc, char** argv) {
   std::string tip;
   std::string scenario_path;
   std::string mode = "position";
+  std::string engine = "reduced";
   kitt::sim::SimParams params;
   kitt::sim::SimNodeConfig node_cfg;
   app.add_option("--lcm-url", lcm_url, "LCM URL (default: $LCM_DEFAULT_URL or LCM's default)");
@@ -79,6 +80,10 @@ int main(int argc, char** argv) {
   app.add_option("--mode", mode, "control mode: position (FRI joint position) or torque "
                                  "(joint impedance, zero stiffness: torque + gravity comp.)")
       ->check(CLI::IsMember({"position", "torque"}))
+      ->capture_default_str();
+  app.add_option("--engine", engine, "arm physics: reduced (kitt's joint-space dynamics) or ode "
+                                     "(ODE's dWorldStep, the reference; sim/README.md)")
+      ->check(CLI::IsMember({"reduced", "ode"}))
       ->capture_default_str();
   app.add_option("--start-guard", params.start_guard,
                  "commands are ignored for this long after start (simulated s)")
@@ -138,6 +143,7 @@ int main(int argc, char** argv) {
       scenario = kitt::sim::loadScenario(resolveDataPath(scenario_path), model);
     }
     params.mode = mode == "torque" ? ControlMode::kTorque : ControlMode::kPosition;
+    params.engine = engine == "ode" ? kitt::sim::Engine::kOde : kitt::sim::Engine::kReduced;
     if (!fri_remote.empty()) {
       if (node_cfg.gate) {
         throw kitt::core::ConfigError("--gate with --fri: the gate paces the LCM lockstep only "
@@ -187,9 +193,10 @@ int main(int argc, char** argv) {
     kitt::sim::SimNode node(lcm, sim, node_cfg);
 
     std::fprintf(stderr,
-                 "kitt-sim: %s (%d joints, %s to %s), mode %s, %s, scenario %s\n",
+                 "kitt-sim: %s (%d joints, %s to %s), mode %s, engine %s, %s, scenario %s\n",
                  urdf_path.c_str(), model.numJoints(), model.baseLinkName().c_str(),
                  model.tipLinkName().c_str(), kitt::sim::toString(params.mode),
+                 kitt::sim::toString(params.engine),
                  node_cfg.lockstep ? "lockstep"
                                    : (node_cfg.rate > 0 ? "paced to wall clock" : "unpaced"),
                  scenario_path.empty() ? "(none)" : scenario_path.c_str());

@@ -33,45 +33,11 @@ double wrapAngle(double a) { return std::remainder(a, 2.0 * M_PI); }
 
 }  // namespace
 
-void ArmActuation::reset(int n) {
-  motor_velocity.setZero(n);
-  motor_max_torque.setZero(n);
-  motor_cfm.setZero(n);
-  added_torque.setZero(n);
-}
 
 OdeArm::OdeArm(const core::KinematicModel& model, const core::JointVector& q0,
                const OdeArmParams& params)
     : n_(model.numJoints()), world_cfm_(params.cfm) {
-  const std::string& src = model.source();
-  if (q0.size() != n_) {
-    throw core::ConfigError(src + ": start pose has " + std::to_string(q0.size()) +
-                            " values, the chain has " + std::to_string(n_) + " joints");
-  }
-  for (int j = 0; j < n_; ++j) {
-    const core::JointLimits& l = model.jointLimits(j);
-    if (!std::isfinite(q0(j)) || q0(j) < l.lower || q0(j) > l.upper) {
-      throw core::ConfigError(src + ": start pose of joint '" + model.jointName(j) + "' is " +
-                              std::to_string(q0(j)) + " rad, outside [" +
-                              std::to_string(l.lower) + ", " + std::to_string(l.upper) + "]");
-    }
-  }
-  for (int b = 1; b < model.numBodies(); ++b) {
-    const core::BodyInertial& in = model.bodyInertial(b);
-    if (!(in.mass > 0.0)) {
-      throw core::ConfigError(src + ": link '" + model.bodyName(b) + "' has mass " +
-                              std::to_string(in.mass) +
-                              " kg; the simulator needs a positive mass and inertia on every "
-                              "moving link");
-    }
-    const Eigen::SelfAdjointEigenSolver<core::Matrix3> eig(in.I_Bcom_B);
-    if (!(eig.eigenvalues().minCoeff() > 0.0)) {
-      throw core::ConfigError(src + ": link '" + model.bodyName(b) +
-                              "' has an inertia that is not positive definite (smallest "
-                              "eigenvalue " + std::to_string(eig.eigenvalues().minCoeff()) + ")");
-    }
-  }
-
+  validateArm(model, q0);
   initOde();
   world_ = dWorldCreate();
   dWorldSetGravity(world_, params.gravity_W.x(), params.gravity_W.y(), params.gravity_W.z());

@@ -6,6 +6,7 @@
 #include <Eigen/Cholesky>
 
 #include "kitt/core/check.hpp"
+#include "kitt/sim/reduced_arm.hpp"
 
 namespace kitt::sim {
 
@@ -27,6 +28,14 @@ void require(bool ok, const std::string& field, double value, const std::string&
 bool allFinite(const JointVector& v) { return v.allFinite(); }
 
 }  // namespace
+
+const char* toString(Engine engine) {
+  switch (engine) {
+    case Engine::kReduced: return "reduced";
+    case Engine::kOde: return "ode";
+  }
+  return "unknown";
+}
 
 const char* toString(ControlMode mode) {
   switch (mode) {
@@ -58,7 +67,11 @@ Simulator::Simulator(const core::KinematicModel& model, const JointVector& q_sta
   validateScenario(scenario_, model_);
 
   dt_us_ = std::llround(p.dt * 1e6);
-  arm_ = std::make_unique<OdeArm>(model_, q_start, p.ode);
+  if (p.engine == Engine::kOde) {
+    arm_ = std::make_unique<OdeArm>(model_, q_start, p.ode);
+  } else {
+    arm_ = std::make_unique<ReducedArm>(model_, q_start, p.ode);
+  }
   human_.reset(scenario_);
   obs_params_.gain = p.observer_gain;
   obs_params_.gravity_W = p.ode.gravity_W;

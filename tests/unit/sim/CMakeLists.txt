@@ -4,3 +4,4 @@ kitt_add_test(NAME sim_scenario_test LABEL unit SOURCES sim_scenario_test.cpp LI
 # Built against the core alone: fails to compile if an LCM header is reachable from it.
 kitt_add_test(NAME sim_core_no_lcm_test LABEL unit SOURCES core_no_lcm_test.cpp
   LIBS kitt::sim_core)
+kitt_add_test(NAME sim_engines_test LABEL unit SOURCES sim_engines_test.cpp LIBS kitt::sim)

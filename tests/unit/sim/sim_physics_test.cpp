@@ -6,6 +6,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdio>
 #include <cstring>
 #include <random>
 #include <vector>
@@ -113,36 +114,12 @@ TEST(SimPhysics, FeedbackTorqueNeedsTheComToAnchorShift) {
   EXPECT_GT(expected.cwiseAbs().maxCoeff(), 1.0);
 }
 
-TEST(SimPhysics, PositionTrackingUnderLoadWithin1e4Rad) {
-  for (const auto& [model, q0] : {std::pair{lwrModel(), lwrHome()},
-                                  std::pair{testArmModel(), testArmHome()}}) {
-    Simulator sim(model, q0);
-    passGuard(sim);
-    const int n = model.numJoints();
-    double worst = 0.0;
-    // A smooth (1 - cos) motion: it starts at rest, so the effort limits are never reached.
-    for (int k = 0; k < 2000; ++k) {
-      const double t = static_cast<double>(k) * 1e-3;
-      JointVector q_cmd = q0;
-      for (int j = 0; j < n; ++j) q_cmd(j) += 0.3 * (1.0 - 0.1 * j) * (1.0 - std::cos(2.0 * M_PI * 0.5 * t));
-      SimInput in = positionInput(sim, q_cmd);
-      if (k == 0) {
-        // A 30 N load on the last body for the whole run.
-        ASSERT_TRUE(sim.makePush(model.tipLinkName(), Vector3::Zero(), Vector3(0, 30, -30), 10.0,
-                                 in.pushes[0]));
-        in.num_pushes = 1;
-      }
-      const SimOutput& out = sim.step(in);
-      if (k > 0) worst = std::max(worst, (out.status.q - q_cmd).cwiseAbs().maxCoeff());
-      EXPECT_EQ(out.command, CommandOutcome::kAccepted);
-    }
-    EXPECT_LE(worst, 1e-4) << model.source();
-  }
-}
+// Position tracking under a load: sim_engines_test, for both engines.
 
 double observerError(const core::KinematicModel& model, const JointVector& q0, double amplitude,
-                     double* true_norm) {
+                     double* true_norm, Engine engine = Engine::kReduced) {
   SimParams p;
+  p.engine = engine;
   Simulator sim(model, q0, p);
   passGuard(sim);
   const int n = model.numJoints();
@@ -188,6 +165,19 @@ TEST(SimPhysics, MomentumObserverRecoversAConstantPushWhileMovingSlowly) {
     EXPECT_LT(err, 0.05) << model.source();
     EXPECT_GT(true_norm, 1.0);
   }
+}
+
+// The same with ODE as the engine: the error is the observer's lag behind the changing dynamics,
+// not the engine's (measured on the LWR: 3.65e-3 Nm reduced, 3.68e-3 Nm ODE).
+TEST(SimPhysics, MomentumObserverErrorIsTheSameWithBothEngines) {
+  double true_norm = 0.0;
+  const double reduced = observerError(lwrModel(), lwrHome(), 0.1, &true_norm, Engine::kReduced);
+  const double ode = observerError(lwrModel(), lwrHome(), 0.1, &true_norm, Engine::kOde);
+  std::printf("observer error while moving under a 20 N push: reduced %.2e Nm, ode %.2e Nm\n",
+              reduced, ode);
+  EXPECT_LE(reduced, 7e-3);
+  EXPECT_LE(ode, 7e-3);
+  EXPECT_NEAR(reduced, ode, 0.02 * ode);  // measured 0.8 %
 }
 
 TEST(SimPhysics, ObserverShowsNoFalseTorqueWithoutContact) {

@@ -17,42 +17,15 @@
 
 #include "kitt/core/kinematics.hpp"
 #include "kitt/core/types.hpp"
+#include "kitt/sim/arm_world.hpp"
 
 namespace kitt::sim {
 
-/// Build parameters of the ODE world.
-struct OdeArmParams {
-  /// Margin between the URDF position limits (where commands are clamped) and the ODE stops,
-  /// rad: keeps the servo off the stops, where ODE applies the motor torque outside the joint
-  /// feedback.
-  double stop_margin = 0.02;
-  /// World error reduction parameter (anchor drift correction), 0..1.
-  double erp = 0.5;
-  /// World constraint force mixing (hard joints). ODE's default 1e-10 softens the hinge rows
-  /// enough to put up to 3e-5 Nm of error into the feedback torques at rest (measured at the LWR
-  /// home pose); the error scales with CFM, and 1e-13 keeps it below 1e-7 Nm.
-  double cfm = 1e-13;
-  /// Gravity, world frame, m/s^2.
-  core::Vector3 gravity_W = core::Vector3(0.0, 0.0, -9.81);
-};
-
-/// What drives the joints during one step. Every vector has size n.
-struct ArmActuation {
-  /// Motor row: target joint rate (rad/s), bound on the motor torque (Nm; 0 = no motor row) and
-  /// motor CFM (0 = the world's CFM; 1/D makes the row an implicit damper of D Nm s/rad on the
-  /// new velocity).
-  core::JointVector motor_velocity;
-  core::JointVector motor_max_torque;
-  core::JointVector motor_cfm;
-  /// Torque added about each hinge (Nm), e.g. gravity compensation.
-  core::JointVector added_torque;
-
-  /// Size every vector to @p n, all zero (no motor, no torque).
-  void reset(int n);
-};
+/// Build parameters of the ODE world (the engines' common parameters).
+using OdeArmParams = ArmWorldParams;
 
 /// ODE world of one serial arm.
-class OdeArm {
+class OdeArm final : public ArmWorld {
  public:
   /// Build the world with the arm at @p q0 (rad, size n; hinge angles read q0).
   /// @throws core::ConfigError for a body without positive mass, a q0 of the wrong size or
@@ -63,35 +36,35 @@ class OdeArm {
   OdeArm(const OdeArm&) = delete;
   OdeArm& operator=(const OdeArm&) = delete;
 
-  int numJoints() const { return n_; }
+  int numJoints() const override { return n_; }
 
   /// Apply @p act and advance the world by @p h (s). Body forces added with addForce() since
   /// the last step act during this step and are then cleared (ODE clears its accumulators).
   /// RT-safe: yes (ODE's dWorldStep uses its own preallocated stack after the first steps).
-  void step(const ArmActuation& act, double h);
+  void step(const ArmActuation& act, double h) override;
 
   /// Add force @p f_W (N, world) at point @p p_BP (m, body frame of model body @p body, 1..n)
   /// for the next step. RT-safe: yes.
-  void addForce(int body, const core::Vector3& p_BP, const core::Vector3& f_W);
+  void addForce(int body, const core::Vector3& p_BP, const core::Vector3& f_W) override;
 
   /// Joint angles (rad, unwrapped across steps so continuous joints do not jump at +-pi) and
   /// rates (rad/s). RT-safe: yes.
-  const core::JointVector& angles() const { return q_; }
-  void rates(core::JointVector& qd) const;
+  const core::JointVector& angles() const override { return q_; }
+  void rates(core::JointVector& qd) const override;
 
   /// Joint torques of the last step's constraint rows (motor and stops), Nm, from ODE's joint
   /// feedback: tau_j = axis . (t1 + (c1 - anchor) x f1). ODE reports the force f1 and torque t1
   /// at the child body's centre of mass c1; the moment about the hinge needs the shift to the
   /// anchor (reference note: the COM->anchor correction). Torques added with added_torque are
   /// not included. RT-safe: yes.
-  void feedbackTorques(core::JointVector& tau) const;
+  void feedbackTorques(core::JointVector& tau) const override;
 
   /// World position (m) and velocity (m/s) of point @p p_BP fixed in model body @p body.
-  core::Vector3 pointPosition(int body, const core::Vector3& p_BP) const;
-  core::Vector3 pointVelocity(int body, const core::Vector3& p_BP) const;
+  core::Vector3 pointPosition(int body, const core::Vector3& p_BP) const override;
+  core::Vector3 pointVelocity(int body, const core::Vector3& p_BP) const override;
 
   /// True when every body's position, rotation and velocity is finite.
-  bool finite() const;
+  bool finite() const override;
 
  private:
   void updateAngles();

@@ -31,6 +31,7 @@
 #include "kitt/core/dynamics.hpp"
 #include "kitt/core/kinematics.hpp"
 #include "kitt/core/robot_state.hpp"
+#include "kitt/sim/arm_world.hpp"
 #include "kitt/sim/ode_arm.hpp"
 #include "kitt/sim/scenario.hpp"
 
@@ -44,6 +45,15 @@ enum class ControlMode {
 
 /// "position" / "torque".
 const char* toString(ControlMode mode);
+
+/// The physics engine of the arm (sim/README.md compares them).
+enum class Engine {
+  kReduced,  ///< ReducedArm: kitt's dynamics in joint coordinates, rows solved exactly (default)
+  kOde,      ///< OdeArm: ODE 0.16's dWorldStep (the reference)
+};
+
+/// "reduced" / "ode".
+const char* toString(Engine engine);
 
 /// Parameters of the simulator (validated by the constructor).
 struct SimParams {
@@ -64,7 +74,9 @@ struct SimParams {
   double torque_mode_damping = 0.0;
   /// Radius of the capsules that approximate the links for obstacle distances, m.
   double link_radius = 0.06;
-  /// ODE world parameters.
+  /// The arm's physics engine.
+  Engine engine = Engine::kReduced;
+  /// Parameters of the arm's world (both engines: stops, gravity; ODE: its ERP and CFM).
   OdeArmParams ode;
 };
 
@@ -188,7 +200,7 @@ class Simulator {
   Scenario scenario_;
   int n_ = 0;
   int64_t dt_us_ = 1000;
-  std::unique_ptr<OdeArm> arm_;
+  std::unique_ptr<ArmWorld> arm_;
   core::DynamicsData obs_dyn_;  // dynamics of the current configuration (observer's model)
   core::MomentumObserverParams obs_params_;
   core::MomentumObserverState obs_;
