@@ -1,10 +1,17 @@
 // kitt-session on the FRI path (--robot fri-sim): kitt-fri publishes LWR_STATUS and takes
-// LWR_COMMAND, kitt-sim --fri plays the KRC and the arm toward it at the robot's own pace, and
-// the session's phases (TEACH, STOP, HOME and waits on the controller's mode) run against them
-// on kitt-session's lossless relay in a private network namespace (root). The log holds
+// LWR_COMMAND, kitt-sim --fri plays the KRC and the arm toward it, and the session's phases
+// (TEACH, STOP, HOME and waits on the controller's mode) run against them on kitt-session's
+// lossless relay in a private network namespace (root). The log holds
 // kitt-fri's LWR_FRI_STATE in command mode and the arm ends at the controller's home. A scenario
 // that waits on the simulated human (SIM_WORLD, the lockstep sim's) is refused with the phase
 // named, before anything starts.
+//
+// The FRI cycle is 10 ms (kitt-session --fri-cycle 0.01), not the default 4 ms: paced by the wall
+// clock at 4 ms, a loaded machine (two parallel builds) missed 72 of 15,899 answers, the KRC fell
+// back to monitor mode twice, the controller held as it must after a fallback, and the session
+// waited for home until its deadline. The emulator's lockstep (kitt-sim --fri --lockstep) does
+// not help: it waits for kitt-fri's answer, not the controller's, so kitt-fri answers with stale
+// commands and holds. The fallback itself is faults_fri_process_test's subject.
 
 #include <gtest/gtest.h>
 #include <lcm/lcm-cpp.hpp>
@@ -76,7 +83,7 @@ class SessionFri : public ::testing::Test {
   // kitt-session --netns --relay --robot fri-sim SCENARIOS; its exit code, output in out.
   int session(const std::string& scenarios, std::string& out) {
     const fs::path log = dir_ / "session.out";
-    const std::string cmd = test::binDir() + "/kitt-session --netns --relay --robot fri-sim " +
+    const std::string cmd = test::binDir() + "/kitt-session --netns --relay --robot fri-sim --fri-cycle 0.01 " +
                             "--run-dir " + (dir_ / "run").string() + " " + scenarios + " > " +
                             log.string() + " 2>&1";
     const int rc = std::system(cmd.c_str());

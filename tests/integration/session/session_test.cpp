@@ -477,7 +477,7 @@ TEST_F(Session, ThresholdsSelectTheStacksOfThePaper) {
   // execution, bound 0.35 mm; under TSan 1.21 mm, 4.6 s in, before the push).
   EXPECT_GT(runs[1].max_force, 15.0);
   EXPECT_LT(runs[1].max_ee_error, 0.00035);
-  // (5, 15): both interaction stacks (measured 1,221 and 393 steps), and while T_ic leads the
+  // (5, 15): both interaction stacks (measured 1,222 and 393 steps), and while T_ic leads the
   // flange leaves its path by 4.19 mm (the paper reports no practical effect of fs when the
   // tasks do not conflict; kitt's push moves the flange: bounded within 2x either way).
   EXPECT_GT(runs[2].desired[1], 600);
