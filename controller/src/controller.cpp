@@ -241,6 +241,7 @@ void executeStep(const ControllerParams& p, ControllerState& s, const core::Robo
   const double t = s.t_exec;
   const bool running = referenceStep(s, dt, x_d, v_d);
   s.x_d = x_d;
+  s.x_primitive = x_d;
   updateDesiredStack(p, ts.force_norm, ts);
   if (!running) ts.desired = kStackEe;  // approach: the primitive's task only
   computeEeTask(model, p, x_d, v_d, ts);
@@ -335,6 +336,7 @@ void impedanceStep(const ControllerParams& p, ControllerState& s, const core::Ro
   core::Vector3 v_d;
   const bool running = referenceStep(s, dt, x_d, v_d);
   s.x_d = x_d;
+  s.x_primitive = x_d;
   if (running) s.t_exec += dt;
   // Cartesian impedance at the flange on the measured state (paper Fig. 6): F = S e - D e_dot,
   // S = k I, D = 2 d sqrt(k) I, M = S_r e_o - D_r w, tau = J^T [F; M] - d_q q_dot. D_r and d_q
@@ -385,6 +387,8 @@ void fillOutput(const ControllerState& s, ControllerOutput& out) {
   out.ee_measured = core::tipPose(model, ts.data_msr).translation();
   out.ee_commanded = core::tipPose(model, ts.data_cmd).translation();
   out.ee_error = (out.ee_desired - out.ee_measured).norm();
+  out.ee_primitive = s.x_primitive;
+  out.ee_primitive_error = (out.ee_primitive - out.ee_measured).norm();
   out.ori_error = ts.ori_error;
   out.ns_body = out.ns_active ? s.exec_ns.body : -1;
   if (out.ns_active) {
@@ -488,6 +492,7 @@ StepStatus step(const ControllerParams& p, const ControllerInput& input, Control
 
   updateKinematics(*s.model, p, s.q_cmd, status, ts);
   s.x_d = core::tipPose(*s.model, ts.data_cmd).translation();
+  s.x_primitive = s.x_d;
   ts.ori_error.setZero();
   out.ns_active = false;
   s.limited = false;

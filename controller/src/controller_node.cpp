@@ -120,6 +120,8 @@ void ControllerNode::publishStatus() {
   copy3(out_.ee_desired, m.ee_position_desired);
   copy3(out_.ee_measured, m.ee_position_measured);
   m.ee_position_error = out_.ee_error;
+  copy3(out_.ee_primitive, m.ee_position_primitive);
+  m.ee_primitive_error = out_.ee_primitive_error;
   copy3(out_.ori_error, m.ee_orientation_error);
   if (out_.ns_active && out_.ns_body >= 0) {
     m.ns_link = controller_.model().bodyName(out_.ns_body);

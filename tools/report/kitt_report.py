@@ -533,23 +533,35 @@ def runs_table(log, out, summary, target):
         summary.append("")
         return
     summary.append("| # | controller | primitive | version | fi, fs [N] | duration [s] | release "
-                   "x, y, z [m] | to p̄ [mm] | max EE error [mm] | max ‖f_e‖ [N] |")
-    summary.append("|---|---|---|---|---|---|---|---|---|---|")
+                   "x, y, z [m] | to p̄ [mm] | max EE error [mm] | max EE error vs the primitive "
+                   "[mm] | at the end [mm] | max ‖f_e‖ [N] |")
+    summary.append("|---|---|---|---|---|---|---|---|---|---|---|---|")
     rows = []
     for r in log.runs:
         rel = tuple(r.last.ee_position_measured) if r.last else (float("nan"),) * 3
         ee = max(r.free.max, r.contact.max) if r.n_run else None
-        summary.append("| %d | %s | %s | %d | %s | %.2f | %.4f, %.4f, %.4f | %.1f | %s | %.1f |" %
+        prim = max(r.prim_free.max, r.prim_contact.max) if r.n_run else None
+        prim_end = r.prim_end if r.n_run else None
+        summary.append("| %d | %s | %s | %d | %s | %.2f | %.4f, %.4f, %.4f | %.1f | %s | %s | %s | "
+                       "%.1f |" %
                        (r.index, r.label, r.primitive, r.version, fmt_params(r.fi, r.fs),
                         r.duration(), rel[0], rel[1], rel[2], 1e3 * dist(rel, target), mm(ee),
-                        r.max_force))
+                        mm(prim), mm(prim_end), r.max_force))
         rows.append([r.index, r.label, r.primitive, r.version, "" if r.fi is None else r.fi,
                      "" if r.fs is None else r.fs, r.duration(), rel[0], rel[1], rel[2],
-                     "" if ee is None else ee, r.max_force, int(r.had_contact), r.n])
+                     "" if ee is None else ee, "" if prim is None else prim,
+                     "" if prim_end is None else prim_end, r.max_force, int(r.had_contact), r.n])
+    summary.append("")
+    summary.append("The EE error is against the controller's reference, which follows the end "
+                   "effector while the interaction leads ([T_ic, T_ee]); the error vs the primitive "
+                   "is against the executed primitive's own reference (TTC_STATUS "
+                   "ee_primitive_error): how far the end effector is from the taught motion, and "
+                   "at the end of the execution where it puts the object down.")
     summary.append("")
     write_csv(os.path.join(out, "%s_runs.csv" % log.name),
               ["run", "controller", "primitive", "version", "fi", "fs", "duration", "release_x",
-               "release_y", "release_z", "max_ee_error", "max_force", "contact", "steps"], rows)
+               "release_y", "release_z", "max_ee_error", "max_primitive_error",
+               "primitive_error_end", "max_force", "contact", "steps"], rows)
 
 
 def guarded(section, log, summary, fn, *args):

@@ -51,7 +51,7 @@ def ttc_peek(data):
     """The fields of an encoded ttc_status_t (fingerprint included) that the statistics need,
     without building the message: (utime, mode, sequence, weights, desired_stack, force_norm,
     has_contact_link, ee_position_error, has_ns_link, ns_error, primitive_version,
-    execution_time). Follows the field order of lcmtypes/ttc_status_t.lcm; the unit test checks
+    execution_time, ee_primitive_error). Follows the field order of lcmtypes/ttc_status_t.lcm; the unit test checks
     it against the generated decoder."""
     utime, mode, seq, n = _TTC_HEAD.unpack_from(data, 8)
     off = 25
@@ -65,7 +65,8 @@ def ttc_peek(data):
     clen = _U32.unpack_from(data, off)[0]
     off += 4 + clen
     ee_err = _D.unpack_from(data, off + 72)[0]
-    off += 104
+    prim_err = _D.unpack_from(data, off + 128)[0]
+    off += 136
     nlen = _U32.unpack_from(data, off)[0]
     off += 4 + nlen
     ns_err = _D.unpack_from(data, off + 48)[0]
@@ -73,7 +74,7 @@ def ttc_peek(data):
     off += 4 + _U32.unpack_from(data, off)[0]
     version, exec_time = _ID.unpack_from(data, off)
     return (utime, mode, seq, weights, desired, force_norm, clen > 1, ee_err, nlen > 1, ns_err,
-            version, exec_time)
+            version, exec_time, prim_err)
 
 
 class ErrStats:
@@ -116,6 +117,11 @@ class Run:
         self.n_run = 0             # samples of the primitive's run (execution_time > 0)
         self.free = ErrStats()     # EE error without contact, m
         self.contact = ErrStats()  # EE error in contact, m
+        # The same against the primitive's own reference (ttc_status_t.ee_primitive_error), m,
+        # and that error at the run's last sample (what stays after the interaction), m.
+        self.prim_free = ErrStats()
+        self.prim_contact = ErrStats()
+        self.prim_end = 0.0
         self.ns = ErrStats()       # null-space error while a null-space primitive runs, m
         self.desired = []          # steps per desired stack
         self.weight_max = []
@@ -273,7 +279,7 @@ class LogData:
 
     def _sample(self, run, p, data, period_us, contact_force):
         (utime, _, _, weights, desired, force_norm, has_contact, ee_err, has_ns, ns_err, _,
-         exec_time) = p
+         exec_time, prim_err) = p
         run.n += 1
         if run._prev_weights is not None and len(weights) == len(run._prev_weights[1]):
             dt = (utime - run._prev_weights[0]) * 1e-6
@@ -298,12 +304,15 @@ class LogData:
             return
         run.n_run += 1
         contact = has_contact or force_norm >= contact_force
+        run.prim_end = prim_err
         if contact:
             run.contact.add(ee_err)
+            run.prim_contact.add(prim_err)
             if run.first_contact is None:
                 run.first_contact = exec_time
         else:
             run.free.add(ee_err)
+            run.prim_free.add(prim_err)
         if has_ns:
             run.has_ns = True
             run.ns.add(ns_err)

@@ -311,6 +311,7 @@ class ReportTest(unittest.TestCase):
             m.force_norm = rng.random() * 30
             m.contact_link = rng.choice(["", "link_7", "link_4"])
             m.ee_position_error = rng.random()
+            m.ee_primitive_error = rng.random()
             m.ns_link = rng.choice(["", "link_4"])
             m.ns_error = rng.random()
             m.primitive = rng.choice(["", "ee", "a-long-primitive-name"])
@@ -320,7 +321,7 @@ class ReportTest(unittest.TestCase):
             self.assertEqual(p, (m.utime, m.mode, m.last_command_sequence, tuple(m.weights),
                                  m.desired_stack, m.force_norm, bool(m.contact_link),
                                  m.ee_position_error, bool(m.ns_link), m.ns_error,
-                                 m.primitive_version, m.execution_time))
+                                 m.primitive_version, m.execution_time, m.ee_primitive_error))
 
     def test_batch_fit(self):
         c = self.claim("batch", "ee-refine")

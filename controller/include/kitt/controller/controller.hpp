@@ -161,6 +161,10 @@ struct ControllerOutput {
   core::Vector3 ee_commanded = core::Vector3::Zero();
   core::Vector3 ori_error = core::Vector3::Zero();
   double ee_error = 0.0;  ///< |ee_desired - ee_measured|, m
+  /// The executed primitive's own reference x_d(t) (ee_desired without the correction offset;
+  /// ee_desired in the other modes), m, and |ee_primitive - ee_measured|, m.
+  core::Vector3 ee_primitive = core::Vector3::Zero();
+  double ee_primitive_error = 0.0;
   bool ns_active = false;
   int ns_body = -1;
   core::Vector3 ns_desired = core::Vector3::Zero();
@@ -219,6 +223,8 @@ struct ControllerState {
   core::JointVector q_hold;  ///< joint-space hold target, rad
   core::JointVector tau_cmd;  ///< impedance mode torque, Nm
   core::Vector3 x_d = core::Vector3::Zero();  ///< the reported end-effector reference, m
+  /// The primitive's own end-effector reference (x_d without the offset), m.
+  core::Vector3 x_primitive = core::Vector3::Zero();
 
   // Execution.
   std::vector<PrimitiveTrajectory> library;  ///< newest version per name, in receipt order
