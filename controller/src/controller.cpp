@@ -113,6 +113,7 @@ void startRun(ControllerState& s) {
   s.phase = Phase::kRun;
   s.tasks.ee_offset.setZero();
   s.tasks.ns_offset.setZero();
+  s.tasks.ee_interaction = false;
   s.t_exec = 0.0;
   s.rec_count = 0;
   s.rec_next = 0.0;
@@ -139,6 +140,7 @@ void enterExecuteStart(const ControllerParams& p, ControllerState& s) {
   // the primitive's own start.
   s.tasks.ee_offset.setZero();
   s.tasks.ns_offset.setZero();
+  s.tasks.ee_interaction = false;
   s.mode = s.exec_impedance ? Mode::kImpedance : Mode::kExecute;
   s.tasks.ttc.reset(kStackEe);
   s.tasks.desired = kStackEe;
@@ -255,7 +257,11 @@ void executeStep(const ControllerParams& p, ControllerState& s, const core::Robo
   blend(dt, ts);
   s.x_d = x_d + ts.ee_offset;
   if (!running) return;
-  updateOffsets(p, s.exec_has_ns, dt, ts);
+  // Whose interaction it is: the body of the latest contact (kept while the contact fades out).
+  if (ts.contact.in_contact && ts.contact.body >= 0) {
+    ts.ee_interaction = isEndEffectorBody(s, ts.contact.body);
+  }
+  updateOffsets(p, s.exec_has_ns, ts.ee_interaction, dt, ts);
   if (ts.desired != kStackEe && ts.contact.in_contact && ts.contact.body >= 0) {
     double& first = s.first_touch[static_cast<size_t>(ts.contact.body)];
     if (first < 0.0) first = t;

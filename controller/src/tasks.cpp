@@ -74,15 +74,20 @@ void computeEeTask(const core::KinematicModel& model, const ControllerParams& pa
   ts.x_ee.tail<3>() = params.k_ori * ts.ori_error;
 }
 
-void updateOffsets(const ControllerParams& params, bool with_ns, double dt, TaskState& ts) {
-  // While the interaction has priority ([T_ic, T_ee], weight w_2) the human moves the end
-  // effector off the primitive; the reference offset follows (o' = -w_2 k_ee e), so the error
-  // does not build up and the arm neither fights the human nor snaps back when released: the
-  // rest of the primitive runs shifted by the correction ("errors in the motion primitive
-  // execution are accumulated", paper Sec. V-A i). The null-space point likewise follows while
-  // a stack without T_ns is active (w_1 + w_2). Continuous in time: the references stay smooth.
+void updateOffsets(const ControllerParams& params, bool with_ns, bool ee_contact, double dt,
+                   TaskState& ts) {
+  // While the interaction has priority ([T_ic, T_ee], weight w_2) and the human holds the end
+  // effector, the human moves it off the primitive; the reference offset follows (o' = -w_2 k_ee
+  // e), so the error does not build up and the arm neither fights the human nor snaps back when
+  // released: the rest of the primitive runs shifted by the correction ("errors in the motion
+  // primitive execution are accumulated", paper Sec. V-A i). A contact elsewhere (the elbow)
+  // does not move the reference: T_ee keeps tracking the primitive in the null space of T_ic
+  // with whatever error the 4 remaining dimensions leave, and that error vanishes when the
+  // contact ends (following it integrated a few millimetres of error into a drift of centimetres
+  // that stayed after the push). The null-space point follows while a stack without T_ns is
+  // active (w_1 + w_2). Continuous in time: the references stay smooth.
   const WeightVector& w = ts.ttc.weights();
-  ts.ee_offset -= dt * w(kStackIcEe) * params.k_ee * ts.ee_error;
+  if (ee_contact) ts.ee_offset -= dt * w(kStackIcEe) * params.k_ee * ts.ee_error;
   if (with_ns) {
     ts.ns_offset -= dt * (w(kStackEeIc) + w(kStackIcEe)) * params.k_ns *
                     (ts.ns_d + ts.ns_offset - ts.ns_x);

@@ -35,12 +35,18 @@ LIMIT_ELBOW_EE_ERROR = 0.00035  # m
 # T_ee).
 MIN_FS30_NULL_SPACE_TIME = 0.8  # s
 LIMIT_FS30_CONTACT_EE_ERROR = 0.00001  # m
-# Fig. 7, fi = fs = 5 N: measured 1.392 s of [T_ic, T_ee] desired; the weight of [T_ee, T_ic]
+# Fig. 7, fi = fs = 5 N: measured 1.516 s of [T_ic, T_ee] desired; the weight of [T_ee, T_ic]
 # stays 0 (measured 0.000: a transition through it would show as a weight).
 MIN_FIFS5_TOP_TIME = 0.7  # s
 LIMIT_FIFS5_MIDDLE_WEIGHT = 0.01
-# Fig. 7, fi = fs = 5 N, tasks not in conflict: measured 2.70 mm (the claim's 3 mm is tighter
-# than twice that).
+# Fig. 7, fi = fs = 5 N, tasks not in conflict: the paper's "no practical effect", taken as
+# 3 mm. Not reproduced: measured 52 mm against the primitive while T_ic leads (0.17 mm once the
+# push ends). The simulated hand pulls the elbow 6 cm along a straight line tangent to its
+# self-motion at the first touch, while the self-motion is a circle that moves with the
+# primitive; with [T_ic, T_ee] the elbow goes where the hand pulls and the 6-D T_ee, in the 4
+# dimensions T_ic leaves on 7 joints, pays for every part of that pull off the self-motion.
+# (Against the controller's reference, which followed the end effector in any contact before
+# issue 18, the same run gave 2.70 mm and stayed 57 mm off the primitive to the end.)
 LIMIT_THRESHOLD_EE_ERROR = 0.003  # m
 # Fig. 6: measured 911x; half of it.
 LIMIT_IMPEDANCE_RATIO = 450.0
@@ -123,7 +129,10 @@ def _wmax(run, i):
 
 
 def _ee_max(run):
-    return max(run.free.max, run.contact.max)
+    """The largest EE error of the run against the executed primitive's own reference
+    (ttc_status_t.ee_primitive_error), m: the claims measure how far the arm is from the taught
+    motion, not from the controller's reference, which follows a hand on the end effector."""
+    return max(run.prim_free.max, run.prim_contact.max)
 
 
 def _idx(runs):
@@ -222,7 +231,7 @@ def check_fs30(runs):
     t_mid = sum(_time(r, stacks(r)[1]) for r in runs)
     w = max(_wmax(r, stacks(r)[0]) for r in runs)
     f = max(r.max_force for r in runs)
-    err = max(r.contact.max for r in runs)
+    err = max(r.prim_contact.max for r in runs)
     ok = n_top == 0 and t_mid >= MIN_FS30_NULL_SPACE_TIME and err < LIMIT_FS30_CONTACT_EE_ERROR
     return Verdict("executions %s: [T_ee, T_ic] desired %.3f s, [T_ic, T_ee] in %d steps (max "
                    "weight %.3f), EE error in contact %.4f mm (max ‖f_e‖ %.1f N)" %
@@ -240,7 +249,11 @@ def check_fifs5(runs):
 
 def check_fifs5err(runs):
     err = max(_ee_max(r) for r in runs)
-    return Verdict("executions %s: max EE error %.2f mm" % (_idx(runs), 1e3 * err),
+    moved = max(max(r.free.max, r.contact.max) for r in runs)
+    end = max(r.prim_end for r in runs)
+    return Verdict("executions %s: max EE error %.2f mm against the primitive (%.2f mm against "
+                   "the controller's reference), %.2f mm at the end" %
+                   (_idx(runs), 1e3 * err, 1e3 * moved, 1e3 * end),
                    err < LIMIT_THRESHOLD_EE_ERROR, err)
 
 

@@ -195,6 +195,48 @@ TEST_F(ControllerTest, EndEffectorPushAboveFsMakesTheEndEffectorFollow) {
   EXPECT_LT(out_.ori_error.norm(), 1e-3);  // orientation still held by T_ee
 }
 
+// Above fs on the elbow, [T_ic, T_ee] leads: the elbow follows the hand and the flange leaves the
+// primitive where T_ic's null space cannot hold it, but the end-effector reference stays the
+// primitive's (only a hand on the end effector moves it), so the flange is back on the
+// primitive when the push ends. A push on the flange moves the reference (the correction).
+TEST_F(ControllerTest, ElbowPushAboveFsLeavesTheEndEffectorReferenceOnThePrimitive) {
+  make();
+  executeLine(core::Vector3(0.03, 0.05, 0.0), 5.0);
+  run(0.5);
+  plant_->push(4, core::Vector3(0.0, 25.0, 10.0));  // above fs
+  double shift = 0.0;       // |reference - primitive| during the push
+  double off_path = 0.0;    // |flange - primitive| during the push
+  int interaction_first = 0;
+  for (int k = 0; k < 1500; ++k) {
+    stepOnce();
+    shift = std::max(shift, (out_.ee_desired - out_.ee_primitive).norm());
+    off_path = std::max(off_path, out_.ee_primitive_error);
+    if (out_.desired_stack == kStackIcEe) ++interaction_first;
+  }
+  EXPECT_GT(interaction_first, 1400);
+  EXPECT_EQ(out_.contact.body, 4);
+  EXPECT_EQ(shift, 0.0);
+  EXPECT_GT(off_path, 0.065);  // measured 130 mm: the push moved the flange
+  plant_->push(0, core::Vector3::Zero());
+  run(1.5);
+  // Measured 2e-7 m, the free-motion tracking error of the fake plant.
+  EXPECT_LT(out_.ee_primitive_error, 5e-7);
+  std::printf("elbow push above fs: flange up to %.2f mm off the primitive, %.2e m after\n",
+              1e3 * off_path, out_.ee_primitive_error);
+
+  // The same push on the flange: the reference follows it.
+  make();
+  executeLine(core::Vector3(0.03, 0.05, 0.0), 5.0);
+  run(0.5);
+  plant_->push(7, core::Vector3(0.0, 25.0, 10.0));
+  run(1.5);
+  const double flange_shift = (out_.ee_desired - out_.ee_primitive).norm();
+  std::printf("flange push above fs: reference %.2f mm off the primitive, EE error %.3f mm\n",
+              1e3 * flange_shift, 1e3 * out_.ee_error);
+  EXPECT_GT(flange_shift, 0.061);  // measured 122.5 mm
+  EXPECT_LT(out_.ee_error, 0.011);  // measured 5.5 mm
+}
+
 // The correction shift of one execution does not leak into the next one's approach (seen in the
 // ee-refine session: the second execution's reference started 18 cm off).
 TEST_F(ControllerTest, NextExecutionStartsWithoutThePreviousCorrectionShift) {

@@ -151,6 +151,8 @@ def execution(w, *, version, end, mode=ttc_status_t.MODE_EXECUTE, error=lambda t
         m.ee_position_desired = [meas[0] + e, meas[1], meas[2]]
         m.ee_position_measured = list(meas)
         m.ee_position_error = e
+        m.ee_position_primitive = list(m.ee_position_desired)
+        m.ee_primitive_error = e
         if ns:
             m.ns_link = "link_4"
             m.ns_point_desired = [meas[0], meas[1], meas[2] + 0.3]
@@ -380,7 +382,8 @@ class ReportTest(unittest.TestCase):
         self.assertAlmostEqual(v.value, 1.0 / DT, places=6)
         c = self.claim("fifs5err", "thresholds")
         self.assertEqual(c["result"], "FAIL")
-        self.assertAlmostEqual(number(c["measured"], r"max EE error ([\d.]+) mm"), 4.0, places=2)
+        self.assertAlmostEqual(number(c["measured"], r"max EE error ([\d.]+) mm against the primitive"),
+                               4.0, places=2)
 
     def test_controllers(self):
         c = self.claim("impedance", "controllers")

@@ -57,6 +57,9 @@ struct TaskState {
   core::Vector3 ns_x = core::Vector3::Zero();       ///< null-space point at q_cmd, m
   core::Vector3 xdot_ic = core::Vector3::Zero();    ///< filtered interaction velocity, m/s
   core::Vector3 ee_offset = core::Vector3::Zero();  ///< reference shift from corrections, m
+  /// The latest contact of this execution was on an end-effector body (the human holds the end
+  /// effector): only then does ee_offset follow the end effector.
+  bool ee_interaction = false;
   core::Vector3 ns_offset = core::Vector3::Zero();
 
   core::Jacobian6 J6;
@@ -106,8 +109,11 @@ void solveTeachStack(TaskState& ts);
 /// TTC step towards the desired stack and the blended qdot = sum_i w_i qdot_i (Sec. III).
 void blend(double dt, TaskState& ts);
 
-/// The reference shifts that follow the human's correction (Sec. V-A i), over @p dt s.
-void updateOffsets(const ControllerParams& params, bool with_ns, double dt, TaskState& ts);
+/// The reference shifts that follow the human's correction (Sec. V-A i), over @p dt s: the
+/// end-effector reference only while @p ee_contact (the latest contact was on an end-effector
+/// body).
+void updateOffsets(const ControllerParams& params, bool with_ns, bool ee_contact, double dt,
+                   TaskState& ts);
 
 /// Velocity scaling, acceleration bound and position limits on ts.qdot for a step of @p dt s
 /// from @p q_cmd. Returns true when a limit changed the velocity. RT-safe: yes.
