@@ -6,8 +6,14 @@
 
 #include <benchmark/benchmark.h>
 
+#include <chrono>
 #include <string>
 #include <vector>
+
+#include <fcntl.h>
+#include <spawn.h>
+#include <sys/wait.h>
+#include <unistd.h>
 
 #include <lcm/lcm-cpp.hpp>
 
@@ -92,6 +98,42 @@ void BM_SimNodeUnpaced(benchmark::State& state) {
   setRtf(state, sim.params().dt);
 }
 BENCHMARK(BM_SimNodeUnpaced)->Arg(0)->Arg(1);
+
+// The whole process: `kitt-sim --lcm-url memq:// --rate 0 --duration 30` (start-up, the robot
+// and scenario files, 30 s of simulated time, exit), wall time per run; rtf = 30 s / wall.
+void BM_SimProcessUnpaced(benchmark::State& state) {
+  const std::string engine = state.range(0) == 1 ? "ode" : "reduced";
+  state.counters["engine_ode"] = static_cast<double>(state.range(0));
+  constexpr double kSimulated = 30.0;
+  std::vector<std::string> args = {KITT_SIM_EXE, "--lcm-url",  "memq://", "--rate", "0",
+                                   "--duration", "30",        "--engine", engine};
+  std::vector<char*> argv;
+  for (std::string& a : args) argv.push_back(a.data());
+  argv.push_back(nullptr);
+  posix_spawn_file_actions_t files;
+  posix_spawn_file_actions_init(&files);
+  posix_spawn_file_actions_addopen(&files, 1, "/dev/null", O_WRONLY, 0);
+  posix_spawn_file_actions_addopen(&files, 2, "/dev/null", O_WRONLY, 0);
+  double wall = 0.0;
+  for (auto _ : state) {
+    const auto t0 = std::chrono::steady_clock::now();
+    pid_t pid = 0;
+    int status = 0;
+    if (posix_spawn(&pid, argv[0], &files, nullptr, argv.data(), environ) != 0 ||
+        waitpid(pid, &status, 0) != pid || !WIFEXITED(status) || WEXITSTATUS(status) != 0) {
+      state.SkipWithError("kitt-sim did not run to its end");
+      break;
+    }
+    const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    state.SetIterationTime(s);
+    wall += s;
+  }
+  posix_spawn_file_actions_destroy(&files);
+  if (wall > 0.0) {
+    state.counters["rtf"] = kSimulated * static_cast<double>(state.iterations()) / wall;
+  }
+}
+BENCHMARK(BM_SimProcessUnpaced)->Arg(0)->Arg(1)->Iterations(3)->UseManualTime();
 
 // A trivial commander: answers each status with the measured position.
 class EchoCommander {

@@ -194,10 +194,7 @@ LevelReport StackSolver::addLevelInBasisKernel(const TaskJacobian& J, const Task
   LevelReport report;
   report.sigma_min = 0.0;  // the m - k directions outside the null space
   report.damped = true;
-  if (k == 0) {
-    if (!last) exact_rank_ = 0;
-    return report;
-  }
+  if (k == 0) return report;  // nothing left to move: N = 0, and it stays so
   // Z by Gram-Schmidt on the columns of N with pivoting: after i vectors the remainder
   // N - z_1 z_1^T - ... is a projector of rank k - i whose largest diagonal entry (the squared
   // norm of its largest column) is at least (k - i) / n, so every pivot is well conditioned.

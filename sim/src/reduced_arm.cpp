@@ -71,11 +71,6 @@ Vector3 ReducedArm::pointVelocity(int body, const Vector3& p_BP) const {
 void ReducedArm::step(const ArmActuation& act, double h) {
   KITT_DEMAND(act.motor_velocity.size() == n_ && act.motor_max_torque.size() == n_ &&
               act.motor_cfm.size() == n_ && act.added_torque.size() == n_ && h > 0.0);
-  // C(q, qd) qd + g(q) by one Newton-Euler pass with zero acceleration.
-  qdd_.setZero(n_);
-  core::inverseDynamics(model_, dyn_, qd_, qdd_, params_.gravity_W, bias_);
-  tau_free_ = act.added_torque + tau_applied_ - bias_;
-
   bool all_hard = true;
   for (int j = 0; j < n_; ++j) {
     const auto u = idx(j);
@@ -139,7 +134,14 @@ void ReducedArm::step(const ArmActuation& act, double h) {
     for (int j = 0; j < n_ && done; ++j) done = tau_c_(j) >= lo_(j) && tau_c_(j) <= hi_(j);
     if (done) v_ = target_;
   }
-  if (!done) settled = solveRows(h);
+  if (!done) {
+    // C(q, qd) qd + g(q) by one Newton-Euler pass with zero acceleration (only here: the
+    // tracking fast path above needs none).
+    qdd_.setZero(n_);
+    core::inverseDynamics(model_, dyn_, qd_, qdd_, params_.gravity_W, bias_);
+    tau_free_ = act.added_torque + tau_applied_ - bias_;
+    settled = solveRows(h);
+  }
   if (!settled) ++unsettled_;
 
   qd_ = v_;

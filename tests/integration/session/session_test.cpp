@@ -22,6 +22,7 @@
 #include <nlohmann/json.hpp>
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -297,6 +298,9 @@ struct LoggedRun {
   double max_contact_ee_error = 0.0;  // with contact (‖f_e‖ >= 2 N or a contact link), m
   double max_primitive_error = 0.0;   // against the primitive's own reference, m
   double end_primitive_error = 0.0;   // the same at the run's last status, m
+  double max_ee_speed = 0.0;  // measured flange speed between consecutive statuses, m/s
+  int64_t prev_utime = -1;
+  std::array<double, 3> prev_ee{};
   double free_ss = 0.0;  // sum of squared EE errors without contact (‖f_e‖ < 2 N), m^2
   int free_n = 0;
   int desired[3] = {0, 0, 0};
@@ -356,6 +360,15 @@ std::vector<LoggedRun> readRuns(const fs::path& path, int& bad, int& null_space_
       r.max_ee_error = std::max(r.max_ee_error, m.ee_position_error);
       r.max_primitive_error = std::max(r.max_primitive_error, m.ee_primitive_error);
       r.end_primitive_error = m.ee_primitive_error;
+      if (r.prev_utime >= 0 && m.utime > r.prev_utime) {
+        const double dx = m.ee_position_measured[0] - r.prev_ee[0];
+        const double dy = m.ee_position_measured[1] - r.prev_ee[1];
+        const double dz = m.ee_position_measured[2] - r.prev_ee[2];
+        const double dt = 1e-6 * static_cast<double>(m.utime - r.prev_utime);
+        r.max_ee_speed = std::max(r.max_ee_speed, std::sqrt(dx * dx + dy * dy + dz * dz) / dt);
+      }
+      r.prev_utime = m.utime;
+      for (int i = 0; i < 3; ++i) r.prev_ee[static_cast<size_t>(i)] = m.ee_position_measured[i];
       if (m.force_norm < 2.0 && m.contact_link.empty()) {
         r.free_ss += m.ee_position_error * m.ee_position_error;
         ++r.free_n;
@@ -499,6 +512,11 @@ TEST_F(Session, ThresholdsSelectTheStacksOfThePaper) {
   for (size_t k = 0; k < 3; ++k) {
     EXPECT_LT(runs[k].end_primitive_error, 0.00035) << "thresholds execution " << k + 1;
   }
+  // The way back is no snap: the flange's peak speed in (5, 5) (measured 0.19 m/s, after the
+  // push) stays within twice that of the primitive's own motion ((5, 30), T_ic in the null space
+  // of T_ee: measured 0.13 m/s).
+  EXPECT_LT(runs[0].max_ee_speed, 2.0 * runs[1].max_ee_speed);
+  EXPECT_LT(runs[1].max_ee_speed, 0.27);
   std::printf("thresholds: desired [Tee,Tic] / [Tic,Tee] steps: (5,5) %d / %d, (5,30) %d / %d, "
               "(5,15) %d / %d; (5,30) max force %.1f N\n",
               runs[0].desired[1], runs[0].desired[2], runs[1].desired[1], runs[1].desired[2],
@@ -508,6 +526,8 @@ TEST_F(Session, ThresholdsSelectTheStacksOfThePaper) {
               1e3 * runs[0].max_contact_ee_error, 1e3 * runs[0].max_ee_error,
               1e3 * runs[1].max_contact_ee_error, 1e3 * runs[1].max_ee_error,
               1e3 * runs[2].max_contact_ee_error, 1e3 * runs[2].max_ee_error);
+  std::printf("thresholds: peak flange speed (5,5) %.3f m/s, (5,30) %.3f m/s, (5,15) %.3f m/s\n",
+              runs[0].max_ee_speed, runs[1].max_ee_speed, runs[2].max_ee_speed);
   std::printf("thresholds: against the primitive, max / at the end: (5,5) %.2f / %.2f mm, "
               "(5,30) %.2f / %.2f mm, (5,15) %.2f / %.2f mm\n",
               1e3 * runs[0].max_primitive_error, 1e3 * runs[0].end_primitive_error,
