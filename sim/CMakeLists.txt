@@ -8,6 +8,7 @@ add_library(kitt_sim_core STATIC
   src/ode_arm.cpp
   src/reduced_arm.cpp
   src/scenario.cpp
+  src/sensing.cpp
   src/simulator.cpp)
 add_library(kitt::sim_core ALIAS kitt_sim_core)
 target_include_directories(kitt_sim_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)

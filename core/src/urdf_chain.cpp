@@ -93,9 +93,16 @@ BodyInertial linkInertial(const std::string& source, const urdf::Link& link) {
   return out;
 }
 
-// Adds inertia @p add (expressed in frame A, placed by X_BA) to the lumped inertia @p acc of B.
 void lumpInto(BodyInertial& acc, const BodyInertial& add, const Isometry3& X_BA) {
-  if (add.mass <= 0.0) return;
+  acc = lumpInertials(acc, add, X_BA);
+}
+
+}  // namespace
+
+BodyInertial lumpInertials(const BodyInertial& acc, const BodyInertial& add,
+                           const Isometry3& X_BA) {
+  if (add.mass <= 0.0) return acc;
+  BodyInertial out;
   const double m = acc.mass + add.mass;
   const Vector3 c_add = X_BA * add.com_B;
   const Vector3 c = (acc.mass * acc.com_B + add.mass * c_add) / m;
@@ -104,12 +111,36 @@ void lumpInto(BodyInertial& acc, const BodyInertial& add, const Isometry3& X_BA)
   auto shift = [](double mass, const Vector3& d) {
     return mass * (d.squaredNorm() * Matrix3::Identity() - d * d.transpose());
   };
-  acc.I_Bcom_B = acc.I_Bcom_B + shift(acc.mass, acc.com_B - c) + I_add + shift(add.mass, c_add - c);
-  acc.com_B = c;
-  acc.mass = m;
+  out.I_Bcom_B = acc.I_Bcom_B + shift(acc.mass, acc.com_B - c) + I_add + shift(add.mass, c_add - c);
+  out.com_B = c;
+  out.mass = m;
+  return out;
 }
 
-}  // namespace
+KinematicModel KinematicModel::withBodyInertial(int b, const BodyInertial& inertial) const {
+  const std::string where = source_ + ": body " + std::to_string(b);
+  if (b < 1 || b > numJoints()) {
+    throw ConfigError(where + ": expected a moving body 1.." + std::to_string(numJoints()));
+  }
+  if (!std::isfinite(inertial.mass) || inertial.mass < 0.0) {
+    throw ConfigError(where + " (" + bodyName(b) + "): mass " + fmt(inertial.mass) +
+                      " kg, expected finite and >= 0");
+  }
+  if (!inertial.com_B.allFinite() || !inertial.I_Bcom_B.allFinite()) {
+    throw ConfigError(where + " (" + bodyName(b) + "): non-finite centre of mass or inertia");
+  }
+  if (inertial.mass > 0.0) {
+    const Matrix3& I = inertial.I_Bcom_B;
+    const double smallest = Eigen::SelfAdjointEigenSolver<Matrix3>(I).eigenvalues().minCoeff();
+    if (!I.isApprox(I.transpose(), 1e-12) || !(smallest > 0.0)) {
+      throw ConfigError(where + " (" + bodyName(b) + "): inertia not symmetric positive " +
+                        "definite (smallest eigenvalue " + fmt(smallest) + " kg m^2)");
+    }
+  }
+  KinematicModel out = *this;
+  out.inertials_[static_cast<size_t>(b)] = inertial;
+  return out;
+}
 
 // Friend of KinematicModel: the only code that fills it.
 class UrdfChainBuilder {

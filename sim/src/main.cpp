@@ -63,6 +63,10 @@ int main(int argc, char** argv) {
   app.add_option("--base", base, "base link (default: the config's base_link)");
   app.add_option("--tip", tip, "tip link (default: the config's tip_link)");
   app.add_option("--scenario", scenario_path, "scenario YAML: obstacles and the simulated human");
+  std::string sensing;
+  app.add_option("--sensing", sensing,
+                 "ideal or realistic: replaces the scenario's sensing block (sim/README.md)")
+      ->check(CLI::IsMember({"ideal", "realistic"}));
   app.add_option("--rate", node_cfg.rate,
                  "simulated seconds per wall second (1 = real time, 0 = as fast as possible)")
       ->capture_default_str();
@@ -142,6 +146,7 @@ int main(int argc, char** argv) {
     if (!scenario_path.empty()) {
       scenario = kitt::sim::loadScenario(resolveDataPath(scenario_path), model);
     }
+    if (!sensing.empty()) scenario.sensing = kitt::sim::sensingPreset(sensing, "--sensing");
     params.mode = mode == "torque" ? ControlMode::kTorque : ControlMode::kPosition;
     params.engine = engine == "ode" ? kitt::sim::Engine::kOde : kitt::sim::Engine::kReduced;
     if (!fri_remote.empty()) {
@@ -193,13 +198,15 @@ int main(int argc, char** argv) {
     kitt::sim::SimNode node(lcm, sim, node_cfg);
 
     std::fprintf(stderr,
-                 "kitt-sim: %s (%d joints, %s to %s), mode %s, engine %s, %s, scenario %s\n",
+                 "kitt-sim: %s (%d joints, %s to %s), mode %s, engine %s, %s, scenario %s, "
+                 "sensing %s\n",
                  urdf_path.c_str(), model.numJoints(), model.baseLinkName().c_str(),
                  model.tipLinkName().c_str(), kitt::sim::toString(params.mode),
                  kitt::sim::toString(params.engine),
                  node_cfg.lockstep ? "lockstep"
                                    : (node_cfg.rate > 0 ? "paced to wall clock" : "unpaced"),
-                 scenario_path.empty() ? "(none)" : scenario_path.c_str());
+                 scenario_path.empty() ? "(none)" : scenario_path.c_str(),
+                 scenario.sensing.describe().c_str());
     const auto wall0 = std::chrono::steady_clock::now();
     node.run(g_stop);
     const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0)

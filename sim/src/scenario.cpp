@@ -264,6 +264,65 @@ Interaction parseInteraction(const Reader& rd, const YAML::Node& n, const std::s
 
 }  // namespace
 
+SensingParams parseSensing(const Reader& rd, const YAML::Node& n) {
+  if (n.IsScalar()) return sensingPreset(n.Scalar(), rd.source + ": sensing");
+  rd.map(n, "sensing");
+  const char* known[] = {"preset", "seed", "torque_bias", "torque_noise", "payload",
+                         "inertia_error", "cycle_jitter", "hand"};
+  bool custom = false;
+  for (const auto& kv : n) {
+    const std::string key = kv.first.Scalar();
+    bool ok = false;
+    for (const char* k : known) ok = ok || key == k;
+    if (!ok) {
+      rd.fail("sensing." + key, "unknown key (expected preset, seed, torque_bias, torque_noise, "
+                                "payload, inertia_error, cycle_jitter or hand)");
+    }
+    custom = custom || key != "preset";
+  }
+  SensingParams s = n["preset"] ? sensingPreset(rd.text(n["preset"], "sensing.preset"),
+                                                rd.source + ": sensing.preset")
+                                : idealSensing();
+  if (custom) s.preset = "custom";
+  if (const YAML::Node seed = n["seed"]) {
+    const double v = rd.number(seed, "sensing.seed");
+    if (v < 0.0 || v != std::floor(v)) rd.fail("sensing.seed", "expected a whole number >= 0");
+    s.seed = static_cast<uint64_t>(v);
+  }
+  s.torque_bias = rd.nonNegative(n, "torque_bias", "sensing", s.torque_bias);
+  s.torque_noise = rd.nonNegative(n, "torque_noise", "sensing", s.torque_noise);
+  s.inertia_error = rd.nonNegative(n, "inertia_error", "sensing", s.inertia_error);
+  s.cycle_jitter = rd.nonNegative(n, "cycle_jitter", "sensing", s.cycle_jitter);
+  if (const YAML::Node p = n["payload"]) {
+    rd.map(p, "sensing.payload");
+    for (const auto& kv : p) {
+      const std::string key = kv.first.Scalar();
+      if (key != "mass" && key != "com") {
+        rd.fail("sensing.payload." + key, "unknown key (expected mass or com)");
+      }
+    }
+    s.payload_mass = rd.nonNegative(p, "mass", "sensing.payload", s.payload_mass);
+    if (p["com"]) s.payload_com = rd.vec3(p["com"], "sensing.payload.com");
+  }
+  if (const YAML::Node h = n["hand"]) {
+    rd.map(h, "sensing.hand");
+    for (const auto& kv : h) {
+      const std::string key = kv.first.Scalar();
+      if (key != "grip_along" && key != "tremor" && key != "tremor_hz" &&
+          key != "reaction_delay") {
+        rd.fail("sensing.hand." + key,
+                "unknown key (expected grip_along, tremor, tremor_hz or reaction_delay)");
+      }
+    }
+    s.hand.grip_along = rd.nonNegative(h, "grip_along", "sensing.hand", s.hand.grip_along);
+    s.hand.tremor = rd.nonNegative(h, "tremor", "sensing.hand", s.hand.tremor);
+    s.hand.tremor_hz = rd.positive(h, "tremor_hz", "sensing.hand", s.hand.tremor_hz);
+    s.hand.reaction_delay =
+        rd.nonNegative(h, "reaction_delay", "sensing.hand", s.hand.reaction_delay);
+  }
+  return s;
+}
+
 Scenario parseScenario(const std::string& yaml, const core::KinematicModel& model,
                        const std::string& source) {
   Reader rd{source};
@@ -279,11 +338,12 @@ Scenario parseScenario(const std::string& yaml, const core::KinematicModel& mode
   rd.map(root, "top level");
   for (const auto& kv : root) {
     const std::string key = kv.first.Scalar();
-    if (key != "obstacles" && key != "interactions") {
-      rd.fail(key, "unknown key (expected 'obstacles' or 'interactions')");
+    if (key != "obstacles" && key != "interactions" && key != "sensing") {
+      rd.fail(key, "unknown key (expected 'obstacles', 'interactions' or 'sensing')");
     }
   }
   try {
+    if (const YAML::Node sensing = root["sensing"]) s.sensing = parseSensing(rd, sensing);
     if (const YAML::Node obs = root["obstacles"]) {
       if (!obs.IsSequence()) rd.fail("obstacles", "expected a list");
       for (size_t i = 0; i < obs.size(); ++i) {
@@ -429,6 +489,13 @@ void armInteractions(const Scenario& scenario, HumanModel& human, double t) {
 
 Vector3 humanStep(const Scenario& scenario, int k, InteractionState& st, double t, double dt,
                   const Vector3& p_W, const Vector3& v_W, Vector3& target_W) {
+  return humanStep(scenario, k, st, t, dt, p_W, v_W, p_W, v_W, target_W);
+}
+
+Vector3 humanStep(const Scenario& scenario, int k, InteractionState& st, double t, double dt,
+                  const Vector3& p_now_W, const Vector3& v_now_W, const Vector3& p_W,
+                  const Vector3& v_W, Vector3& target_W) {
+  // p_W, v_W: what the human perceives (its decisions); p_now_W, v_now_W: the grip's spring.
   const Interaction& it = scenario.interactions[idx(k)];
   target_W = p_W;
   if (st.phase == InteractionPhase::kDone) return Vector3::Zero();
@@ -476,7 +543,7 @@ Vector3 humanStep(const Scenario& scenario, int k, InteractionState& st, double 
     st.phase = InteractionPhase::kActive;
     st.t_start = t;
     st.force_limit = it.force_initial;
-    st.start_point_W = p_W;
+    st.start_point_W = p_now_W;  // the hand takes the point where it is
     st.push_W.setZero();
     st.window_start = t;
     st.window_distance = -1.0;
@@ -529,7 +596,7 @@ Vector3 humanStep(const Scenario& scenario, int k, InteractionState& st, double 
     const double pn = st.push_W.norm();
     if (pn > it.force_max) st.push_W *= it.force_max / pn;
   }
-  Vector3 f = it.stiffness * (target_W - p_W) - it.damping * v_W + st.push_W;
+  Vector3 f = it.stiffness * (target_W - p_now_W) - it.damping * v_now_W + st.push_W;
   const double fn = f.norm();
   if (fn > st.force_limit) f *= st.force_limit / fn;
   return f;

@@ -273,6 +273,7 @@ void SimNode::publishWorld() {
     m.human_target[k] = h.active ? h.target_W(k) : 0.0;
     m.human_force[k] = h.active ? h.force_W(k) : 0.0;
   }
+  if (m.sensing.empty()) m.sensing = sc.sensing.describe();
   lcm_.publish(channels::kSimWorld, &m);
 }
 

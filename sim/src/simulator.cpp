@@ -50,7 +50,9 @@ Simulator::Simulator(const core::KinematicModel& model, const JointVector& q_sta
     : model_(model),
       params_(params),
       scenario_(scenario),
+      arm_model_(model),
       n_(model.numJoints()),
+      noise_(scenario.sensing, model.numJoints()),
       obs_dyn_(model_) {
   const SimParams& p = params_;
   require(p.dt > 0.0 && p.dt <= 0.1, "dt", p.dt, "in (0, 0.1] s");
@@ -65,14 +67,28 @@ Simulator::Simulator(const core::KinematicModel& model, const JointVector& q_sta
           ">= 0 Nm s/rad");
   require(p.link_radius >= 0.0, "link_radius", p.link_radius, ">= 0 m");
   validateScenario(scenario_, model_);
+  validateSensing(scenario_.sensing, p.dt, scenario_.source);
 
   dt_us_ = std::llround(p.dt * 1e6);
+  dt_ = p.dt;
+  arm_model_ = kitt::sim::physicalArm(model_, scenario_.sensing);
   if (p.engine == Engine::kOde) {
-    arm_ = std::make_unique<OdeArm>(model_, q_start, p.ode);
+    arm_ = std::make_unique<OdeArm>(arm_model_, q_start, p.ode);
   } else {
-    arm_ = std::make_unique<ReducedArm>(model_, q_start, p.ode);
+    arm_ = std::make_unique<ReducedArm>(arm_model_, q_start, p.ode);
   }
   human_.reset(scenario_);
+  // The hand grips grip_along of the link's segment nearer its joint (the body frame's origin)
+  // than the scenario's point, and steers the scenario's point (the tool, the elbow) from
+  // there; it has perceived the start pose for as long as it can remember.
+  const HandRealism& hand = scenario_.sensing.hand;
+  const size_t delay_steps = static_cast<size_t>(std::llround(hand.reaction_delay / p.dt));
+  for (const Interaction& it : scenario_.interactions) {
+    const Vector3 p_BP = it.p_BP - hand.grip_along * model_.bodyEndPoint(it.body);
+    grip_p_BP_.push_back(p_BP);
+    seen_p_.emplace_back(delay_steps + 1, arm_->pointPosition(it.body, it.p_BP));
+    seen_v_.emplace_back(delay_steps + 1, Vector3::Zero());
+  }
   obs_params_.gain = p.observer_gain;
   obs_params_.gravity_W = p.ode.gravity_W;
 
@@ -141,6 +157,8 @@ const SimOutput& Simulator::step(const SimInput& in) {
   if (params_.mode == ControlMode::kTorque) {
     core::gravityTorques(model_, obs_dyn_, params_.ode.gravity_W, g_);
   }
+  const int64_t cycle_us = noise_.cycleUs(dt_us_);
+  dt_ = static_cast<double>(cycle_us) * 1e-6;
   processCommand(in);
   for (int i = 0; i < in.num_pushes && i < kMaxPushes; ++i) {
     const Push& p = in.pushes[idx(i)];
@@ -159,7 +177,7 @@ const SimOutput& Simulator::step(const SimInput& in) {
   }
   actuate();
   applyForces();
-  arm_->step(act_, params_.dt);
+  arm_->step(act_, dt_);
   if (!arm_->finite()) {
     out_.healthy = false;
     return out_;
@@ -216,7 +234,7 @@ void Simulator::processCommand(const SimInput& in) {
           const core::JointLimits& l = model_.jointLimits(j);
           const double v = std::clamp(cmd.q(j), l.lower, l.upper);
           if (v != cmd.q(j)) clamped = true;
-          const double step_max = l.velocity * params_.dt;
+          const double step_max = l.velocity * dt_;
           const double w = std::clamp(v, q_target_(j) - step_max, q_target_(j) + step_max);
           if (w != v) step_limited = true;
           q_target_(j) = w;
@@ -270,8 +288,7 @@ void Simulator::actuate() {
     // limit, reaches the target in one step whenever the limits allow (reference note 2.4).
     for (int j = 0; j < n_; ++j) {
       const core::JointLimits& l = model_.jointLimits(j);
-      act_.motor_velocity(j) =
-          std::clamp((q_target_(j) - q(j)) / params_.dt, -l.velocity, l.velocity);
+      act_.motor_velocity(j) = std::clamp((q_target_(j) - q(j)) / dt_, -l.velocity, l.velocity);
       act_.motor_max_torque(j) = l.effort;
     }
   } else {
@@ -314,6 +331,8 @@ void Simulator::applyForces() {
   h.completed = 0;
   const double t = static_cast<double>(out_.status.utime) * 1e-6;
   armInteractions(scenario_, human_, t);
+  const size_t ring = seen_p_.empty() ? 1 : seen_p_.front().size();
+  const size_t head = static_cast<size_t>(seen_head_);
   for (int k = 0; k < static_cast<int>(scenario_.interactions.size()); ++k) {
     const Interaction& it = scenario_.interactions[idx(k)];
     InteractionState& st = human_.states[idx(k)];
@@ -321,33 +340,44 @@ void Simulator::applyForces() {
       ++h.completed;
       continue;
     }
+    // The human steers the scenario's point P (its targets and start conditions are about P)
+    // and holds the link at the grip point G, where its force acts and its tissue damps. Its
+    // decisions use P as perceived reaction_delay ago (the ring's oldest sample).
+    const Vector3& p_BG = grip_p_BP_[idx(k)];
     const Vector3 p_W = arm_->pointPosition(it.body, it.p_BP);
     const Vector3 v_W = arm_->pointVelocity(it.body, it.p_BP);
+    const Vector3 v_grip_W = p_BG == it.p_BP ? v_W : arm_->pointVelocity(it.body, p_BG);
+    seen_p_[idx(k)][head] = p_W;
+    seen_v_[idx(k)][head] = v_W;
+    const size_t then = (head + 1) % ring;
     Vector3 target_W;
-    const Vector3 f = humanStep(scenario_, k, st, t, params_.dt, p_W, v_W, target_W);
+    Vector3 f = humanStep(scenario_, k, st, t, dt_, p_W, v_grip_W, seen_p_[idx(k)][then],
+                          seen_v_[idx(k)][then], target_W);
     if (st.phase == InteractionPhase::kDone) {
       ++h.completed;
       continue;
     }
     if (st.phase != InteractionPhase::kActive) continue;
-    arm_->addForce(it.body, it.p_BP, f);
-    core::pointPositionJacobian(model_, obs_dyn_.kin, it.body, it.p_BP, Jv_);
+    f += noise_.tremor(t);
+    arm_->addForce(it.body, p_BG, f);
+    core::pointPositionJacobian(model_, obs_dyn_.kin, it.body, p_BG, Jv_);
     tau_true.noalias() += Jv_.transpose() * f;
     if (!h.active) {
       h.active = true;
       h.interaction = k;
       h.body = it.body;
-      h.point_W = p_W;
+      h.point_W = p_BG == it.p_BP ? p_W : arm_->pointPosition(it.body, p_BG);
       h.target_W = target_W;
       h.force_W = f;
       h.force_limit = st.force_limit;
     }
   }
+  seen_head_ = static_cast<int>((head + 1) % ring);
 }
 
 void Simulator::measure() {
   const JointVector& q = arm_->angles();
-  const double dt = params_.dt;
+  const double dt = dt_;
   qd_raw_ = (q - q_prev_) / dt;
   q_prev_ = q;
   if (params_.velocity_filter_hz > 0.0) {
@@ -360,7 +390,7 @@ void Simulator::measure() {
   arm_->rates(out_.qd_true);
 
   core::RobotStatus& s = out_.status;
-  s.utime += dt_us_;
+  s.utime += std::llround(dt * 1e6);
   s.q = q;
   s.qd = qd_filt_;
   // Measured torque: what the joint transmits = constraint (motor, stop) torque + the torque
@@ -380,6 +410,8 @@ void Simulator::measure() {
   // finite difference) and the measured joint torques.
   core::momentumObserverStep(model_, obs_dyn_, obs_params_, obs_, q, qd_raw_, s.tau, dt);
   s.tau_ext = obs_.residual;
+  // The estimate as a KRC would publish it: its bias and noise (sensing block; none if ideal).
+  noise_.corruptTorques(s.tau_ext);
 
   out_.X_WT = core::tipPose(model_, obs_dyn_.kin);
   core::tipJacobian(model_, obs_dyn_.kin, J_);

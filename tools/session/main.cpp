@@ -150,6 +150,7 @@ int main(int argc, char** argv) {
   std::string robot = "sim";
   int fri_port = 49938;
   double fri_cycle = 0.004;
+  std::string sensing;
   app.add_option("scenarios", scenarios, "scenario files, run in order")->required();
   app.add_option("--lcm-url", url, "LCM bus (default: $LCM_DEFAULT_URL, else udpm ttl=0)");
   app.add_option("--run-dir", run_dir, "where logs go (default: logs/<timestamp>)");
@@ -188,6 +189,10 @@ int main(int argc, char** argv) {
                  "machine misses 1 ms answers and the KRC falls back to monitor mode)")
       ->check(CLI::Range(0.001, 0.1))
       ->capture_default_str();
+  app.add_option("--sensing", sensing,
+                 "ideal or realistic sensing and hand in kitt-sim for every scenario, replacing "
+                 "their sensing blocks (sim/README.md)")
+      ->check(CLI::IsMember({"ideal", "realistic"}));
   CLI11_PARSE(app, argc, argv);
 
   if (console_port > 0 && !netns) relay = true;
@@ -244,6 +249,7 @@ int main(int argc, char** argv) {
     options.robot = robot_kind;
     options.fri_port = fri_port;
     options.fri_cycle = fri_cycle;
+    options.sensing = sensing;
     kitt::harness::Child console;
     if (console_port == 0 && !shots_dir.empty()) console_port = freePort();
     if (console_port > 0) {

@@ -531,6 +531,10 @@ ScenarioResult runScenario(const ScenarioSpec& scenario, const SessionOptions& o
       // Gated lockstep: the sim steps only when this process lets it (runPhase below).
       std::vector<std::string> sim = {"--lockstep", "--gate", "--rate", "0"};
       for (std::string& a : args("sim")) sim.push_back(std::move(a));
+      if (!options.sensing.empty()) {
+        sim.push_back("--sensing");
+        sim.push_back(options.sensing);
+      }
       group.start(spec("kitt-sim", options.bin_dir + "/kitt-sim", sim));
     } else if (options.robot == SessionRobot::kFriSim) {
       // The FRI path: kitt-fri publishes LWR_STATUS and takes LWR_COMMAND; kitt-sim plays the
@@ -541,6 +545,10 @@ ScenarioResult runScenario(const ScenarioSpec& scenario, const SessionOptions& o
       std::vector<std::string> sim = {"--fri", "127.0.0.1:" + port, "--fri-cycle",
                                       std::to_string(options.fri_cycle)};
       for (std::string& a : args("sim")) sim.push_back(std::move(a));
+      if (!options.sensing.empty()) {
+        sim.push_back("--sensing");
+        sim.push_back(options.sensing);
+      }
       group.start(spec("kitt-sim", options.bin_dir + "/kitt-sim", sim));
     }
   } catch (const std::exception& e) {

@@ -138,6 +138,9 @@ struct SessionOptions {
   /// without an answer, which a loaded 2-core machine reaches by scheduling alone at 1 ms (seen:
   /// 3 fallbacks and 8 % of the cycles missed in a 63 s session beside builds).
   double fri_cycle = 0.004;
+  /// "ideal" or "realistic": kitt-sim --sensing, replacing each scenario's sensing block;
+  /// empty: the blocks as written.
+  std::string sensing;
 };
 
 /// Result of one scenario.

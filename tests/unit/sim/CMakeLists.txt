@@ -5,3 +5,4 @@ kitt_add_test(NAME sim_scenario_test LABEL unit SOURCES sim_scenario_test.cpp LI
 kitt_add_test(NAME sim_core_no_lcm_test LABEL unit SOURCES core_no_lcm_test.cpp
   LIBS kitt::sim_core)
 kitt_add_test(NAME sim_engines_test LABEL unit SOURCES sim_engines_test.cpp LIBS kitt::sim)
+kitt_add_test(NAME sim_sensing_test LABEL unit SOURCES sim_sensing_test.cpp LIBS kitt::sim)

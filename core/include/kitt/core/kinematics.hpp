@@ -38,6 +38,12 @@ struct BodyInertial {
   Matrix3 I_Bcom_B = Matrix3::Zero();
 };
 
+/// @p acc with @p add lumped into it (both rigidly attached to one body): masses add, the
+/// centre of mass is their weighted mean and the inertias are moved to it by the parallel-axis
+/// theorem. @p add is given in frame A, placed in the body's frame by X_BA. RT-safe: yes.
+BodyInertial lumpInertials(const BodyInertial& acc, const BodyInertial& add,
+                           const Isometry3& X_BA = Isometry3::Identity());
+
 /// A URDF link frame on the chain: the body it belongs to and its pose in that body's frame.
 struct LinkFrame {
   std::string name;
@@ -113,6 +119,13 @@ class KinematicModel {
 
   /// Body whose URDF name is @p name (a link folded into a body maps to that body), or -1.
   int findBody(const std::string& name) const;
+
+  /// A copy of this model whose body @p b (1..n) has @p inertial instead (a different payload,
+  /// a mis-estimated link: the model a controller or an observer believes in).
+  /// @throws ConfigError naming the body and the value when b is out of range, the mass is
+  ///   negative or not finite, the centre of mass not finite, or the inertia of a body with mass
+  ///   not symmetric positive definite. RT-safe: no.
+  KinematicModel withBodyInertial(int b, const BodyInertial& inertial) const;
 
  private:
   KinematicModel() = default;

@@ -21,6 +21,7 @@
 
 #include "kitt/core/kinematics.hpp"
 #include "kitt/core/types.hpp"
+#include "kitt/sim/sensing.hpp"
 
 namespace kitt::sim {
 
@@ -89,11 +90,12 @@ struct Interaction {
   double duration = 10.0;          ///< longest the interaction lasts, s
 };
 
-/// Obstacles and interactions.
+/// Obstacles, interactions and how realistic the sensing and the hand are.
 struct Scenario {
   std::string source;
   std::vector<Obstacle> obstacles;
   std::vector<Interaction> interactions;
+  SensingParams sensing;
 };
 
 /// Load and validate a scenario file against @p model (links resolved to bodies).
@@ -172,6 +174,16 @@ void armInteractions(const Scenario& scenario, HumanModel& human, double t);
 /// RT-safe: yes.
 core::Vector3 humanStep(const Scenario& scenario, int k, InteractionState& state, double t,
                         double dt, const core::Vector3& p_W, const core::Vector3& v_W,
+                        core::Vector3& target_W);
+
+/// Same, for a human who reacts late and holds the link away from the point it steers: the
+/// decisions (start, reached, following or not, the integral push) use the point as perceived
+/// (@p seen_p_W, @p seen_v_W: reaction_delay ago); the spring acts on the point as it is
+/// (@p p_W, also where the hand takes it) and the damping on the velocity of the held point
+/// (@p v_W). RT-safe: yes.
+core::Vector3 humanStep(const Scenario& scenario, int k, InteractionState& state, double t,
+                        double dt, const core::Vector3& p_W, const core::Vector3& v_W,
+                        const core::Vector3& seen_p_W, const core::Vector3& seen_v_W,
                         core::Vector3& target_W);
 
 }  // namespace kitt::sim

@@ -34,6 +34,7 @@
 #include "kitt/sim/arm_world.hpp"
 #include "kitt/sim/ode_arm.hpp"
 #include "kitt/sim/scenario.hpp"
+#include "kitt/sim/sensing.hpp"
 
 namespace kitt::sim {
 
@@ -175,7 +176,13 @@ class Simulator {
   /// Current simulated time, µs.
   int64_t utime() const { return out_.status.utime; }
 
+  /// The model everyone believes in (the URDF): the observer's, the controller's.
   const core::KinematicModel& model() const { return model_; }
+  /// The arm the physics simulates (model() with the sensing block's payload and inertia
+  /// errors; equal to it under ideal sensing).
+  const core::KinematicModel& physicalArm() const { return arm_model_; }
+  /// The sensing errors' random source (its bias, for tests).
+  const SensingNoise& sensingNoise() const { return noise_; }
   const SimParams& params() const { return params_; }
   const Scenario& scenario() const { return scenario_; }
   int numJoints() const { return model_.numJoints(); }
@@ -198,13 +205,23 @@ class Simulator {
   core::KinematicModel model_;
   SimParams params_;
   Scenario scenario_;
+  core::KinematicModel arm_model_;  // the physics' arm (before arm_, which refers to it)
   int n_ = 0;
   int64_t dt_us_ = 1000;
+  double dt_ = 1e-3;  // this cycle's length, s (dt + jitter)
+  SensingNoise noise_;
   std::unique_ptr<ArmWorld> arm_;
   core::DynamicsData obs_dyn_;  // dynamics of the current configuration (observer's model)
   core::MomentumObserverParams obs_params_;
   core::MomentumObserverState obs_;
   HumanModel human_;
+  // Per interaction: the point the hand grips (body frame; the force acts there) and what the
+  // human perceived of the scenario's point (the one it steers) over the last reaction_delay: a
+  // ring of positions and velocities, the oldest at seen_head_.
+  std::vector<core::Vector3> grip_p_BP_;
+  std::vector<std::vector<core::Vector3>> seen_p_;
+  std::vector<std::vector<core::Vector3>> seen_v_;
+  int seen_head_ = 0;
 
   // Command state.
   bool commanded_ = false;       // an accepted command is in force
