@@ -26,6 +26,18 @@ ttc_pole: 10.0
 contact_thresholds: [1.0, 1.0, 0.6, 0.6, 0.4, 0.25, 0.25]
 force_eps: 0.02
 residual_margin: 0.05
+# Tare (controller/README.md): at TEACH and EXECUTE the arm is held still for tare_time (s,
+# 0 = off) with every joint slower than tare_rest_speed (rad/s); the window's mean tau_ext is
+# the bias subtracted from then on, and each contact threshold above becomes at least
+# tare_sigmas x the window's standard deviation. A sample with any |tau_ext| above
+# tare_max_bias (Nm: KUKA's estimate is reported off by about 1.5 Nm) is a hand on the arm and
+# restarts the window, as motion does. Without a full window in tare_max_wait (s) the command
+# goes on with the previous tare.
+tare_time: 0.2
+tare_sigmas: 6.0
+tare_rest_speed: 0.02
+tare_max_wait: 2.0
+tare_max_bias: 2.0
 # Command limits: fraction of the URDF velocity limits; acceleration, rad/s^2; margin to the
 # position limits, rad; longest integration step, s.
 velocity_scale: 0.5

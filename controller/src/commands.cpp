@@ -97,6 +97,7 @@ CommandResult applyCommand(ControllerParams& params, ControllerState& s,
       s.mode = Mode::kTeach;
       s.phase = Phase::kNone;
       s.tasks.xdot_ic.setZero();
+      detail::beginTare(params, s);
       return taken(CommandResult::kOk);
     }
     case CommandKind::kRecordStart: {
@@ -168,6 +169,8 @@ CommandResult applyCommand(ControllerParams& params, ControllerState& s,
       } else {
         detail::enterExecuteStart(params, s);
       }
+      // The impedance comparison detects no contact: no tare for it.
+      if (!impedance) detail::beginTare(params, s);
       say("executing ee v" + std::to_string(ee->version));
       return taken(CommandResult::kOk);
     }

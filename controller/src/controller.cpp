@@ -97,8 +97,15 @@ namespace detail {
 void enterIdle(ControllerState& s) {
   s.mode = Mode::kIdle;
   s.phase = Phase::kNone;
+  s.tasks.tare.active = false;  // a tare cut short keeps the previous one
   s.q_hold = s.q_cmd;
   s.tasks.desired = kStackEe;
+}
+
+void beginTare(const ControllerParams& p, ControllerState& s) {
+  if (p.tare_time <= 0.0) return;
+  s.q_hold = s.q_cmd;
+  startTare(s.tasks);
 }
 
 void holdOrientation(ControllerState& s) {
@@ -469,6 +476,36 @@ StepStatus holdStep(ControllerState& s, int64_t utime, ControllerOutput& out) {
   return StepStatus::kHeld;
 }
 
+void modeStep(const ControllerParams& p, ControllerState& s, const core::RobotStatus& status,
+              double dt, ControllerOutput& out) {
+  TaskState& ts = s.tasks;
+  switch (s.mode) {
+    case Mode::kIdle:
+    case Mode::kFault:
+    case Mode::kHeld:
+      holdVelocity(p, s);
+      ts.ttc.step(kStackEe, dt);
+      ts.desired = kStackEe;
+      break;
+    case Mode::kExecute:
+      executeStep(p, s, status, dt, out);
+      break;
+    case Mode::kTeach:
+      teachStep(p, s, status, dt);
+      break;
+    case Mode::kWaitGrasp:
+    case Mode::kWaitRelease:
+      waitStep(p, s, status, dt);
+      break;
+    case Mode::kHome:
+      homeStep(p, s, dt);
+      break;
+    case Mode::kImpedance:
+      impedanceStep(p, s, status, dt);
+      break;
+  }
+}
+
 }  // namespace
 
 // ---------------------------------------------------------------------------------------------
@@ -503,30 +540,19 @@ StepStatus step(const ControllerParams& p, const ControllerInput& input, Control
   out.ns_active = false;
   s.limited = false;
 
-  switch (s.mode) {
-    case Mode::kIdle:
-    case Mode::kFault:
-    case Mode::kHeld:
-      holdVelocity(p, s);
-      ts.ttc.step(kStackEe, dt);
-      ts.desired = kStackEe;
-      break;
-    case Mode::kExecute:
-      executeStep(p, s, status, dt, out);
-      break;
-    case Mode::kTeach:
-      teachStep(p, s, status, dt);
-      break;
-    case Mode::kWaitGrasp:
-    case Mode::kWaitRelease:
-      waitStep(p, s, status, dt);
-      break;
-    case Mode::kHome:
-      homeStep(p, s, dt);
-      break;
-    case Mode::kImpedance:
-      impedanceStep(p, s, status, dt);
-      break;
+  if (ts.tare.active) {
+    // Tare before teaching or an execution: hold still while the window at rest fills. A
+    // recording asked for meanwhile (RECORD_START right after TEACH) records the held arm.
+    tareStep(p, status, dt, ts);
+    holdVelocity(p, s);
+    ts.ttc.step(kStackEe, dt);
+    ts.desired = kStackEe;
+    if (s.mode == Mode::kTeach && s.recording) {
+      record(p, s, status, s.rec_time);
+      s.rec_time += dt;
+    }
+  } else {
+    modeStep(p, s, status, dt, out);
   }
 
   out.command.utime = status.utime;

@@ -30,6 +30,9 @@ ControllerNode::ControllerNode(lcm::LCM& lcm, Controller& controller)
   for (int i = 0; i < kNumStacks; ++i) {
     ttc_msg_.stack_names[static_cast<size_t>(i)] = stackName(i);
   }
+  ttc_msg_.num_joints = n_;
+  ttc_msg_.tau_bias.assign(static_cast<size_t>(n_), 0.0);
+  ttc_msg_.contact_threshold.assign(static_cast<size_t>(n_), 0.0);
   ttc_msg_.contact_link.reserve(64);
   ttc_msg_.ns_link.reserve(64);
   ttc_msg_.primitive.reserve(64);
@@ -146,6 +149,14 @@ void ControllerNode::publishStatus() {
                       controller_.counters().rejected_commands +
                       controller_.counters().rejected_primitives;
   m.limited_steps = controller_.counters().limited_steps;
+  const TaskState& ts = controller_.state().tasks;
+  m.taring = ts.tare.active;
+  for (int j = 0; j < n_; ++j) {
+    m.tau_bias[static_cast<size_t>(j)] = ts.tare.bias(j);
+    m.contact_threshold[static_cast<size_t>(j)] = ts.force.torque_threshold(j);
+  }
+  m.tares = static_cast<int32_t>(ts.tare.count);
+  m.tare_failures = static_cast<int32_t>(ts.tare.failures);
   publish(channels::kTtcStatus, m);
 }
 

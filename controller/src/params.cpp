@@ -50,6 +50,13 @@ bool forEachCheck(const ControllerParams& p, int n, F&& fail) {
             nonnegative("home_min_time", p.home_min_time) &&
             nonnegative("touch_release_time", p.touch_release_time) &&
             nonnegative("min_correction_time", p.min_correction_time) &&
+            nonnegative("tare_time", p.tare_time) &&
+            ((p.tare_time <= 10.0) || fail("tare_time", p.tare_time, "<= 10 s")) &&
+            positive("tare_sigmas", p.tare_sigmas) &&
+            positive("tare_rest_speed", p.tare_rest_speed) &&
+            positive("tare_max_bias", p.tare_max_bias) &&
+            (p.tare_max_wait >= p.tare_time ||
+             fail("tare_max_wait", p.tare_max_wait, ">= tare_time")) &&
             positive("record_period", p.record_period) &&
             positive("max_record_time", p.max_record_time) &&
             (p.max_record_time / p.record_period <= 1e6 ||
@@ -132,6 +139,8 @@ SetParamResult setParam(ControllerParams& p, const std::string& name, double v) 
       {"touch_release_time", &ControllerParams::touch_release_time},
       {"min_correction_time", &ControllerParams::min_correction_time},
       {"approach_speed", &ControllerParams::approach_speed},
+      {"tare_time", &ControllerParams::tare_time},
+      {"tare_sigmas", &ControllerParams::tare_sigmas},
       {"setpoint_tolerance", &ControllerParams::setpoint_tolerance},
       {"setpoint_hold_time", &ControllerParams::setpoint_hold_time},
       {"impedance_stiffness", &ControllerParams::impedance_stiffness},

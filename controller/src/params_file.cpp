@@ -54,6 +54,12 @@ ControllerParams loadParams(const std::string& path, int num_joints) {
         p.max_record_time = v;
       } else if (key == "impedance_joint_damping") {
         p.impedance_joint_damping = v;
+      } else if (key == "tare_rest_speed") {
+        p.tare_rest_speed = v;
+      } else if (key == "tare_max_wait") {
+        p.tare_max_wait = v;
+      } else if (key == "tare_max_bias") {
+        p.tare_max_bias = v;
       } else if (key == "same_point_tolerance") {
         p.force.same_point_tolerance = v;
       } else {

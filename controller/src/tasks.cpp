@@ -30,6 +30,12 @@ TaskState::TaskState(const core::KinematicModel& model, const ControllerParams& 
   x_ori.setZero(3);
   qdot.setZero(n);
   qdot_prev.setZero(n);
+  tare.sum.setZero(n);
+  tare.sum_sq.setZero(n);
+  tare.bias.setZero(n);
+  tare.sigma.setZero(n);
+  tau_ext.setZero(n);
+  force = params.force;
   vel_limit = model.velocityLimits() * params.velocity_scale;
   lower = model.lowerLimits().array() + params.position_margin;
   upper = model.upperLimits().array() - params.position_margin;
@@ -45,8 +51,62 @@ void updateKinematics(const core::KinematicModel& model, const ControllerParams&
                       TaskState& ts) {
   core::forwardKinematics(model, ts.data_cmd, q_cmd);
   core::forwardKinematics(model, ts.data_msr, status.q);
-  ts.estimator.estimate(model, ts.data_msr, status.tau_ext, params.force, ts.contact);
+  ts.tau_ext = status.tau_ext - ts.tare.bias;
+  ts.force.eps = params.force.eps;
+  ts.force.same_point_tolerance = params.force.same_point_tolerance;
+  ts.force.residual_margin = params.force.residual_margin;
+  ts.force.torque_threshold = params.force.torque_threshold.cwiseMax(params.tare_sigmas *
+                                                                     ts.tare.sigma);
+  if (ts.tare.active) {
+    // The arm is held still while the tare measures: nothing it sees is a contact.
+    ts.contact = ContactEstimate{};
+  } else {
+    ts.estimator.estimate(model, ts.data_msr, ts.tau_ext, ts.force, ts.contact);
+  }
   ts.force_norm = ts.contact.in_contact ? ts.contact.f_W.norm() : 0.0;
+}
+
+void startTare(TaskState& ts) {
+  Tare& t = ts.tare;
+  t.active = true;
+  t.window = 0.0;
+  t.waited = 0.0;
+  t.samples = 0;
+  t.sum.setZero();
+  t.sum_sq.setZero();
+}
+
+bool tareStep(const ControllerParams& params, const core::RobotStatus& status, double dt,
+              TaskState& ts) {
+  Tare& t = ts.tare;
+  if (!t.active) return false;
+  t.waited += dt;
+  if (status.qd.cwiseAbs().maxCoeff() > params.tare_rest_speed ||
+      status.tau_ext.cwiseAbs().maxCoeff() > params.tare_max_bias) {
+    // Moving (still settling, or pushed): the arm's dynamics would enter the mean. A torque
+    // beyond any plausible bias is a hand on the arm, which the tare must not absorb.
+    t.window = 0.0;
+    t.samples = 0;
+    t.sum.setZero();
+    t.sum_sq.setZero();
+  } else {
+    t.sum += status.tau_ext;
+    t.sum_sq += status.tau_ext.cwiseAbs2();
+    ++t.samples;
+    t.window += dt;
+  }
+  if (t.window >= params.tare_time && t.samples >= 2) {
+    const double k = static_cast<double>(t.samples);
+    t.bias = t.sum / k;
+    // Sample variance (k - 1); the difference of sums cannot go below 0 but for rounding.
+    t.sigma = ((t.sum_sq - k * t.bias.cwiseAbs2()) / (k - 1.0)).cwiseMax(0.0).cwiseSqrt();
+    t.active = false;
+    ++t.count;
+  } else if (t.waited >= params.tare_max_wait) {
+    t.active = false;
+    ++t.failures;
+  }
+  return t.active;
 }
 
 void updateDesiredStack(const ControllerParams& params, double f, TaskState& ts) {

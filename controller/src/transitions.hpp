@@ -8,6 +8,8 @@ namespace kitt::controller::detail {
 void enterIdle(ControllerState& s);
 /// Start an execution of s.exec_ee: the approach segment, or the run when already at its start.
 void enterExecuteStart(const ControllerParams& p, ControllerState& s);
+/// Begin a tare (when tare_time > 0): the arm holds where it is commanded until it completes.
+void beginTare(const ControllerParams& p, ControllerState& s);
 /// Fix the orientation to hold at the commanded flange orientation.
 void holdOrientation(ControllerState& s);
 

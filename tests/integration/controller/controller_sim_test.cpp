@@ -63,8 +63,10 @@ class ControllerSim : public ::testing::Test {
     return c;
   }
 
+  // Until simulated time t (s) plus the tares so far: each EXECUTE holds the arm for
+  // tare_time first, so the times of a test stay those of its primitive.
   void runUntil(double t) {
-    const auto t_us = static_cast<int64_t>(std::llround(t * 1e6));
+    const auto t_us = static_cast<int64_t>(std::llround((t + tare_offset_) * 1e6));
     for (int i = 0; i < 400000 && sim_.utime() < t_us; ++i) sim_node_.spinOnce(50);
     ASSERT_GE(sim_.utime(), t_us);
   }
@@ -84,6 +86,7 @@ class ControllerSim : public ::testing::Test {
   void execute(int sequence) {
     const kitt::teach_command_t c = testing::command(kitt::teach_command_t::EXECUTE, sequence);
     lcm_.publish(channels::kTeachCommand, &c);
+    tare_offset_ += controller_.params().tare_time;
   }
   void push(const std::string& link, const core::Vector3& point, const core::Vector3& f,
             double duration) {
@@ -116,6 +119,7 @@ class ControllerSim : public ::testing::Test {
   Controller controller_;
   ControllerNode node_;
   Listener listener_;
+  double tare_offset_ = 0.0;
 };
 
 TEST_F(ControllerSim, TracksAPrimitiveWithinOneMillimetre) {

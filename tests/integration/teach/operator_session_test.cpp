@@ -88,7 +88,10 @@ class OperatorSession : public TeachProcess {
       waitFor([&] { return bus_->ttc.utime > t + 200'000; }, 5.0);
     }
     ASSERT_EQ(r.exit_code, 0) << r.output << history();
-    ASSERT_TRUE(waitFor([&] { return bus_->ttc.mode == Ttc::MODE_TEACH; }, 10.0)) << history();
+    // TEACH tares first (the arm held still, controller/README.md): hands off until it is done.
+    ASSERT_TRUE(waitFor([&] { return bus_->ttc.mode == Ttc::MODE_TEACH && !bus_->ttc.taring; },
+                        10.0))
+        << history();
   }
 
   ModeLog modes_;
@@ -169,7 +172,9 @@ TEST_F(OperatorSession, TeachRecordFiveFitExecuteCorrectStop) {
       << "not home\n" << logs();
 
   ASSERT_NO_FATAL_FAILURE(taken({"teach"}, "controller took TEACH"));
-  ASSERT_TRUE(waitFor([&] { return bus_->ttc.mode == Ttc::MODE_TEACH; }, 10.0)) << logs();
+  ASSERT_TRUE(waitFor([&] { return bus_->ttc.mode == Ttc::MODE_TEACH && !bus_->ttc.taring; },
+                      10.0))
+      << logs();
   for (int k = 1; k <= 5; ++k) {
     SCOPED_TRACE("demonstration " + std::to_string(k));
     if (bus_->ttc.mode != Ttc::MODE_TEACH) {

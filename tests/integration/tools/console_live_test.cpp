@@ -90,6 +90,8 @@ TEST_F(TeachProcess, ConsoleShowsThePushAndTheControllerTakesItsStop) {
   waitFor([&] { return said("READY") || ended(); }, (2.0 * kPageLoadMs + 2.0 * kPageTimeoutMs) / 1000.0);
   ASSERT_TRUE(said("READY")) << page.output() << "\n" << logs() << console.child().output();
   EXPECT_EQ(bus_->ttc.mode, Ttc::MODE_TEACH);
+  // TEACH tares first (controller/README.md, "Tare"): the hand waits until it is done.
+  ASSERT_TRUE(waitFor([&] { return !bus_->ttc.taring; }, 10.0)) << logs();
 
   // The push, resent (a datagram may be lost) until the page has shown the arrow.
   kitt::sim_push_t push{};

@@ -127,9 +127,9 @@ ControllerParams recordedParams() {
 
 TEST(ControllerRecordedBehaviour, AnswersEveryStatusAsRecorded) {
   const Replay r = replay(recordedParams());
-  // The log covers the session of recorded_session.hpp: the statuses of 0 .. 2.599 s, 5
+  // The log covers the session of recorded_session.hpp: the statuses of 0 .. 2.999 s, 5
   // commands, 1 primitive (a truncated or foreign log fails here).
-  EXPECT_EQ(r.statuses, 2600);
+  EXPECT_EQ(r.statuses, 3000);
   EXPECT_EQ(r.teach_commands, 5);
   EXPECT_EQ(r.primitives, 1);
   ASSERT_EQ(r.replayed.size(), r.logged.size());

@@ -75,27 +75,29 @@ void recordSession(const std::string& path) {
     lcm.publish(channels::kTeachCommand, &c);
   };
   runUntil(100000);
-  // Teach mode: the admittance follows a 20 N push on the flange for 0.3 s.
+  // Teach mode: the tare holds the arm for tare_time (robots/controller.yaml), then the
+  // admittance follows a 20 N push on the flange for 0.3 s.
   send(testing::command(kitt::teach_command_t::TEACH, ++sequence));
-  runUntil(150000);
+  runUntil(350000);
   const kitt::sim_push_t teach_push = push("link_7", 0.0, 20.0, 0.0, 0.3);
   lcm.publish(channels::kSimPush, &teach_push);
-  runUntil(600000);
+  runUntil(800000);
   send(testing::command(kitt::teach_command_t::STOP, ++sequence));
-  runUntil(700000);
-  // An execution: a 1.5 s line; a 25 N push on the flange from 0.5 s on for 0.5 s.
+  runUntil(900000);
+  // An execution after its tare: a 1.5 s line; a 25 N push on the flange from 0.5 s on for
+  // 0.5 s.
   const core::Vector3 a = sim.output().X_WT.translation();
   const kitt::primitive_t p =
       testing::linePrimitive(a, a + core::Vector3(0.0, 0.08, -0.04), 1.5);
   lcm.publish(channels::kPrimitive, &p);
   send(testing::setParams(++sequence, {{"fi", 5.0}, {"fs", 15.0}}));
   send(testing::command(kitt::teach_command_t::EXECUTE, ++sequence, "ee"));
-  runUntil(1200000);
+  runUntil(1600000);
   const kitt::sim_push_t exec_push = push("link_7", 0.0, -25.0, 0.0, 0.5);
   lcm.publish(channels::kSimPush, &exec_push);
-  runUntil(2500000);
+  runUntil(2900000);
   send(testing::command(kitt::teach_command_t::STOP, ++sequence));
-  runUntil(2600000);
+  runUntil(3000000);
   if (recorder.write_errors > 0) throw core::ConfigError(path + ": write errors");
 }
 

@@ -58,12 +58,19 @@ class ControllerTest : public ::testing::Test {
     const int steps = static_cast<int>(std::lround(seconds * 1000));
     for (int k = 0; k < steps; ++k) stepOnce();
   }
+  // Step while the tare that TEACH and EXECUTE begin runs (the arm is held still meanwhile).
+  void settleTare() {
+    int steps = 0;
+    while (controller_->state().tasks.tare.active && steps++ < 10000) stepOnce();
+    ASSERT_FALSE(controller_->state().tasks.tare.active);
+  }
 
   // An "ee" primitive from the current flange position by @p delta over @p duration.
   void executeLine(const core::Vector3& delta, double duration, int sequence = 1) {
     const core::Vector3 a = plant_->flange();
     ASSERT_TRUE(setPrimitive(*controller_, linePrimitive(a, a + delta, duration)));
     ASSERT_EQ(applyCommand(*controller_, testing::command(T::EXECUTE, sequence)), CommandResult::kOk);
+    settleTare();
   }
 
   core::KinematicModel model_;
@@ -364,6 +371,7 @@ TEST_F(ControllerTest, NullSpacePrimitiveRunsInTheNullSpaceOfTheEndEffectorTask)
 TEST_F(ControllerTest, TeachModeRecordsABatchDemonstration) {
   make();
   ASSERT_EQ(applyCommand(*controller_, testing::command(T::TEACH, 5)), CommandResult::kOk);
+  settleTare();
   ASSERT_EQ(applyCommand(*controller_, testing::command(T::RECORD_START, 6, "ee")), CommandResult::kOk);
   const core::Vector3 before = plant_->flange();
   run(0.2);
@@ -435,6 +443,7 @@ TEST_F(ControllerTest, CommandsAreBoundedByVelocityAndPositionLimits) {
   q(0) = model_.jointLimits(0).upper - 0.03;
   make(p, q);
   ASSERT_EQ(applyCommand(*controller_, testing::command(T::TEACH, 1)), CommandResult::kOk);
+  settleTare();
   const core::JointVector vmax = model_.velocityLimits() * p.velocity_scale;
   core::JointVector previous = out_.command.q;
   bool limited = false;
@@ -605,6 +614,140 @@ TEST_F(ControllerTest, StepDoesNotAllocate) {
   }
   EXPECT_EQ(counter.allocations(), 0);
   EXPECT_GT(controller_->counters().steps, 6000);
+}
+
+// The tare (controller/README.md, "Tare"): a constant bias on every joint's tau_ext far above the
+// contact thresholds, plus white noise, is measured while the arm is held at TEACH; from then on
+// nothing is a contact and the arm stays where it is, while a real push is still felt.
+TEST_F(ControllerTest, TheTareRemovesABiasAndTheNoiseSetsTheThresholds) {
+  make();
+  core::JointVector bias(7);
+  bias << 1.5, -1.2, 0.9, -0.8, 0.6, -0.5, 0.45;  // every joint 1.5 .. 2 x its threshold
+  const double sigma = 0.08;
+  plant_->sensorErrors(bias, sigma, 7);
+  const ControllerParams& p = controller_->params();
+  ASSERT_EQ(applyCommand(*controller_, testing::command(T::TEACH, 1)), CommandResult::kOk);
+  const core::Vector3 before = plant_->flange();
+  int taring_steps = 0;
+  while (controller_->state().tasks.tare.active && taring_steps < 5000) {
+    stepOnce();
+    ++taring_steps;
+    EXPECT_FALSE(out_.contact.in_contact);
+  }
+  const Tare& tare = controller_->state().tasks.tare;
+  EXPECT_EQ(taring_steps, 200);  // tare_time at 1 ms steps
+  EXPECT_EQ(tare.count, 1);
+  stepOnce();  // the thresholds in force are set at the start of each step
+  // The mean of 200 samples: within 4 standard errors of the bias; the noise within 20 %.
+  for (int j = 0; j < 7; ++j) {
+    EXPECT_NEAR(tare.bias(j), bias(j), 4.0 * sigma / std::sqrt(200.0)) << "joint " << j;
+    EXPECT_NEAR(tare.sigma(j), sigma, 0.2 * sigma) << "joint " << j;
+    const double expected = std::max(p.force.torque_threshold(j), p.tare_sigmas * tare.sigma(j));
+    EXPECT_EQ(controller_->state().tasks.force.torque_threshold(j), expected);
+  }
+  // Wrist thresholds (0.25 Nm) are below 6 sigma = 0.48 Nm: raised; A1 (1 Nm) is not.
+  EXPECT_GT(controller_->state().tasks.force.torque_threshold(6), 0.4);
+  EXPECT_EQ(controller_->state().tasks.force.torque_threshold(0), 1.0);
+  int phantom = 0;
+  for (int k = 0; k < 3000; ++k) {
+    stepOnce();
+    if (out_.contact.in_contact) ++phantom;
+  }
+  EXPECT_EQ(phantom, 0);
+  EXPECT_LT((plant_->flange() - before).norm(), 1e-9);  // nobody touches: the arm stays
+  plant_->push(7, core::Vector3(10.0, 0.0, 0.0));
+  run(0.5);
+  EXPECT_TRUE(out_.contact.in_contact);
+  EXPECT_GT(plant_->flange().x() - before.x(), 0.01);  // dragged by the human
+}
+
+// A hand on the arm during the tare is not a bias: a 20 N push on the flange (about 10 Nm at the
+// shoulder, above tare_max_bias) keeps the tare waiting; once the hand is off it completes with
+// the sensor's bias, and the next push is felt in full.
+TEST_F(ControllerTest, AHandOnTheArmDuringTheTareIsNotTakenForBias) {
+  make();
+  core::JointVector bias = core::JointVector::Constant(7, 0.3);
+  plant_->sensorErrors(bias, 0.0);
+  ASSERT_EQ(applyCommand(*controller_, testing::command(T::TEACH, 1)), CommandResult::kOk);
+  plant_->push(7, core::Vector3(0.0, 20.0, 0.0));
+  run(0.5);
+  EXPECT_TRUE(controller_->state().tasks.tare.active);  // still waiting for hands off
+  EXPECT_FALSE(out_.contact.in_contact);                // and nothing moves meanwhile
+  plant_->push(0, core::Vector3::Zero());
+  settleTare();
+  const Tare& tare = controller_->state().tasks.tare;
+  EXPECT_EQ(tare.count, 1);
+  EXPECT_TRUE(tare.bias.isApprox(bias, 1e-12));
+  plant_->push(7, core::Vector3(0.0, 20.0, 0.0));
+  run(0.05);
+  EXPECT_NEAR(out_.contact.f_W.y(), 20.0, 0.5);
+}
+
+// Without the tare (tare_time 0, the controller before issue 18) the same bias is a contact in
+// every step and drags the arm: the check above can fail.
+TEST_F(ControllerTest, WithoutTheTareABiasIsAPhantomContact) {
+  ControllerParams params = defaultParams(7);
+  params.tare_time = 0.0;
+  make(params);
+  core::JointVector bias(7);
+  bias << 1.5, -1.2, 0.9, -0.8, 0.6, -0.5, 0.45;
+  plant_->sensorErrors(bias, 0.08, 7);
+  ASSERT_EQ(applyCommand(*controller_, testing::command(T::TEACH, 1)), CommandResult::kOk);
+  EXPECT_FALSE(controller_->state().tasks.tare.active);
+  const core::Vector3 before = plant_->flange();
+  int phantom = 0;
+  for (int k = 0; k < 3000; ++k) {
+    stepOnce();
+    if (out_.contact.in_contact) ++phantom;
+  }
+  EXPECT_EQ(phantom, 3000);
+  EXPECT_GT((plant_->flange() - before).norm(), 0.01);
+}
+
+// A tare needs the arm still: motion restarts its window, and with no still window within
+// tare_max_wait the command goes on with the previous tare (counted, bias kept). An execution
+// tares as well, and STOP cuts a tare short.
+TEST_F(ControllerTest, ATareWaitsForStillnessAndGivesUpAfterItsLongestWait) {
+  make();
+  const ControllerParams& p = controller_->params();
+  core::JointVector bias = core::JointVector::Constant(7, 0.7);
+  plant_->sensorErrors(bias, 0.0);
+  ASSERT_EQ(applyCommand(*controller_, testing::command(T::TEACH, 1)), CommandResult::kOk);
+  settleTare();
+  EXPECT_EQ(controller_->state().tasks.tare.count, 1);
+  EXPECT_TRUE(controller_->state().tasks.tare.bias.isApprox(bias, 1e-12));
+  ASSERT_EQ(applyCommand(*controller_, testing::command(T::STOP, 2)), CommandResult::kOk);
+  // A line primitive; EXECUTE tares again, but the arm keeps being pushed (it moves).
+  const core::Vector3 a = plant_->flange();
+  ASSERT_TRUE(setPrimitive(*controller_, linePrimitive(a, a + core::Vector3(0.0, 0.05, 0.0), 1.0)));
+  plant_->sensorErrors(core::JointVector::Constant(7, 0.9), 0.0);
+  ASSERT_EQ(applyCommand(*controller_, testing::command(T::EXECUTE, 3)), CommandResult::kOk);
+  ASSERT_TRUE(controller_->state().tasks.tare.active);
+  const int wait_steps = static_cast<int>(std::lround(p.tare_max_wait * 1000));
+  core::JointVector q = plant_->status().q;
+  for (int k = 0; k < wait_steps + 5 && controller_->state().tasks.tare.active; ++k) {
+    // The arm shaken by someone: 0.05 rad/s on A1 (above tare_rest_speed), every step.
+    core::JointCommand c;
+    c.resize(7);
+    q(0) += (k % 200 < 100 ? 1.0 : -1.0) * 0.05e-3;
+    c.q = q;
+    c.has_position = true;
+    controller_->step(plant_->status(), out_);
+    plant_->apply(c);
+  }
+  const Tare& tare = controller_->state().tasks.tare;
+  EXPECT_FALSE(tare.active);
+  EXPECT_EQ(tare.failures, 1);
+  EXPECT_EQ(tare.count, 1);
+  EXPECT_TRUE(tare.bias.isApprox(bias, 1e-12));  // the previous tare stays
+  EXPECT_EQ(controller_->mode(), Mode::kExecute);  // and the execution goes on
+  ASSERT_EQ(applyCommand(*controller_, testing::command(T::STOP, 4)), CommandResult::kOk);
+  ASSERT_EQ(applyCommand(*controller_, testing::command(T::EXECUTE, 5)), CommandResult::kOk);
+  run(0.1);
+  ASSERT_EQ(applyCommand(*controller_, testing::command(T::STOP, 6)), CommandResult::kOk);
+  EXPECT_FALSE(controller_->state().tasks.tare.active);  // cut short: neither done nor failed
+  EXPECT_EQ(tare.count, 1);
+  EXPECT_EQ(tare.failures, 1);
 }
 
 TEST(ControllerParamsFile, LoadsTheShippedConfigAndRejectsUnknownKeys) {

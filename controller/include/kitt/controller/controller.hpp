@@ -35,6 +35,10 @@
 /// the measured configuration is used for the force estimate's Jacobian, for recording and for
 /// the reported measured poses. q_cmd starts at the first measured configuration.
 ///
+/// Tare (controller/README.md, "Tare"): TEACH and a TTC EXECUTE first hold the arm still for
+/// tare_time while the mean and spread of tau_ext are measured; the mean is subtracted from
+/// then on and the contact thresholds rise to tare_sigmas x the spread where that is higher.
+///
 /// Limits, in this order on q_dot: uniform scaling to velocity_scale x the URDF velocity limits
 /// (keeps the direction, so the TTC bound still holds), per-joint acceleration bound
 /// max_acceleration (only binds on mode changes and faults), and q_cmd clamped within

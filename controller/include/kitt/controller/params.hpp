@@ -63,6 +63,19 @@ struct ControllerParams {
   // the flange along the tool axis loads no wrist joint and is momentarily attributed to
   // link_4 (force_estimation.hpp); without this, such a blip would teach an elbow primitive.
   double min_correction_time = 0.5;
+  // Tare (controller/README.md, "Tare"): at TEACH and EXECUTE the arm is held for tare_time (s) at
+  // rest (every measured joint speed below tare_rest_speed, rad/s; the window restarts when it
+  // moves) and the mean external torque of the window becomes the bias subtracted from
+  // tau_ext; each joint's contact threshold becomes max(contact_threshold_j, tare_sigmas x the
+  // window's standard deviation). A sample with any |tau_ext_j| above tare_max_bias (Nm) is a
+  // hand on the robot, not a bias: it restarts the window too. After tare_max_wait (s) without
+  // a full window the command goes on with the previous tare (counted). tare_time 0 turns the
+  // tare off.
+  double tare_time = 0.2;
+  double tare_sigmas = 6.0;
+  double tare_rest_speed = 0.02;
+  double tare_max_wait = 2.0;
+  double tare_max_bias = 2.0;
   // Recording period of demonstrations, s, and longest recording, s.
   double record_period = 0.01;
   double max_record_time = 120.0;
@@ -100,7 +113,7 @@ enum class SetParamResult { kOk, kUnknownName, kInvalidValue };
 
 /// Set one parameter by its SET_PARAMS name on @p params (not validated across fields: call
 /// validateLive afterwards). Names: fi, fs, hysteresis, c, ic_deadband, ic_time_constant, k_ee, k_ori, k_ns,
-/// k_hold, ik_eps, ttc_pole, force_eps, residual_margin, contact_threshold (all joints),
+/// k_hold, ik_eps, ttc_pole, force_eps, tare_time, tare_sigmas, residual_margin, contact_threshold (all joints),
 /// contact_threshold_<j> (joint j, 0-based), velocity_scale, max_acceleration,
 /// status_decimation, touch_targets, touch_release_time, approach_speed, setpoint_tolerance,
 /// setpoint_hold_time, impedance_stiffness,

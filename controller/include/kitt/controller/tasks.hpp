@@ -29,6 +29,20 @@ inline constexpr int kStackEeIc = 1;
 inline constexpr int kStackIcEe = 2;
 inline constexpr int kNumStacks = 3;
 
+/// The tare of the external torques (controller/README.md, "Tare"), preallocated.
+struct Tare {
+  bool active = false;    ///< the arm is held while the window at rest fills
+  double window = 0.0;    ///< s at rest collected in the current window
+  double waited = 0.0;    ///< s since this tare began
+  int samples = 0;        ///< samples in the current window
+  core::JointVector sum;     ///< sum of the raw tau_ext over the window, Nm
+  core::JointVector sum_sq;  ///< sum of their squares, Nm^2
+  core::JointVector bias;    ///< subtracted from LWR_STATUS tau_ext, Nm (0 before a tare)
+  core::JointVector sigma;   ///< standard deviation of the last window, Nm (0 before a tare)
+  int64_t count = 0;         ///< tares completed
+  int64_t failures = 0;      ///< tares given up (no window at rest within tare_max_wait)
+};
+
 /// Everything the task and stack computation carries between steps, preallocated.
 struct TaskState {
   /// @pre params validated for @p model (validate()). Allocates; not RT.
@@ -41,6 +55,9 @@ struct TaskState {
   StackSolver solver[kNumStacks];
   bool hard_switch = false;  ///< a hard switch of stacks instead of TTC (smoothness study only)
 
+  Tare tare;
+  core::JointVector tau_ext;     ///< LWR_STATUS tau_ext minus the tare's bias, Nm
+  ForceEstimationParams force;   ///< params.force with the tare's thresholds (updateKinematics)
   ContactEstimate contact;
   double force_norm = 0.0;  ///< |f_e| when in contact, else 0, N
   int desired = kStackEe;   ///< desired stack by Table I
@@ -75,10 +92,23 @@ struct TaskState {
 };
 
 /// Forward kinematics at @p q_cmd and at the measured configuration, and the contact estimate
-/// from the measured external torques. RT-safe: yes.
+/// from the measured external torques less the tare's bias, each joint's threshold raised to
+/// tare_sigmas x the tare's noise where that is higher; no contact while the tare runs.
+/// RT-safe: yes.
 void updateKinematics(const core::KinematicModel& model, const ControllerParams& params,
                       const core::JointVector& q_cmd, const core::RobotStatus& status,
                       TaskState& ts);
+
+/// Begin a tare: the window restarts; the previous bias and thresholds stay until it completes.
+/// RT-safe: yes.
+void startTare(TaskState& ts);
+
+/// One step of a running tare on the raw @p status tau_ext over @p dt s (a measured joint speed
+/// above tare_rest_speed or an external torque above tare_max_bias restarts the window).
+/// Returns true while the tare still runs.
+/// RT-safe: yes.
+bool tareStep(const ControllerParams& params, const core::RobotStatus& status, double dt,
+              TaskState& ts);
 
 /// Table I with a hysteresis band below each threshold on f = |f_e|, N. RT-safe: yes.
 void updateDesiredStack(const ControllerParams& params, double f, TaskState& ts);

@@ -3,6 +3,7 @@
 // external torques are J_C^T f of an injected push) and straight-line primitives.
 
 #include <cmath>
+#include <random>
 #include <string>
 
 #include "kitt/core/kinematics.hpp"
@@ -52,6 +53,14 @@ class FakePlant {
     f_ = f;
   }
 
+  /// Sensor errors on tau_ext from now on: a constant @p bias (Nm, size n) and white Gaussian
+  /// noise of standard deviation @p sigma (Nm), seeded.
+  void sensorErrors(const core::JointVector& bias, double sigma, uint64_t seed = 1) {
+    bias_ = bias;
+    sigma_ = sigma;
+    rng_.seed(seed);
+  }
+
   /// The status to give the controller now.
   const core::RobotStatus& status() {
     status_.tau_ext.setZero(model_.numJoints());
@@ -59,6 +68,10 @@ class FakePlant {
       core::forwardKinematics(model_, data_, status_.q);
       core::pointPositionJacobian(model_, data_, body_, model_.bodyEndPoint(body_), J_);
       status_.tau_ext = J_.transpose() * f_;
+    }
+    if (bias_.size() == status_.tau_ext.size()) status_.tau_ext += bias_;
+    if (sigma_ > 0.0) {
+      for (int j = 0; j < status_.tau_ext.size(); ++j) status_.tau_ext(j) += sigma_ * normal_(rng_);
     }
     return status_;
   }
@@ -95,6 +108,10 @@ class FakePlant {
   int body_ = 0;
   core::Vector3 f_ = core::Vector3::Zero();
   bool held_ = false;
+  core::JointVector bias_;
+  double sigma_ = 0.0;
+  std::mt19937_64 rng_{1};
+  std::normal_distribution<double> normal_{0.0, 1.0};
 };
 
 inline kitt::teach_command_t command(int8_t type, int32_t sequence,
