@@ -5,6 +5,10 @@
 # the figures and the summary. kitt-console runs beside the session with a headless browser on
 # it (kitt-session --console-shots): the report shows a screenshot of each of its views, or says
 # in one line why it does not (no chromium: `./kitt test` installs it; no kitt-console built).
+# The scenarios run with realistic sensing (their sensing blocks, sim/README.md); the same
+# session then runs once more with ideal sensing (kitt-session --sensing ideal, logs in
+# RUN/ideal) and the report shows both claims tables side by side. KITT_DEMO_IDEAL=0 (or a
+# --sensing option, which applies to every scenario) skips it.
 set -euo pipefail
 build="${1:?usage: demo.sh BUILD_DIR [--console] [kitt-session options]}"
 shift
@@ -14,14 +18,18 @@ shift
 # gets every message whatever the machine's load, so two demos give the same claims table
 # (docs/testing.md); on udpm a loaded machine drops datagrams and the numbers differ.
 args=()
+plain=()  # the options without the console's, for the ideal-sensing run
 relay=(--relay)
+ideal_run="${KITT_DEMO_IDEAL:-1}"
 for a in "$@"; do
   [[ "$a" == --lcm-url* ]] && relay=()
+  [[ "$a" == --sensing* ]] && ideal_run=0  # the sensing is chosen: no comparison run
   if [[ "$a" == "--console" ]]; then
     [[ -x "$build/bin/kitt-console" ]] || { echo "kitt demo: --console: $build/bin/kitt-console is not built (npm missing at configure?)" >&2; exit 1; }
     args+=(--console "${KITT_CONSOLE_PORT:-8765}")
   else
     args+=("$a")
+    plain+=("$a")
   fi
 done
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
@@ -40,6 +48,13 @@ start=$(date +%s)
 "$build/bin/kitt-session" --run-dir "$run" "${relay[@]}" "${args[@]}" "${files[@]}"
 logs=()
 for s in "${scenarios[@]}"; do logs+=("$run/$s.lcmlog"); done
-"$build/bin/kitt-report" --out "$run/report" --console-shots "$shots" "${logs[@]}"
+compare=()
+if [[ "$ideal_run" != 0 ]]; then
+  echo "kitt demo: the same session with ideal sensing, for the report's comparison"
+  "$build/bin/kitt-session" --run-dir "$run/ideal" --sensing ideal "${relay[@]}" "${plain[@]}" "${files[@]}"
+  compare=(--compare)
+  for s in "${scenarios[@]}"; do compare+=("$run/ideal/$s.lcmlog"); done
+fi
+"$build/bin/kitt-report" --out "$run/report" --console-shots "$shots" "${logs[@]}" "${compare[@]}"
 echo "kitt demo: $(( $(date +%s) - start )) s; logs in $run (one .lcmlog per scenario, process logs"
 echo "  beside them), report in $run/report/report.md"

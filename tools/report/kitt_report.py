@@ -610,6 +610,13 @@ def console_section(shots_dir, out):
     return lines
 
 
+def preset_label(sensings):
+    """The sensing presets of a set of logs in one word each ("realistic", "ideal"), or
+    "sensing not recorded"."""
+    presets = sorted({x.split(" ")[0] for x in sensings if x})
+    return " + ".join(presets) + " sensing" if presets else "sensing not recorded"
+
+
 def main(argv):
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("logs", nargs="+")
@@ -628,13 +635,17 @@ def main(argv):
                         "limit, log, measured, value, result})")
     parser.add_argument("--no-figures", action="store_true",
                         help="only the claims (claims.csv, report.md's table, --claims-json)")
+    parser.add_argument("--compare", nargs="+", default=[], metavar="LOG",
+                        help="logs of the same scenarios under other conditions (./kitt demo: "
+                        "the same session with ideal sensing): their claims are judged too and "
+                        "shown beside the main logs' in the claims table")
     parser.add_argument("--console-shots", default=None, metavar="DIR",
                         help="include kitt-console's screenshots of the session from DIR "
                              "(kitt-session --console-shots), or say why there are none")
     args = parser.parse_args(argv)
     out = args.out or os.path.join(os.path.dirname(os.path.abspath(args.logs[0])), "report")
     os.makedirs(out, exist_ok=True)
-    for log in args.logs:
+    for log in args.logs + args.compare:
         if not os.path.isfile(log):
             sys.exit("kitt-report: %s: no such log file" % log)
     target = tuple(args.target)
@@ -642,8 +653,10 @@ def main(argv):
     summary = ["# kitt session report", ""]
     body = []
     names = set()
+    sensing_of = []
     for path in args.logs:
         log = LogData(path, args.ttc_period, args.contact_force)
+        sensing_of.append(log.sensing)
         base, k = log.name, 1
         while log.name in names:  # two logs of the same name (other run directories)
             k += 1
@@ -670,30 +683,67 @@ def main(argv):
         guarded("Fig. 6", log, body, fig_tracking, out, body)
         guarded("Fig. 7", log, body, fig_weights, out, body)
         guarded("world", log, body, fig_world, out, body)
+    compare_rows, compare_sensing = {}, []
+    for path in args.compare:
+        log = LogData(path, args.ttc_period, args.contact_force)
+        compare_sensing.append(log.sensing)
+        guarded("claims (compared)", log, [], judge, compare_rows, target, args.elbow)
+    main_sensing = sorted({s for s in sensing_of if s})
     summary.append("## The paper's claims, measured")
     summary.append("")
     summary.append("Judged by tools/report/claims.py (the oracle the session test uses too); "
-                   "each limit is about twice the value `./kitt demo` measures, or a limit with "
-                   "its reason there.")
+                   "each limit is about twice the value `./kitt demo` measures with ideal "
+                   "sensing, or a limit with its reason there.")
     summary.append("")
-    summary.append("| claim | limit | log | measured | result |")
-    summary.append("|---|---|---|---|---|")
+    label = preset_label(main_sensing)
+    if args.compare:
+        clabel = preset_label(sorted({s for s in compare_sensing if s}))
+        summary.append("Sensing of the main logs: %s. Compared: %s (sim/README.md, \"Sensing\")."
+                       % ("; ".join(main_sensing) or "not recorded",
+                          "; ".join(sorted({s for s in compare_sensing if s})) or
+                          "not recorded"))
+        summary.append("")
+        summary.append("| claim | limit | log | measured, %s | result | measured, %s | result |"
+                       % (label, clabel))
+        summary.append("|---|---|---|---|---|---|---|")
+    else:
+        if main_sensing:
+            summary.append("Sensing: %s (sim/README.md, \"Sensing\")." % "; ".join(main_sensing))
+            summary.append("")
+        summary.append("| claim | limit | log | measured | result |")
+        summary.append("|---|---|---|---|---|")
     crow, jrows = [], []
     for c in oracle.CLAIMS:
         entries = rows.get(c.key) or [("—", oracle.Verdict(
             NOT_IN_LOG if len(args.logs) == 1 else "not in these logs", None))]
-        for log_name, v in entries:
-            summary.append("| %s | %s | %s | %s | **%s** |" % (c.text, c.limit, log_name,
-                                                              v.measured, v.result))
-            crow.append([c.key, c.text, c.limit, log_name, v.measured, v.result])
+        others = compare_rows.get(c.key, [])
+        for i, (log_name, v) in enumerate(entries):
+            if args.compare:
+                o = others[i][1] if i < len(others) else oracle.Verdict("not in the compared logs",
+                                                                         None)
+                summary.append("| %s | %s | %s | %s | **%s** | %s | **%s** |" % (
+                    c.text, c.limit, log_name, v.measured, v.result, o.measured, o.result))
+            else:
+                summary.append("| %s | %s | %s | %s | **%s** |" % (c.text, c.limit, log_name,
+                                                                  v.measured, v.result))
+            crow.append([c.key, c.text, c.limit, log_name, label, v.measured, v.result])
             jrows.append({"key": c.key, "claim": c.text, "limit": c.limit, "log": log_name,
-                          "measured": v.measured, "value": v.value, "result": v.result})
+                          "sensing": label, "measured": v.measured, "value": v.value,
+                          "result": v.result})
             print("kitt-report: %-5s %s (%s): %s" % (v.result, c.text, log_name, v.measured))
+        for log_name, o in others:
+            clabel = preset_label(sorted({s for s in compare_sensing if s}))
+            crow.append([c.key, c.text, c.limit, log_name, clabel, o.measured, o.result])
+            jrows.append({"key": c.key, "claim": c.text, "limit": c.limit, "log": log_name,
+                          "sensing": clabel, "measured": o.measured, "value": o.value,
+                          "result": o.result, "compared": True})
+            print("kitt-report: %-5s %s (%s, %s): %s" % (o.result, c.text, log_name, clabel,
+                                                        o.measured))
     summary.append("")
     if args.console_shots:
         summary += console_section(args.console_shots, out)
     write_csv(os.path.join(out, "claims.csv"),
-              ["key", "claim", "limit", "log", "measured", "result"], crow)
+              ["key", "claim", "limit", "log", "sensing", "measured", "result"], crow)
     if args.claims_json:
         with open(args.claims_json, "w", encoding="utf-8") as f:
             json.dump(jrows, f, indent=1)

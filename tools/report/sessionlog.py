@@ -204,6 +204,17 @@ class LogData:
         self._read(int(round(ttc_period * 1e6)))
         self.seconds = time.time() - t0
 
+    @property
+    def sensing(self):
+        """kitt-sim's sensing of the session as SIM_WORLD says ("ideal", "realistic (seed 1,
+        ...)"), "" when the log has no SIM_WORLD (not a lockstep-sim session)."""
+        return self.world[-1].sensing if self.world else ""
+
+    @property
+    def sensing_preset(self):
+        """The first word of sensing ("ideal", "realistic", "custom") or "—"."""
+        return self.sensing.split(" ")[0] if self.sensing else "—"
+
     def _reject(self, channel):
         self.rejected[channel] = self.rejected.get(channel, 0) + 1
 

@@ -80,8 +80,23 @@ PARAMETERS_PHASE = ["  - name: parameters",
                     "    timeout: 30"]
 
 
+# The world files of ./kitt demo's scenarios run with realistic sensing: biased and noisy
+# external torques, a model error, cycle jitter, a hand that grips along the link, trembles and
+# reacts late (sim/README.md, "Sensing"). ./kitt demo runs them once more with --sensing ideal
+# for the report's side-by-side claims table.
+SENSING = ["# Realistic sensing and hand (sim/README.md, \"Sensing\"); kitt-sim --sensing ideal",
+           "# replaces it.",
+           "sensing: realistic"]
+DEMO_WORLDS = ("sim_batch.yaml", "sim_ee_refine.yaml", "sim_elbow_refine.yaml",
+               "sim_thresholds.yaml", "sim_impedance.yaml")
+
+
 def write(name, lines):
-    """Writes scenarios/NAME (run from the project root)."""
+    """Writes scenarios/NAME (run from the project root); a demo world gets the sensing block
+    after its header comment."""
+    if name in DEMO_WORLDS:
+        k = next(i for i, line in enumerate(lines) if not line.startswith("#"))
+        lines = lines[:k] + SENSING + lines[k:]
     with open("scenarios/" + name, "w", encoding="utf-8") as f:
         f.write("\n".join(lines) + "\n")
 

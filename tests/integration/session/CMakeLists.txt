@@ -10,6 +10,12 @@ add_dependencies(session_test kitt-session kitt-sim kitt-controller kitt-learner
 # The longest test (two sessions at once, ~200 s on two cores) first, so that the others run
 # beside it; without COST a clean tree (no CTestCostData.txt yet) starts it in the order added.
 set_tests_properties(session_test PROPERTIES COST 10000)
+# The same scenarios with the realistic sensing of their sensing blocks (./kitt demo's default),
+# and a batch session without the tare beside it.
+kitt_add_test(NAME session_realistic_test LABEL integration SOURCES session_realistic_test.cpp
+  LIBS kitt::lcmtypes PkgConfig::LCM nlohmann_json::nlohmann_json TIMEOUT 900)
+add_dependencies(session_realistic_test kitt-session kitt-sim kitt-controller kitt-learner)
+set_tests_properties(session_realistic_test PROPERTIES COST 9000)
 # kitt-session --robot fri-sim: the phases against kitt-fri with kitt-sim --fri as the KRC.
 kitt_add_test(NAME session_fri_test LABEL integration SOURCES session_fri_test.cpp
   LIBS kitt::lcmtypes PkgConfig::LCM TIMEOUT 300)

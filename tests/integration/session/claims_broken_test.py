@@ -74,7 +74,8 @@ class Variant:
             files.append(path)
         self.out = open(os.path.join(self.dir, "session.out"), "w")
         self.proc = subprocess.Popen(
-            [os.path.join(BIN, "kitt-session"), "--netns", "--relay", "--run-dir", self.dir,
+            [os.path.join(BIN, "kitt-session"), "--netns", "--relay", "--sensing", "ideal",
+             "--run-dir", self.dir,
              "--store", self.store] + files, stdout=self.out, stderr=subprocess.STDOUT)
 
     def wait(self):

@@ -1,4 +1,5 @@
-// The teaching session end to end, as `./kitt demo` runs it, checked on the LCM logs the session
+// The teaching session end to end, as `./kitt demo` runs it with ideal sensing (its comparison
+// run; the realistic one is session_realistic_test's), checked on the LCM logs the session
 // recorded. batch: five kinesthetic demonstrations in teach mode reach the learner, which fits
 // 'ee'; the generated trajectory goes from the grasp position to the release position.
 // ee-refine: three corrected executions toward p_bar and a refinement after each; the
@@ -129,8 +130,10 @@ class Session : public ::testing::Test {
                       bool keep) {
     const fs::path store = run / "store";
     for (const auto& part : parts) {
-      std::string cmd = kitt::test::binDir() + "/kitt-session --netns --relay --run-dir " +
-                        run.string() + " --store " + store.string();
+      // Ideal sensing (kitt-sim --sensing ideal): the mechanisms' own numbers; the scenarios'
+      // realistic sensing is session_realistic_test's.
+      std::string cmd = kitt::test::binDir() + "/kitt-session --netns --relay --sensing ideal "
+                        "--run-dir " + run.string() + " --store " + store.string();
       for (const std::string& name : part) {
         cmd += " " + kitt::test::sourcePath("scenarios/" + name + ".yaml");
       }
