@@ -39,9 +39,12 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 from matplotlib.patches import Ellipse  # noqa: E402
 
+import xml.etree.ElementTree as ET  # noqa: E402
+
 import claims as oracle  # noqa: E402
-from sessionlog import (MODE_EXECUTE, P_BAR, POSITION_CONTROL_FI, ErrStats,  # noqa: E402
-                        LogData, demonstration_t, dist, world_link_distances)
+import kinematics  # noqa: E402
+from sessionlog import (MODE_EXECUTE, MODE_TEACH, P_BAR, POSITION_CONTROL_FI, RUN_MODES,  # noqa: E402
+                        ErrStats, LogData, demonstration_t, dist, world_link_distances)
 
 FIG7_MAX_RUNS = 12
 NOT_IN_LOG = "not in this log"
@@ -610,6 +613,37 @@ def console_section(shots_dir, out):
     return lines
 
 
+DEFAULT_URDF = os.path.normpath(os.path.join(os.path.dirname(os.path.abspath(__file__)), "..",
+                                             "..", "robots", "lwr4plus.urdf"))
+
+
+def cross_checks(paths, urdf, ttc_period):
+    """The independent kinematics' lines for the report (kinematics.py), and whether every
+    checked log agrees."""
+    lines = ["## Independent kinematics", "",
+             "The flange recomputed from LWR_STATUS joint angles with tools/report/kinematics.py "
+             "(%s read by Python's XML parser, no code shared with kitt's kinematics) against the "
+             "controller's TTC_STATUS positions and errors, every %.0f ms of every execution and of teach "
+             "mode:"
+             % (os.path.relpath(urdf) if os.path.isfile(urdf) else urdf, 1e3 * ttc_period), ""]
+    if not os.path.isfile(urdf):
+        return lines + ["not checked: no URDF at %s (--urdf)" % urdf, ""], True
+    try:
+        chain = kinematics.Chain(urdf)
+    except (ValueError, ET.ParseError) as e:
+        return lines + ["not checked: %s" % e, ""], True
+    ok = True
+    for path in paths:
+        name = os.path.splitext(os.path.basename(path))[0]
+        c = kinematics.CrossCheck(path, chain, RUN_MODES + (MODE_TEACH,),
+                                  int(round(ttc_period * 1e6)))
+        lines.append("- " + c.line(name))
+        if c.samples and not c.agrees:
+            ok = False
+            print("kitt-report: DISAGREE: %s" % c.line(name), file=sys.stderr)
+    return lines + [""], ok
+
+
 def preset_label(sensings):
     """The sensing presets of a set of logs in one word each ("realistic", "ideal"), or
     "sensing not recorded"."""
@@ -639,6 +673,9 @@ def main(argv):
                         help="logs of the same scenarios under other conditions (./kitt demo: "
                         "the same session with ideal sensing): their claims are judged too and "
                         "shown beside the main logs' in the claims table")
+    parser.add_argument("--urdf", default=DEFAULT_URDF,
+                        help="the arm's URDF for the independent recomputation of the flange "
+                        "from LWR_STATUS (default: %(default)s)")
     parser.add_argument("--console-shots", default=None, metavar="DIR",
                         help="include kitt-console's screenshots of the session from DIR "
                              "(kitt-session --console-shots), or say why there are none")
@@ -740,6 +777,9 @@ def main(argv):
             print("kitt-report: %-5s %s (%s, %s): %s" % (o.result, c.text, log_name, clabel,
                                                         o.measured))
     summary.append("")
+    checked, _ = cross_checks(list(args.logs) + list(args.compare), args.urdf,
+                                  args.ttc_period)
+    summary += checked
     if args.console_shots:
         summary += console_section(args.console_shots, out)
     write_csv(os.path.join(out, "claims.csv"),

@@ -28,6 +28,7 @@ except ImportError as e:  # pragma: no cover - a build problem, said clearly
 
 MODE_EXECUTE = ttc_status_t.MODE_EXECUTE
 MODE_IMPEDANCE = ttc_status_t.MODE_IMPEDANCE
+MODE_TEACH = ttc_status_t.MODE_TEACH
 RUN_MODES = (MODE_EXECUTE, MODE_IMPEDANCE)
 
 

@@ -25,11 +25,12 @@ sys.path.insert(0, os.environ["KITT_PYTHON_TYPES"])
 sys.path.insert(0, os.environ["KITT_REPORT_DIR"])
 
 import claims  # noqa: E402
+import kinematics  # noqa: E402
 import kitt_report  # noqa: E402
 import lcmlog  # noqa: E402
 import sessionlog  # noqa: E402
-from kitt import (demonstration_t, primitive_t, sim_obstacle_t, sim_world_t,  # noqa: E402
-                  teach_command_t, ttc_status_t)
+from kitt import (demonstration_t, lwr_status_t, primitive_t, sim_obstacle_t,  # noqa: E402
+                  sim_world_t, teach_command_t, ttc_status_t)
 
 P_BAR = (-0.5, 0.006, 0.027)
 STACKS = ["[Tee]", "[Tee,Tic]", "[Tic,Tee]"]
@@ -464,6 +465,90 @@ class ReportTest(unittest.TestCase):
         self.assertIn("not in this log", text)
         self.assertNotIn("section failed", text)
         self.assertIn("undecodable: TTC_STATUS", text)
+
+
+LWR_URDF = os.path.join(os.environ["KITT_REPORT_DIR"], "..", "..", "robots", "lwr4plus.urdf")
+
+
+class IndependentKinematicsTest(unittest.TestCase):
+    """tools/report/kinematics.py: the chain at poses whose flange is known by hand from the
+    URDF's joint origins, and the cross-check's flag on a log whose reported flange is off."""
+
+    def test_known_poses(self):
+        chain = kinematics.Chain(LWR_URDF)
+        self.assertEqual(chain.num_joints, 7)
+        # Upright: the joint origins' heights 0.102 + 0.2085 + 0.1915 + 0.2085 + 0.1915 + 0.1985
+        # + 0.078 m.
+        p = chain.tip_position([0.0] * 7)
+        for got, want in zip(p, (0.0, 0.0, 1.1785)):
+            self.assertAlmostEqual(got, want, places=12)
+        # A2 (axis -y) at +90 degrees lays everything above it (0.868 m from 0.3105 m high)
+        # along -x.
+        p = chain.tip_position([0.0, math.pi / 2, 0, 0, 0, 0, 0])
+        for got, want in zip(p, (-0.868, 0.0, 0.3105)):
+            self.assertAlmostEqual(got, want, places=12)
+        # A1 then turns that about z: +90 degrees puts it along -y.
+        p = chain.tip_position([math.pi / 2, math.pi / 2, 0, 0, 0, 0, 0])
+        for got, want in zip(p, (0.0, -0.868, 0.3105)):
+            self.assertAlmostEqual(got, want, places=12)
+        with self.assertRaises(ValueError):
+            chain.tip_position([0.0] * 6)
+
+    def write(self, path, offset_at=None, offset=0.001):
+        chain = kinematics.Chain(LWR_URDF)
+        w = LogWriter(path)
+        rng = random.Random(5)
+        for k in range(200):
+            w.sim_us = 1000 * k
+            q = [rng.uniform(-1.0, 1.0) for _ in range(7)]
+            s = lwr_status_t()
+            s.utime, s.num_joints = w.sim_us, 7
+            s.joint_position_measured = q
+            for name in ("joint_velocity_estimated", "joint_position_commanded",
+                         "joint_position_ipo", "joint_torque_measured",
+                         "joint_torque_commanded", "joint_torque_external"):
+                setattr(s, name, [0.0] * 7)
+            w.put("LWR_STATUS", s)
+            m = ttc_status_t()
+            m.utime, m.mode = w.sim_us, ttc_status_t.MODE_EXECUTE
+            m.num_stacks, m.stack_names, m.weights = 3, STACKS, [1.0, 0.0, 0.0]
+            p = list(chain.tip_position(q))
+            if k == offset_at:
+                p[1] += offset
+            m.ee_position_measured = p
+            m.ee_position_primitive = [p[0] + 0.003, p[1], p[2]]
+            m.ee_primitive_error = 0.003
+            m.num_joints, m.tau_bias, m.contact_threshold = 7, [0.0] * 7, [1.0] * 7
+            w.put("TTC_STATUS", m)
+        w.close()
+        return chain
+
+    def test_the_cross_check_agrees_and_flags_a_millimetre(self):
+        d = tempfile.mkdtemp(prefix="kitt_kinematics_test_")
+        try:
+            good, bad = os.path.join(d, "good.lcmlog"), os.path.join(d, "bad.lcmlog")
+            chain = self.write(good)
+            self.write(bad, offset_at=150)
+            modes = (ttc_status_t.MODE_EXECUTE,)
+            c = kinematics.CrossCheck(good, chain, modes, period_us=1000)
+            self.assertEqual(c.samples, 200)
+            self.assertTrue(c.agrees, c.line("good"))
+            self.assertLess(c.max_position, 1e-12)
+            c = kinematics.CrossCheck(bad, chain, modes, period_us=1000)
+            self.assertFalse(c.agrees)
+            self.assertAlmostEqual(c.max_position, 0.001, places=9)
+            self.assertEqual(c.worst_utime, 150000)
+            self.assertIn("DISAGREE", c.line("bad"))
+            # The report says so under its claims table.
+            out = os.path.join(d, "report")
+            self.assertEqual(kitt_report.main(["--no-figures", "--out", out, "--urdf", LWR_URDF,
+                                               good, bad]), 0)
+            with open(os.path.join(out, "report.md"), encoding="utf-8") as f:
+                text = f.read()
+            self.assertIn("- good: 40 statuses", text)
+            self.assertRegex(text, r"- bad: \d+ statuses.*\*\*DISAGREE\*\*")
+        finally:
+            shutil.rmtree(d)
 
 
 if __name__ == "__main__":
