@@ -66,6 +66,11 @@ touch_release_time: 0.3
 # A link counts as corrected in an execution (and gets a refinement demonstration) only after
 # this long in total as the contact link of the interaction, s.
 min_correction_time: 0.5
+# After an end-effector shift that teaches nothing (no end-effector body was the contact for
+# min_correction_time), the reference returns to the primitive once no contact was seen for
+# offset_release_time (s), at approach_speed; ee_offset_return 0 keeps the shift instead.
+ee_offset_return: 1
+offset_release_time: 0.5
 # Demonstrations: recording period and longest recording, s.
 record_period: 0.01
 max_record_time: 120.0

@@ -118,6 +118,8 @@ namespace {
 void startRun(ControllerState& s) {
   s.tasks.xdot_ic.setZero();
   s.phase = Phase::kRun;
+  s.no_contact_time = 0.0;
+  s.offset_returning = false;
   s.tasks.ee_offset.setZero();
   s.tasks.ns_offset.setZero();
   s.tasks.ee_interaction = false;
@@ -241,6 +243,51 @@ void record(const ControllerParams& p, ControllerState& s, const core::RobotStat
   s.rec_next += p.record_period;
 }
 
+// This run teaches the end-effector primitive: an end-effector body counts as corrected (the
+// rule of the refinement demonstration, takeDemonstrations).
+bool teachesEndEffector(const ControllerParams& p, const ControllerState& s) {
+  for (size_t b = 0; b < s.touch_time.size(); ++b) {
+    const int body = static_cast<int>(b);
+    if (isEndEffectorBody(s, body) && corrected(p, s, body)) return true;
+  }
+  return false;
+}
+
+// The end-effector reference's way back to the primitive after an interaction that teaches
+// nothing on the end effector (issue 18): offset_release_time without contact starts a quintic
+// blend of ee_offset to zero, at approach_speed; its velocity is added to @p v_d so that T_ee
+// follows it without lag. A contact stops it where it is. True while it runs.
+bool offsetReturnStep(const ControllerParams& p, ControllerState& s, double dt,
+                      core::Vector3& v_d) {
+  TaskState& ts = s.tasks;
+  s.no_contact_time = ts.contact.in_contact ? 0.0 : s.no_contact_time + dt;
+  if (!p.ee_offset_return || ts.contact.in_contact) {
+    s.offset_returning = false;
+    return false;
+  }
+  if (!s.offset_returning) {
+    const bool taught = teachesEndEffector(p, s);
+    if (taught || s.no_contact_time < p.offset_release_time || ts.ee_offset.norm() < 1e-9) {
+      return false;
+    }
+    s.offset_returning = true;
+    s.offset_from = ts.ee_offset;
+    s.offset_t = 0.0;
+    s.offset_T = std::max(p.approach_min_time, 1.875 * ts.ee_offset.norm() / p.approach_speed);
+  }
+  s.offset_t += dt;
+  double u = 0.0;
+  double u_dot = 0.0;
+  quinticScaling(s.offset_t, s.offset_T, u, u_dot);
+  ts.ee_offset = (1.0 - u) * s.offset_from;
+  v_d -= u_dot * s.offset_from;
+  if (s.offset_t >= s.offset_T) {
+    ts.ee_offset.setZero();
+    s.offset_returning = false;
+  }
+  return true;
+}
+
 void executeStep(const ControllerParams& p, ControllerState& s, const core::RobotStatus& status,
                  double dt, ControllerOutput& out) {
   const core::KinematicModel& model = *s.model;
@@ -249,6 +296,7 @@ void executeStep(const ControllerParams& p, ControllerState& s, const core::Robo
   core::Vector3 v_d;
   const double t = s.t_exec;
   const bool running = referenceStep(s, dt, x_d, v_d);
+  const bool returning = running && offsetReturnStep(p, s, dt, v_d);
   s.x_d = x_d;
   s.x_primitive = x_d;
   updateDesiredStack(p, ts.force_norm, ts);
@@ -268,7 +316,7 @@ void executeStep(const ControllerParams& p, ControllerState& s, const core::Robo
   if (ts.contact.in_contact && ts.contact.body >= 0) {
     ts.ee_interaction = isEndEffectorBody(s, ts.contact.body);
   }
-  updateOffsets(p, s.exec_has_ns, ts.ee_interaction, dt, ts);
+  updateOffsets(p, s.exec_has_ns, ts.ee_interaction && !returning, dt, ts);
   if (ts.desired != kStackEe && ts.contact.in_contact && ts.contact.body >= 0) {
     double& first = s.first_touch[static_cast<size_t>(ts.contact.body)];
     if (first < 0.0) first = t;

@@ -50,6 +50,7 @@ bool forEachCheck(const ControllerParams& p, int n, F&& fail) {
             nonnegative("home_min_time", p.home_min_time) &&
             nonnegative("touch_release_time", p.touch_release_time) &&
             nonnegative("min_correction_time", p.min_correction_time) &&
+            nonnegative("offset_release_time", p.offset_release_time) &&
             nonnegative("tare_time", p.tare_time) &&
             ((p.tare_time <= 10.0) || fail("tare_time", p.tare_time, "<= 10 s")) &&
             positive("tare_sigmas", p.tare_sigmas) &&
@@ -112,7 +113,7 @@ std::string liveProblem(const ControllerParams& params, int num_joints) {
 
 std::string setParamLimit(const std::string& name) {
   if (name == "status_decimation") return "an integer 1..1e6";
-  if (name == "touch_targets") return "0 or 1";
+  if (name == "touch_targets" || name == "ee_offset_return") return "0 or 1";
   return "a finite value";
 }
 
@@ -138,6 +139,7 @@ SetParamResult setParam(ControllerParams& p, const std::string& name, double v) 
       {"max_acceleration", &ControllerParams::max_acceleration},
       {"touch_release_time", &ControllerParams::touch_release_time},
       {"min_correction_time", &ControllerParams::min_correction_time},
+      {"offset_release_time", &ControllerParams::offset_release_time},
       {"approach_speed", &ControllerParams::approach_speed},
       {"tare_time", &ControllerParams::tare_time},
       {"tare_sigmas", &ControllerParams::tare_sigmas},
@@ -177,6 +179,9 @@ SetParamResult setParam(ControllerParams& p, const std::string& name, double v) 
   } else if (name == "touch_targets") {
     if (v != 0.0 && v != 1.0) return SetParamResult::kInvalidValue;
     p.touch_targets = v != 0.0;
+  } else if (name == "ee_offset_return") {
+    if (v != 0.0 && v != 1.0) return SetParamResult::kInvalidValue;
+    p.ee_offset_return = v != 0.0;
   } else {
     return SetParamResult::kUnknownName;
   }

@@ -661,6 +661,61 @@ TEST_F(ControllerTest, TheTareRemovesABiasAndTheNoiseSetsTheThresholds) {
   EXPECT_GT(plant_->flange().x() - before.x(), 0.01);  // dragged by the human
 }
 
+// Issue 18, item 4: a push on the flange too short to teach anything (0.3 s, below
+// min_correction_time) moves the end-effector reference; once the contact has been over for
+// offset_release_time the reference returns to the primitive, and the execution ends on it. A
+// push long enough to teach keeps the shift to the end (the refinement records it); with
+// ee_offset_return off a short push does too (the check can fail).
+class OffsetReturn : public ControllerTest {
+ protected:
+  // Executes a 5 s line with a 25 N flange push of @p push_s from 1 s on; returns the largest
+  // and the final distance of the flange to the primitive's own reference, m.
+  std::pair<double, double> run(const ControllerParams& params, double push_s) {
+    make(params);
+    executeLine(core::Vector3(0.0, 0.1, -0.05), 5.0);
+    double worst = 0.0;
+    while (controller_->mode() == Mode::kExecute) {
+      const double t = out_.execution_time;
+      plant_->push(t >= 1.0 && t < 1.0 + push_s ? 7 : 0, core::Vector3(25.0, 0.0, 0.0));
+      stepOnce();
+      worst = std::max(worst, out_.ee_primitive_error);
+      last_ = out_.ee_primitive_error;
+    }
+    return {worst, last_};
+  }
+  double last_ = 0.0;
+};
+
+TEST_F(OffsetReturn, AShortPushThatTeachesNothingReturnsToThePrimitive) {
+  const auto [worst, end] = run(defaultParams(7), 0.3);
+  std::printf("0.3 s push: %.1f mm off the primitive at most, %.3f mm at the end\n", worst * 1e3,
+              end * 1e3);
+  EXPECT_GT(worst, 0.005);  // the push moved the flange
+  EXPECT_LT(end, 1e-4);     // and the execution ends on the primitive
+  EXPECT_FALSE(out_.demonstrations_ready);
+  std::vector<kitt::demonstration_t> demos;
+  takeDemonstrations(*controller_, demos);
+  EXPECT_TRUE(demos.empty());
+}
+
+TEST_F(OffsetReturn, WithoutTheReturnAShortPushStaysShifted) {
+  ControllerParams p = defaultParams(7);
+  p.ee_offset_return = false;
+  const auto [worst, end] = run(p, 0.3);
+  EXPECT_GT(end, 0.5 * worst);
+}
+
+TEST_F(OffsetReturn, APushThatTeachesKeepsItsShiftToTheEnd) {
+  const auto [worst, end] = run(defaultParams(7), 1.2);
+  std::printf("1.2 s push: %.1f mm off the primitive at most, %.1f mm at the end\n", worst * 1e3,
+              end * 1e3);
+  EXPECT_GT(end, 0.5 * worst);
+  std::vector<kitt::demonstration_t> demos;
+  takeDemonstrations(*controller_, demos);
+  ASSERT_EQ(demos.size(), 1u);
+  EXPECT_EQ(demos[0].primitive, "ee");
+}
+
 // A hand on the arm during the tare is not a bias: a 20 N push on the flange (about 10 Nm at the
 // shoulder, above tare_max_bias) keeps the tare waiting; once the hand is off it completes with
 // the sensor's bias, and the next push is felt in full.

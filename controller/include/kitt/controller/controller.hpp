@@ -248,6 +248,13 @@ struct ControllerState {
   core::Vector3 release = core::Vector3::Zero();
   bool touching = false;
   double untouched_time = 0.0;
+  // The end-effector reference's return to the primitive (ControllerParams::ee_offset_return):
+  // time without contact in this run, s; returning, from which offset, for how long, s.
+  double no_contact_time = 0.0;
+  bool offset_returning = false;
+  core::Vector3 offset_from = core::Vector3::Zero();
+  double offset_t = 0.0;
+  double offset_T = 0.0;
   // Home.
   core::JointVector home_from;
   double t_home = 0.0;

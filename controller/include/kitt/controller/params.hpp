@@ -76,6 +76,14 @@ struct ControllerParams {
   double tare_rest_speed = 0.02;
   double tare_max_wait = 2.0;
   double tare_max_bias = 2.0;
+  // After an interaction that moved the end-effector reference (ee_offset) but teaches nothing
+  // on the end effector (no end-effector body was the contact for min_correction_time: no
+  // refinement of "ee" comes of it), the reference returns to the primitive once no contact was
+  // seen for offset_release_time (s): a quintic blend of the offset to zero at approach_speed
+  // (at least approach_min_time). A new contact stops the return. ee_offset_return 0 keeps the
+  // shift to the end of the execution (the behaviour before issue 18).
+  bool ee_offset_return = true;
+  double offset_release_time = 0.5;
   // Recording period of demonstrations, s, and longest recording, s.
   double record_period = 0.01;
   double max_record_time = 120.0;
@@ -115,7 +123,7 @@ enum class SetParamResult { kOk, kUnknownName, kInvalidValue };
 /// validateLive afterwards). Names: fi, fs, hysteresis, c, ic_deadband, ic_time_constant, k_ee, k_ori, k_ns,
 /// k_hold, ik_eps, ttc_pole, force_eps, tare_time, tare_sigmas, residual_margin, contact_threshold (all joints),
 /// contact_threshold_<j> (joint j, 0-based), velocity_scale, max_acceleration,
-/// status_decimation, touch_targets, touch_release_time, approach_speed, setpoint_tolerance,
+/// status_decimation, touch_targets, touch_release_time, ee_offset_return, offset_release_time, approach_speed, setpoint_tolerance,
 /// setpoint_hold_time, impedance_stiffness,
 /// impedance_damping_ratio, impedance_rot_stiffness. The TTC order cannot change live.
 /// RT-safe: no (string compares), but does not allocate.
