@@ -7,8 +7,10 @@
 # in one line why it does not (no chromium: `./kitt test` installs it; no kitt-console built).
 # The scenarios run with realistic sensing (their sensing blocks, sim/README.md); the same
 # session then runs once more with ideal sensing (kitt-session --sensing ideal, logs in
-# RUN/ideal) and the report shows both claims tables side by side. KITT_DEMO_IDEAL=0 (or a
-# --sensing option, which applies to every scenario) skips it.
+# RUN/ideal) and the report shows both claims tables side by side; then batch, ee-refine and
+# elbow-refine with ideal sensing and the learner's raw refinement (RUN/raw), for the report's
+# engineered / raw table. KITT_DEMO_IDEAL=0 (or a --sensing option, which applies to every
+# scenario) skips both.
 set -euo pipefail
 build="${1:?usage: demo.sh BUILD_DIR [--console] [kitt-session options]}"
 shift
@@ -54,6 +56,16 @@ if [[ "$ideal_run" != 0 ]]; then
   "$build/bin/kitt-session" --run-dir "$run/ideal" --sensing ideal "${relay[@]}" "${plain[@]}" "${files[@]}"
   compare=(--compare)
   for s in "${scenarios[@]}"; do compare+=("$run/ideal/$s.lcmlog"); done
+  # The refinement scenarios once more, ideal sensing, the learner refining with the HMM alone
+  # (no reference splice, no end anchor): the report's engineered / raw table.
+  echo "kitt demo: batch, ee-refine and elbow-refine with raw refinement, for the report's comparison"
+  raw_scenarios=(batch ee-refine elbow-refine)
+  raw_files=()
+  for s in "${raw_scenarios[@]}"; do raw_files+=("$root/scenarios/$s.yaml"); done
+  "$build/bin/kitt-session" --run-dir "$run/raw" --sensing ideal --raw-refinement "${relay[@]}" \
+    "${plain[@]}" "${raw_files[@]}"
+  compare+=(--raw)
+  for s in "${raw_scenarios[@]}"; do compare+=("$run/raw/$s.lcmlog"); done
 fi
 "$build/bin/kitt-report" --out "$run/report" --console-shots "$shots" "${logs[@]}" "${compare[@]}"
 echo "kitt demo: $(( $(date +%s) - start )) s; logs in $run (one .lcmlog per scenario, process logs"

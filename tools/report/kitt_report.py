@@ -644,6 +644,41 @@ def cross_checks(paths, urdf, ttc_period):
     return lines + [""], ok
 
 
+# The claims that judge the refinement itself (learner/README.md, "Raw refinement").
+REFINEMENT_CLAIMS = ("reach", "first3", "z", "elbow")
+
+
+def raw_section(args, engineered_rows, engineered_sensing, target):
+    """The refinement claims of the --raw logs beside those of the engineered refinement."""
+    raw_rows, raw_sensing = {}, []
+    for path in args.raw:
+        log = LogData(path, args.ttc_period, args.contact_force)
+        raw_sensing.append(log.sensing)
+        guarded("claims (raw)", log, [], judge, raw_rows, target, args.elbow)
+    lines = ["## Engineered against raw refinement", "",
+             "The refinement claims with the learner's engineered refinement (the reference "
+             "splice before the correction, the end anchor η·end(correction) + (1−η)·end(reference)) "
+             "and with the HMM alone (`kitt-session --raw-refinement`, kitt-learner --raw: the "
+             "refined model's own generation; learner/README.md). Engineered: %s; raw: %s." %
+             (preset_label(engineered_sensing), preset_label(raw_sensing)), "",
+             "| claim | limit | log | engineered | result | raw | result |",
+             "|---|---|---|---|---|---|---|"]
+    for c in oracle.CLAIMS:
+        if c.key not in REFINEMENT_CLAIMS:
+            continue
+        eng = engineered_rows.get(c.key, [])
+        raw = raw_rows.get(c.key, [])
+        for i in range(max(len(eng), len(raw), 1)):
+            e = eng[i] if i < len(eng) else ("—", oracle.Verdict("not in these logs", None))
+            r = raw[i] if i < len(raw) else ("—", oracle.Verdict("not in the raw logs", None))
+            lines.append("| %s | %s | %s | %s | **%s** | %s | **%s** |" % (
+                c.text, c.limit, e[0] if e[0] != "—" else r[0], e[1].measured, e[1].result,
+                r[1].measured, r[1].result))
+            print("kitt-report: %-5s %s (%s, raw refinement): %s" % (r[1].result, c.text, r[0],
+                                                                    r[1].measured))
+    return lines + [""]
+
+
 def preset_label(sensings):
     """The sensing presets of a set of logs in one word each ("realistic", "ideal"), or
     "sensing not recorded"."""
@@ -673,6 +708,11 @@ def main(argv):
                         help="logs of the same scenarios under other conditions (./kitt demo: "
                         "the same session with ideal sensing): their claims are judged too and "
                         "shown beside the main logs' in the claims table")
+    parser.add_argument("--raw", nargs="+", default=[], metavar="LOG",
+                        help="logs of a session whose learner refined with the HMM alone "
+                        "(kitt-session --raw-refinement: no reference splice, no end anchor); "
+                        "the refinement claims are shown against the engineered refinement of "
+                        "the --compare logs (or of the main logs without --compare)")
     parser.add_argument("--urdf", default=DEFAULT_URDF,
                         help="the arm's URDF for the independent recomputation of the flange "
                         "from LWR_STATUS (default: %(default)s)")
@@ -682,7 +722,7 @@ def main(argv):
     args = parser.parse_args(argv)
     out = args.out or os.path.join(os.path.dirname(os.path.abspath(args.logs[0])), "report")
     os.makedirs(out, exist_ok=True)
-    for log in args.logs + args.compare:
+    for log in args.logs + args.compare + args.raw:
         if not os.path.isfile(log):
             sys.exit("kitt-report: %s: no such log file" % log)
     target = tuple(args.target)
@@ -777,6 +817,9 @@ def main(argv):
             print("kitt-report: %-5s %s (%s, %s): %s" % (o.result, c.text, log_name, clabel,
                                                         o.measured))
     summary.append("")
+    if args.raw:
+        summary += raw_section(args, compare_rows if args.compare else rows,
+                               compare_sensing if args.compare else sensing_of, target)
     checked, _ = cross_checks(list(args.logs) + list(args.compare), args.urdf,
                                   args.ttc_period)
     summary += checked

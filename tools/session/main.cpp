@@ -151,6 +151,7 @@ int main(int argc, char** argv) {
   int fri_port = 49938;
   double fri_cycle = 0.004;
   std::string sensing;
+  bool raw_refinement = false;
   app.add_option("scenarios", scenarios, "scenario files, run in order")->required();
   app.add_option("--lcm-url", url, "LCM bus (default: $LCM_DEFAULT_URL, else udpm ttl=0)");
   app.add_option("--run-dir", run_dir, "where logs go (default: logs/<timestamp>)");
@@ -193,6 +194,9 @@ int main(int argc, char** argv) {
                  "ideal or realistic sensing and hand in kitt-sim for every scenario, replacing "
                  "their sensing blocks (sim/README.md)")
       ->check(CLI::IsMember({"ideal", "realistic"}));
+  app.add_flag("--raw-refinement", raw_refinement,
+               "kitt-learner --raw: the HMM's own refinement, no reference splice and no end "
+               "anchor, for a store without parameters yet (learner/README.md)");
   CLI11_PARSE(app, argc, argv);
 
   if (console_port > 0 && !netns) relay = true;
@@ -250,6 +254,7 @@ int main(int argc, char** argv) {
     options.fri_port = fri_port;
     options.fri_cycle = fri_cycle;
     options.sensing = sensing;
+    options.raw_refinement = raw_refinement;
     kitt::harness::Child console;
     if (console_port == 0 && !shots_dir.empty()) console_port = freePort();
     if (console_port > 0) {

@@ -609,6 +609,7 @@ ScenarioResult runScenario(const ScenarioSpec& scenario, const SessionOptions& o
   try {
     std::vector<std::string> learner = {"--store", options.store_dir};
     for (std::string& a : args("learner")) learner.push_back(std::move(a));
+    if (options.raw_refinement) learner.push_back("--raw");
     group.start(spec("kitt-learner", options.bin_dir + "/kitt-learner", learner));
   } catch (const std::exception& e) {
     return fail(e.what());

@@ -141,6 +141,9 @@ struct SessionOptions {
   /// "ideal" or "realistic": kitt-sim --sensing, replacing each scenario's sensing block;
   /// empty: the blocks as written.
   std::string sensing;
+  /// kitt-learner --raw: the HMM's own refinement (no reference splice, no end anchor) on a
+  /// store without parameters yet (learner/README.md, "Raw refinement").
+  bool raw_refinement = false;
 };
 
 /// Result of one scenario.

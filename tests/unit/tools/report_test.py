@@ -416,6 +416,21 @@ class ReportTest(unittest.TestCase):
             rows = list(csv.DictReader(f))
         self.assertEqual({(r["fi"], r["fs"]) for r in rows}, {("5.0", "30.0"), ("5.0", "5.0")})
 
+    def test_raw_refinement_beside_the_engineered_one(self):
+        out = os.path.join(self.dir, "raw")
+        self.assertEqual(kitt_report.main(["--no-figures", "--out", out, self.logs["ee-refine"],
+                                           "--raw", self.logs["elbow"]]), 0)
+        with open(os.path.join(out, "report.md"), encoding="utf-8") as f:
+            text = f.read()
+        self.assertIn("## Engineered against raw refinement", text)
+        rows = [line for line in text.splitlines() if line.startswith("| Fig. 3: the robot reaches")]
+        self.assertEqual(len(rows), 2, rows)  # the claims table and the refinement table
+        cells = [c.strip() for c in rows[1].split("|")]
+        self.assertIn("3.2 mm", cells[4])
+        self.assertEqual(cells[5], "**PASS**")
+        self.assertEqual(cells[6], "not in the raw logs")  # the elbow log refines no 'ee'
+        self.assertEqual(cells[7], "**n.a.**")
+
     def test_console_screenshots_or_why_not(self):
         shots = os.path.join(self.dir, "shots")
         os.makedirs(shots)
