@@ -5,8 +5,10 @@
 /// pushes of the simulated human (SIM_PUSH and scenario interactions) and the obstacles.
 ///
 /// One call of Simulator::step is one 1 kHz cycle: it takes the command that answers the
-/// current status (or none), advances the world by dt and returns the next status. Time is the
-/// simulator's own (starts at utime 0, + dt per step); nothing here reads a clock.
+/// current status (or none), advances the world by dt (plus the sensing block's jitter, if any)
+/// and returns the next status. Time is the simulator's own (starts at utime 0, + the cycle's
+/// length per step); nothing here reads a clock. The sensing block (sensing.hpp) decides how far
+/// the published tau_ext, the physical arm and the simulated human are from the ideal ones.
 ///
 /// Safety (in this order, for a command presented to step()):
 ///  1. rejected: wrong joint count for the mode (position mode needs positions, torque mode
