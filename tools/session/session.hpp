@@ -140,7 +140,7 @@ struct SessionOptions {
   double fri_cycle = 0.004;
   /// "ideal" or "realistic": kitt-sim --sensing, replacing each scenario's sensing block;
   /// empty: the blocks as written.
-  std::string sensing;
+  std::string sensing{};
   /// kitt-learner --raw: the HMM's own refinement (no reference splice, no end anchor) on a
   /// store without parameters yet (learner/README.md, "Raw refinement").
   bool raw_refinement = false;

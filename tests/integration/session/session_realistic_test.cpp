@@ -71,7 +71,7 @@ ContactAudit audit(const fs::path& path) {
     } else if (ev->channel == "TTC_STATUS") {
       kitt::ttc_status_t m;
       if (m.decode(ev->data, 0, ev->datalen) != ev->datalen) continue;
-      statuses.push_back({m.utime, m.mode, m.taring, !m.contact_link.empty()});
+      statuses.push_back({m.utime, m.mode, m.taring != 0, !m.contact_link.empty()});
       a.tares = m.tares;
       a.tare_failures = m.tare_failures;
     } else if (ev->channel == "TEACH_COMMAND") {
