@@ -11,6 +11,8 @@ kitt_lcm_types(
     sim_obstacle_t.lcm
     sim_world_t.lcm
     sim_gate_t.lcm
+    sim_cue_t.lcm
+    gripper_command_t.lcm
     teach_command_t.lcm
     teach_reply_t.lcm
     ttc_status_t.lcm

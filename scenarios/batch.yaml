@@ -70,3 +70,21 @@ phases:
     send: [{command: STOP}]
     until: {controller_mode: IDLE}
     timeout: 30
+  - name: grasp taught by touch
+    send:
+      - {command: SET_PARAMS, params: {touch_targets: 1}}
+      - {command: EXECUTE, primitive: ee}
+      - {cue: grasp}
+    until: {controller_mode: WAIT_RELEASE}
+    timeout: 120
+  - name: release taught by touch
+    send: [{cue: release}]
+    until: {controller_mode: IDLE, human_inactive: true}
+    timeout: 60
+  - name: execution with the taught grasp and release
+    send: [{command: EXECUTE, primitive: ee}]
+    until: {execution_finished: true}
+    timeout: 120
+  - name: the part is put down
+    until: {sim_time: 0.3}
+    timeout: 30

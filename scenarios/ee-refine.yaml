@@ -7,17 +7,18 @@ controller: [--config, scenarios/controller_task.yaml]
 phases:
   - name: parameters
     send:
-      - {command: SET_PARAMS, params: {fi: 5, fs: 15}}   # controller
+      - {command: SET_PARAMS, params: {fi: 5, fs: 15, touch_targets: 1}} # controller
       - {command: SET_PARAMS, params: {eta: 0.9}}        # learner
     until: {primitive_version: {name: ee, at_least: 1}}
     timeout: 30
   - name: corrected execution 1
     send:
       - {command: EXECUTE, primitive: ee}
+      - {cue: grasp}
     until: {execution_finished: true, primitive_version: {name: ee, increase: 1}}
     timeout: 120
   - name: the human lets go 1
-    until: {human_inactive: true}
+    until: {human_inactive: true, controller_mode: IDLE}
     timeout: 60
   - name: home after execution 1
     send: [{command: HOME}]
@@ -29,7 +30,7 @@ phases:
     until: {execution_finished: true, primitive_version: {name: ee, increase: 1}}
     timeout: 120
   - name: the human lets go 2
-    until: {human_inactive: true}
+    until: {human_inactive: true, controller_mode: IDLE}
     timeout: 60
   - name: home after execution 2
     send: [{command: HOME}]
@@ -41,7 +42,7 @@ phases:
     until: {execution_finished: true, primitive_version: {name: ee, increase: 1}}
     timeout: 120
   - name: the human lets go 3
-    until: {human_inactive: true}
+    until: {human_inactive: true, controller_mode: IDLE}
     timeout: 60
   - name: home after execution 3
     send: [{command: HOME}]
@@ -51,3 +52,6 @@ phases:
     send: [{command: EXECUTE, primitive: ee}]
     until: {execution_finished: true}
     timeout: 120
+  - name: the part is put down
+    until: {sim_time: 0.3}
+    timeout: 30

@@ -17,7 +17,7 @@ phases:
     until: {execution_finished: true}
     timeout: 120
   - name: the human lets go 0
-    until: {human_inactive: true}
+    until: {human_inactive: true, controller_mode: IDLE}
     timeout: 60
   - name: home after execution 0
     send: [{command: HOME}]
@@ -29,7 +29,7 @@ phases:
     until: {execution_finished: true, primitive_version: {name: null_space, increase: 1}}
     timeout: 120
   - name: the human lets go 1
-    until: {human_inactive: true}
+    until: {human_inactive: true, controller_mode: IDLE}
     timeout: 60
   - name: home after execution 1
     send: [{command: HOME}]
@@ -41,7 +41,7 @@ phases:
     until: {execution_finished: true, primitive_version: {name: null_space, increase: 1}}
     timeout: 120
   - name: the human lets go 2
-    until: {human_inactive: true}
+    until: {human_inactive: true, controller_mode: IDLE}
     timeout: 60
   - name: home after execution 2
     send: [{command: HOME}]
@@ -53,7 +53,7 @@ phases:
     until: {execution_finished: true, primitive_version: {name: null_space, increase: 1}}
     timeout: 120
   - name: the human lets go 3
-    until: {human_inactive: true}
+    until: {human_inactive: true, controller_mode: IDLE}
     timeout: 60
   - name: home after execution 3
     send: [{command: HOME}]

@@ -4,6 +4,7 @@
 # Realistic sensing and hand (sim/README.md, "Sensing"); kitt-sim --sensing ideal
 # replaces it.
 sensing: realistic
+part: {position: [-0.4200, -0.1800, 0.0500], radius: 0.02}
 interactions:
   - name: demonstration_1
     link: link_7
@@ -120,3 +121,34 @@ interactions:
     integral: 1000
     force: {initial: 10, max: 40, rate: 20}
     end: {tolerance: 0.002, duration: 13.3}
+  - name: grasp_touch
+    after: demonstration_5
+    cue: grasp
+    link: link_7
+    start: {time: 0.5}
+    pull:
+      path:
+        - {t: 0.0, p: start}
+        - {t: 2.5, p: [-0.4200, -0.1800, 0.2200]}
+        - {t: 5.0, p: [-0.4200, -0.1800, 0.0500]}
+        - {t: 5.5, p: [-0.4200, -0.1800, 0.0500]}
+    stiffness: 1000
+    damping: 40
+    integral: 1000
+    force: {initial: 10, max: 40, rate: 20}
+    end: {tolerance: 0.005, duration: 12}
+  - name: release_touch
+    after: grasp_touch
+    cue: release
+    link: link_7
+    start: {time: 0.5}
+    pull:
+      path:
+        - {t: 0.0, p: start}
+        - {t: 2.0, p: [-0.6000, 0.1000, 0.0270]}
+        - {t: 2.5, p: [-0.6000, 0.1000, 0.0270]}
+    stiffness: 1000
+    damping: 40
+    integral: 1000
+    force: {initial: 10, max: 40, rate: 20}
+    end: {tolerance: 0.005, duration: 8}

@@ -4,8 +4,25 @@
 # Realistic sensing and hand (sim/README.md, "Sensing"); kitt-sim --sensing ideal
 # replaces it.
 sensing: realistic
+part: {position: [-0.4500, -0.2000, 0.0500], radius: 0.02}
 interactions:
+  - name: grasp_touch
+    cue: grasp
+    link: link_7
+    start: {time: 0.5}
+    pull:
+      path:
+        - {t: 0.0, p: start}
+        - {t: 0.6, p: start, offset: [0.0000, 0.0000, 0.0200]}
+        - {t: 1.2, p: start}
+        - {t: 1.7, p: start}
+    stiffness: 1000
+    damping: 40
+    integral: 1000
+    force: {initial: 10, max: 40, rate: 20}
+    end: {tolerance: 0.003, duration: 3}
   - name: correction_1
+    after: grasp_touch
     link: link_7
     start: {moving_for: 2.0, speed: 0.03, from: {point: [-0.4500, -0.2000, 0.0500], within: 0.03}}
     pull:

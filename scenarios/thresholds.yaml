@@ -18,7 +18,7 @@ phases:
     until: {execution_finished: true}
     timeout: 120
   - name: the human lets go 1
-    until: {human_inactive: true}
+    until: {human_inactive: true, controller_mode: IDLE}
     timeout: 60
   - name: home after execution 1
     send: [{command: HOME}]
@@ -31,7 +31,7 @@ phases:
     until: {execution_finished: true}
     timeout: 120
   - name: the human lets go 2
-    until: {human_inactive: true}
+    until: {human_inactive: true, controller_mode: IDLE}
     timeout: 60
   - name: home after execution 2
     send: [{command: HOME}]
@@ -44,7 +44,7 @@ phases:
     until: {execution_finished: true}
     timeout: 120
   - name: the human lets go 3
-    until: {human_inactive: true}
+    until: {human_inactive: true, controller_mode: IDLE}
     timeout: 60
   - name: home after execution 3
     send: [{command: HOME}]

@@ -226,6 +226,7 @@ CommandResult applyCommand(ControllerParams& params, ControllerState& s,
     case CommandKind::kClearTargets:
       s.grasp_set = false;
       s.release_set = false;
+      s.release_follows = false;
       return taken(CommandResult::kOk);
     case CommandKind::kFit:
     case CommandKind::kReset:

@@ -113,9 +113,17 @@ void holdOrientation(ControllerState& s) {
   s.tasks.R_d = core::tipPose(*s.model, s.tasks.data_cmd).linear();
 }
 
+void setGripper(ControllerState& s, bool closed) {
+  if (s.gripper_closed == closed) return;
+  s.gripper_closed = closed;
+  ++s.gripper_changes;
+}
+
 namespace {
 
 void startRun(ControllerState& s) {
+  // The primitive starts at the grasp position (taught by touch): the gripper takes the part.
+  if (s.grasp_set) setGripper(s, true);
   s.tasks.xdot_ic.setZero();
   s.phase = Phase::kRun;
   s.no_contact_time = 0.0;
@@ -136,8 +144,9 @@ void enterExecuteStart(const ControllerParams& p, ControllerState& s) {
   const PrimitiveTrajectory& ee = s.exec_ee;
   const core::Vector3 start = s.grasp_set ? s.grasp : ee.position.front();
   s.start_offset = start - ee.position.front();
-  s.end_offset = s.release_set ? core::Vector3(s.release - ee.position.back())
-                               : core::Vector3::Zero();
+  s.end_offset = s.release_set && !s.release_follows
+                     ? core::Vector3(s.release - ee.position.back())
+                     : core::Vector3::Zero();
   core::forwardKinematics(*s.model, s.tasks.data_cmd, s.q_cmd);
   const Eigen::Isometry3d X_WT = core::tipPose(*s.model, s.tasks.data_cmd);
   s.tasks.R_d = X_WT.linear();  // orientation held constant, fixed at the start of the execution
@@ -166,6 +175,9 @@ namespace {
 
 using detail::enterExecuteStart;
 using detail::enterIdle;
+using detail::setGripper;
+
+bool teachesEndEffector(const ControllerParams& p, const ControllerState& s);
 
 void finishRun(const ControllerParams& p, ControllerState& s, int64_t utime) {
   s.phase = Phase::kNone;
@@ -177,12 +189,35 @@ void finishRun(const ControllerParams& p, ControllerState& s, int64_t utime) {
     s.pending = PendingKind::kRefinement;
     s.pending_utime = utime;
   }
-  if (p.touch_targets && !s.release_set) {
+  if (!p.touch_targets) {
+    enterIdle(s);
+    return;
+  }
+  if (teachesEndEffector(p, s)) {
+    // The human corrected the end effector in this run: where the human leaves it is where the
+    // part goes (paper Sec. V-A, the release position set by touch), and the refinement of
+    // this run moves the primitive's end there, so later executions release at the
+    // primitive's end. A hand still on the end effector carries on: the release waits for it
+    // to let go.
+    const TaskState& ts = s.tasks;
+    s.release_follows = true;
+    if (ts.contact.in_contact && isEndEffectorBody(s, ts.contact.body)) {
+      s.mode = Mode::kWaitRelease;
+      s.touching = true;
+      s.untouched_time = 0.0;
+      return;
+    }
+    s.release = core::tipPose(*s.model, ts.data_msr).translation();
+    s.release_set = true;
+  }
+  if (s.release_set) {
+    setGripper(s, false);
+    enterIdle(s);
+  } else {
+    s.release_follows = false;
     s.mode = Mode::kWaitRelease;
     s.touching = false;
     s.untouched_time = 0.0;
-  } else {
-    enterIdle(s);
   }
 }
 
@@ -344,7 +379,7 @@ void teachStep(const ControllerParams& p, ControllerState& s, const core::RobotS
 void waitStep(const ControllerParams& p, ControllerState& s, const core::RobotStatus& status,
               double dt) {
   teachStep(p, s, status, dt);
-  // A touch of the end-effector link that ends (|f_e| below fi - h for touch_release_time)
+  // A touch of the end-effector link that ends (no contact for touch_release_time)
   // sets the grasp (release) position to where the end effector then is (paper Sec. V-A).
   const TaskState& ts = s.tasks;
   const bool ee_touch = ts.contact.in_contact && isEndEffectorBody(s, ts.contact.body) &&
@@ -355,7 +390,9 @@ void waitStep(const ControllerParams& p, ControllerState& s, const core::RobotSt
     return;
   }
   if (!s.touching) return;
-  if (ts.force_norm >= p.fi - p.hysteresis) {
+  // The touch ends when nothing touches the arm any more (not only below fi): a hand still
+  // resting on the flange would otherwise be the first contact of the run it starts.
+  if (ts.contact.in_contact || ts.force_norm >= p.fi - p.hysteresis) {
     s.untouched_time = 0.0;
     return;
   }
@@ -366,10 +403,13 @@ void waitStep(const ControllerParams& p, ControllerState& s, const core::RobotSt
   if (s.mode == Mode::kWaitGrasp) {
     s.grasp = where;
     s.grasp_set = true;
+    setGripper(s, true);
     enterExecuteStart(p, s);
   } else {
+    // A release taught after a corrected run follows the refined primitive (finishRun).
     s.release = where;
     s.release_set = true;
+    setGripper(s, false);
     enterIdle(s);
   }
 }
@@ -464,6 +504,8 @@ void fillOutput(const ControllerState& s, ControllerOutput& out) {
   for (int i = 0; i < kNumStacks; ++i) out.stack_qdot[i] = ts.solver[i].qdot();
   out.limited = s.limited;
   out.demonstrations_ready = s.pending != PendingKind::kNone;
+  out.gripper_closed = s.gripper_closed;
+  out.gripper_changes = s.gripper_changes;
 }
 
 // The driver's set-point against the command it answers (the previous one): a driver that holds

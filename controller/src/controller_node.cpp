@@ -12,6 +12,9 @@ namespace kitt::controller {
 
 namespace {
 
+// GRIPPER_COMMAND repeats its state this often (robot time, µs) besides every change.
+constexpr int64_t kGripperRepeatUs = 100'000;
+
 void copy3(const core::Vector3& v, double out[3]) {
   for (int i = 0; i < 3; ++i) out[i] = v(i);
 }
@@ -92,6 +95,16 @@ void ControllerNode::onStatus(const lcm::ReceiveBuffer* rbuf, const std::string&
   stats_.last_step_ns = ns;
   stats_.max_step_ns = std::max(stats_.max_step_ns, ns);
   if (static_cast<double>(ns) * 1e-9 > controller_.params().step_budget) ++stats_.overruns;
+  // The gripper before the joint command: a lockstep sim applies it before its next step.
+  if (!gripper_published_ || out_.gripper_closed != gripper_msg_.closed ||
+      out_.command.utime - gripper_utime_ >= kGripperRepeatUs) {
+    gripper_msg_.utime = out_.command.utime;
+    gripper_msg_.closed = out_.gripper_closed;
+    gripper_msg_.changes = out_.gripper_changes;
+    publish(channels::kGripperCommand, gripper_msg_);
+    gripper_published_ = true;
+    gripper_utime_ = out_.command.utime;
+  }
   codec::encodeCommand(out_.command, command_msg_);
   publish(channels::kLwrCommand, command_msg_);
   ++stats_.commands_published;

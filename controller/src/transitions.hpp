@@ -10,6 +10,8 @@ void enterIdle(ControllerState& s);
 void enterExecuteStart(const ControllerParams& p, ControllerState& s);
 /// Begin a tare (when tare_time > 0): the arm holds where it is commanded until it completes.
 void beginTare(const ControllerParams& p, ControllerState& s);
+/// The gripper's wanted state (closed: holding the part); counts changes.
+void setGripper(ControllerState& s, bool closed);
 /// Fix the orientation to hold at the commanded flange orientation.
 void holdOrientation(ControllerState& s);
 

@@ -158,6 +158,10 @@ Interaction parseInteraction(const Reader& rd, const YAML::Node& n, const std::s
       rd.fail(field + ".after", "no earlier interaction named '" + name + "'");
     }
   }
+  if (n["cue"]) {
+    it.cue = rd.text(n["cue"], field + ".cue");
+    if (it.cue.empty()) rd.fail(field + ".cue", "expected a name, got an empty one");
+  }
   const std::string fs = field + ".start";
   const YAML::Node& st = rd.map(n["start"], fs);
   if (st["time"]) {
@@ -338,11 +342,23 @@ Scenario parseScenario(const std::string& yaml, const core::KinematicModel& mode
   rd.map(root, "top level");
   for (const auto& kv : root) {
     const std::string key = kv.first.Scalar();
-    if (key != "obstacles" && key != "interactions" && key != "sensing") {
-      rd.fail(key, "unknown key (expected 'obstacles', 'interactions' or 'sensing')");
+    if (key != "obstacles" && key != "interactions" && key != "sensing" && key != "part") {
+      rd.fail(key, "unknown key (expected 'obstacles', 'interactions', 'part' or 'sensing')");
     }
   }
   try {
+    if (const YAML::Node part = root["part"]) {
+      rd.map(part, "part");
+      for (const auto& kv : part) {
+        const std::string key = kv.first.Scalar();
+        if (key != "position" && key != "radius") {
+          rd.fail("part." + key, "unknown key (expected position or radius)");
+        }
+      }
+      s.part.present = true;
+      s.part.position = rd.vec3(part["position"], "part.position");
+      s.part.radius = rd.positive(part, "radius", "part", s.part.radius);
+    }
     if (const YAML::Node sensing = root["sensing"]) s.sensing = parseSensing(rd, sensing);
     if (const YAML::Node obs = root["obstacles"]) {
       if (!obs.IsSequence()) rd.fail("obstacles", "expected a list");
@@ -476,15 +492,31 @@ void armInteractions(const Scenario& scenario, HumanModel& human, double t) {
   for (size_t k = 0; k < scenario.interactions.size(); ++k) {
     InteractionState& st = human.states[k];
     if (st.armed) continue;
-    const int after = scenario.interactions[k].after;
+    const Interaction& it = scenario.interactions[k];
+    if (!it.cue.empty() && !st.cued) continue;
+    const double t_cue = it.cue.empty() ? 0.0 : st.t_cued;
+    const int after = it.after;
     if (after < 0) {
       st.armed = true;
-      st.t_armed = 0.0;
+      st.t_armed = t_cue;
     } else if (human.states[idx(after)].phase == InteractionPhase::kDone) {
       st.armed = true;
-      st.t_armed = t;
+      st.t_armed = std::max(t, t_cue);
     }
   }
+}
+
+int cueInteractions(const Scenario& scenario, HumanModel& human, const std::string& name,
+                    double t) {
+  int n = 0;
+  for (size_t k = 0; k < scenario.interactions.size(); ++k) {
+    InteractionState& st = human.states[k];
+    if (scenario.interactions[k].cue != name || st.cued) continue;
+    st.cued = true;
+    st.t_cued = t;
+    ++n;
+  }
+  return n;
 }
 
 Vector3 humanStep(const Scenario& scenario, int k, InteractionState& st, double t, double dt,

@@ -63,12 +63,42 @@ SimNode::SimNode(lcm::LCM& lcm, Simulator& sim, const SimNodeConfig& config)
   sub_command_ = lcm_.subscribe(channels::kLwrCommand, &SimNode::onCommand, this);
   sub_push_ = lcm_.subscribe(channels::kSimPush, &SimNode::onPush, this);
   if (config_.gate) sub_gate_ = lcm_.subscribe(channels::kSimGate, &SimNode::onGate, this);
+  sub_cue_ = lcm_.subscribe(channels::kSimCue, &SimNode::onCue, this);
+  sub_gripper_ = lcm_.subscribe(channels::kGripperCommand, &SimNode::onGripper, this);
 }
 
 SimNode::~SimNode() {
   if (sub_command_ != nullptr) lcm_.unsubscribe(sub_command_);
   if (sub_push_ != nullptr) lcm_.unsubscribe(sub_push_);
   if (sub_gate_ != nullptr) lcm_.unsubscribe(sub_gate_);
+  if (sub_cue_ != nullptr) lcm_.unsubscribe(sub_cue_);
+  if (sub_gripper_ != nullptr) lcm_.unsubscribe(sub_gripper_);
+}
+
+void SimNode::onCue(const lcm::ReceiveBuffer* rbuf, const std::string& /*channel*/) {
+  if (cue_msg_.decode(rbuf->data, 0, static_cast<int>(rbuf->data_size)) < 0) {
+    ++stats_.undecodable;
+    return;
+  }
+  ++stats_.cues_received;
+  // Applied between steps, at the sim's current time: under the session's gate that is the
+  // same simulated time in every run.
+  if (sim_.cue(cue_msg_.name) == 0) {
+    ++stats_.cues_unused;
+    std::fprintf(stderr, "kitt-sim: cue '%s': no pending interaction waits for it\n",
+                 cue_msg_.name.c_str());
+  }
+}
+
+void SimNode::onGripper(const lcm::ReceiveBuffer* rbuf, const std::string& /*channel*/) {
+  if (gripper_msg_.decode(rbuf->data, 0, static_cast<int>(rbuf->data_size)) < 0) {
+    ++stats_.undecodable;
+    return;
+  }
+  ++stats_.gripper_commands;
+  // The controller publishes it before the command of the same step: it takes effect at the
+  // sim's current time, before the next step.
+  sim_.setGripper(gripper_msg_.closed);
 }
 
 void SimNode::onGate(const lcm::ReceiveBuffer* rbuf, const std::string& /*channel*/) {
@@ -274,6 +304,16 @@ void SimNode::publishWorld() {
     m.human_force[k] = h.active ? h.force_W(k) : 0.0;
   }
   if (m.sensing.empty()) m.sensing = sc.sensing.describe();
+  const GripperOutput& g = o.gripper;
+  m.gripper_closed = g.closed;
+  m.part_present = sc.part.present;
+  m.part_held = g.part_held;
+  m.parts_placed = g.parts_placed;
+  m.missed_grasps = g.missed_grasps;
+  for (int k = 0; k < 3; ++k) {
+    m.part_position[k] = sc.part.present ? g.part_W(k) : 0.0;
+    m.last_placed[k] = g.last_placed_W(k);
+  }
   lcm_.publish(channels::kSimWorld, &m);
 }
 

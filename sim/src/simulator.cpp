@@ -78,6 +78,7 @@ Simulator::Simulator(const core::KinematicModel& model, const JointVector& q_sta
     arm_ = std::make_unique<ReducedArm>(arm_model_, q_start, p.ode);
   }
   human_.reset(scenario_);
+  out_.gripper.part_W = scenario_.part.position;
   // The hand grips grip_along of the link's segment nearer its joint (the body frame's origin)
   // than the scenario's point, and steers the scenario's point (the tool, the elbow) from
   // there; it has perceived the start pose for as long as it can remember.
@@ -421,6 +422,31 @@ void Simulator::measure() {
   A.diagonal().array() += kDamping2;
   const core::Vector6 b = J_ * s.tau_ext;
   out_.wrench_tip_W = A.ldlt().solve(b);
+  if (out_.gripper.part_held) out_.gripper.part_W = out_.X_WT * p_TPart_;
+}
+
+void Simulator::setGripper(bool closed) {
+  GripperOutput& g = out_.gripper;
+  if (g.closed == closed) return;
+  g.closed = closed;
+  if (!scenario_.part.present) return;
+  if (closed) {
+    if ((g.part_W - out_.X_WT.translation()).norm() <= scenario_.part.radius) {
+      g.part_held = true;
+      p_TPart_ = out_.X_WT.inverse() * g.part_W;
+    } else {
+      ++g.missed_grasps;
+    }
+  } else if (g.part_held) {
+    g.part_held = false;
+    ++g.parts_placed;
+    g.last_placed_W = g.part_W;
+    g.part_W = scenario_.part.position;  // the feeder's next part
+  }
+}
+
+int Simulator::cue(const std::string& name) {
+  return cueInteractions(scenario_, human_, name, static_cast<double>(out_.status.utime) * 1e-6);
 }
 
 }  // namespace kitt::sim

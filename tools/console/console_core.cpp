@@ -306,7 +306,8 @@ IngestResult ConsoleModel::ingest(const std::string& channel, const uint8_t* dat
     kitt::sim_world_t m;
     if (!decodeBytes(data, size, m) ||
         m.num_distances != static_cast<int64_t>(m.num_links) * m.num_obstacles ||
-        !finite(m.human_point) || !finite(m.human_target) || !finite(m.human_force)) {
+        !finite(m.human_point) || !finite(m.human_target) || !finite(m.human_force) ||
+        !finite(m.part_position) || !finite(m.last_placed) || m.parts_placed < 0) {
       return reject(channel);
     }
     json obstacles = json::array();
@@ -330,7 +331,14 @@ IngestResult ConsoleModel::ingest(const std::string& channel, const uint8_t* dat
                          {"link", m.human_link},
                          {"point", array(m.human_point)},
                          {"target", array(m.human_target)},
-                         {"force", array(m.human_force)}}}};
+                         {"force", array(m.human_force)}}},
+              {"gripper", {{"closed", m.gripper_closed != 0},
+                           {"part_present", m.part_present != 0},
+                           {"part_held", m.part_held != 0},
+                           {"part_position", array(m.part_position)},
+                           {"parts_placed", m.parts_placed},
+                           {"last_placed", array(m.last_placed)},
+                           {"missed_grasps", m.missed_grasps}}}};
     ++world_version_;
     return IngestResult::kState;
   }

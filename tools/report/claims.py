@@ -56,6 +56,15 @@ LIMIT_IMPEDANCE_RATIO = 450.0
 # the limit is twice that. A hard switch moves a weight by 1 in one 1 ms step (1000 /s).
 LIMIT_WEIGHT_RATE = 5.4        # 1/s
 
+# Sec. V-A: grasp and release taught by touch. An execution without the human puts the part
+# down where the human last put it down (batch: by the taught release's end offset, measured
+# 0.0 mm; ee-refine: by the refined primitive alone, measured 1.6 mm ideal and 4.6 mm
+# realistic, where the hand pressed the flange 6 mm below p̄ at the taught release).
+LIMIT_PLACE = 0.005           # m
+# A placement belongs to the execution that ended at most this long before SIM_WORLD shows it
+# (SIM_WORLD comes every 0.1 s).
+PLACE_AFTER_RUN = 0.2         # s
+
 POSITION_CONTROL_FI = sessionlog.POSITION_CONTROL_FI
 
 
@@ -98,6 +107,10 @@ CLAIMS = [
           (MIN_FIFS5_TOP_TIME, LIMIT_FIFS5_MIDDLE_WEIGHT)),
     Claim("fifs5err", "Fig. 7: fi = fs = 5 N, tasks not in conflict: EE tracking error",
           "< %.0f mm" % (LIMIT_THRESHOLD_EE_ERROR * 1e3)),
+    Claim("place", "Sec. V-A: grasp and release taught by touch; the robot then picks the "
+          "part and puts it down where it was taught to",
+          "no missed grasp; an execution without the human puts the part down ≤ %.0f mm from "
+          "where the human last put it" % (LIMIT_PLACE * 1e3)),
     Claim("smooth", "Sec. IV-A: TTC switches stacks smoothly",
           "stack switches happen; every weight changes ≤ %.1f /s" % LIMIT_WEIGHT_RATE),
     Claim("impedance", "Fig. 6: impedance control tracks worse than TTC also without contact",
@@ -285,6 +298,23 @@ def check_impedance(impedance_runs, ttc_runs):
 # ---------------------------------------------------------------------------------- selection
 
 
+def check_place(placements, runs, missed):
+    """placements: LogData.placements(); runs: the log's executions; missed: grasps missed.
+    The last placement at the end of an execution without contact against the one before it
+    (the human's)."""
+    def autonomous(t):
+        return any(r.last_utime is not None and not r.had_contact and
+                   0 <= t - r.last_utime <= PLACE_AFTER_RUN * 1e6 for r in runs)
+    k = [i for i, (t, _) in enumerate(placements) if i > 0 and autonomous(t)]
+    if not k:
+        return Verdict("no part put down by an execution without the human", None)
+    i = k[-1]
+    d = dist(placements[i][1], placements[i - 1][1])
+    return Verdict("placement %d of %d (no contact) %.1f mm from placement %d; %d missed "
+                   "grasp(s)" % (i + 1, len(placements), 1e3 * d, i, missed),
+                   d <= LIMIT_PLACE and missed == 0, d)
+
+
 def evaluate(log, target=sessionlog.P_BAR, elbow_link="link_4"):
     """Every claim the log holds data for: [(key, Verdict)], in CLAIMS order."""
     out = []
@@ -325,6 +355,11 @@ def evaluate(log, target=sessionlog.P_BAR, elbow_link="link_4"):
     if eq5:
         out.append(("fifs5", check_fifs5(eq5)))
         out.append(("fifs5err", check_fifs5err(eq5)))
+    placements = log.placements()
+    if placements:
+        v = check_place(placements, runs, log.missed_grasps)
+        if v.ok is not None:
+            out.append(("place", v))
     studied = [r for r in ttc if r.fi is not None and r.fs is not None and
                r.fi < POSITION_CONTROL_FI and not r.params_changed]
     if studied:

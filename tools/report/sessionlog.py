@@ -205,6 +205,22 @@ class LogData:
         self._read(int(round(ttc_period * 1e6)))
         self.seconds = time.time() - t0
 
+    def placements(self):
+        """Parts put down by the simulated gripper (SIM_WORLD parts_placed, 10 Hz): [(utime µs
+        of the first SIM_WORLD that shows it, position (m, world))], in order. Empty for a world
+        without a part."""
+        out, seen = [], 0
+        for w in self.world:
+            if w.part_present and w.parts_placed > seen:
+                seen = w.parts_placed
+                out.append((w.utime, tuple(w.last_placed)))
+        return out
+
+    @property
+    def missed_grasps(self):
+        """Closings of the simulated gripper with the part out of reach."""
+        return max((w.missed_grasps for w in self.world), default=0)
+
     @property
     def sensing(self):
         """kitt-sim's sensing of the session as SIM_WORLD says ("ideal", "realistic (seed 1,

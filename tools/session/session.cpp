@@ -23,6 +23,7 @@
 #include "kitt/lwr_fri_state_t.hpp"
 #include "kitt/lwr_status_t.hpp"
 #include "kitt/primitive_t.hpp"
+#include "kitt/sim_cue_t.hpp"
 #include "kitt/sim_gate_t.hpp"
 #include "kitt/sim_world_t.hpp"
 #include "kitt/teach_command_t.hpp"
@@ -166,8 +167,15 @@ ScenarioSpec loadScenario(const std::string& path) {
       int ci = 0;
       for (const auto& c : p["send"]) {
         const std::string at = where + ".send[" + std::to_string(ci++) + "]";
-        if (!c["command"]) bad(path, at, "missing 'command'");
         CommandSpec cmd;
+        if (c["cue"]) {
+          if (c["command"]) bad(path, at, "a cue for the human is not a command: one of the two");
+          cmd.cue = c["cue"].as<std::string>();
+          if (cmd.cue.empty()) bad(path, at + ".cue", "expected a name");
+          phase.send.push_back(cmd);
+          continue;
+        }
+        if (!c["command"]) bad(path, at, "missing 'command' (or 'cue')");
         cmd.command = commandFromName(c["command"].as<std::string>());
         if (cmd.command < 0) bad(path, at, "unknown command '" + c["command"].as<std::string>() + "'");
         cmd.primitive = c["primitive"] ? c["primitive"].as<std::string>() : "";
@@ -456,6 +464,11 @@ std::string robotRefusal(const ScenarioSpec& scenario, SessionRobot robot) {
              ", SIM_WORLD), which only the lockstep sim publishes: --robot sim, not " +
              toString(robot);
     }
+    for (const CommandSpec& c : p.send) {
+      if (c.cue.empty()) continue;
+      return scenario.path + ": phase '" + p.name + "' cues the simulated human ('" + c.cue +
+             "', SIM_CUE), which only the lockstep sim has: --robot sim, not " + toString(robot);
+    }
   }
   return "";
 }
@@ -652,6 +665,13 @@ ScenarioResult runScenario(const ScenarioSpec& scenario, const SessionOptions& o
       const int64_t sim_t0 = bus.utime();
       bus.startPhase();
       for (const CommandSpec& c : phase.send) {
+        if (!c.cue.empty()) {
+          kitt::sim_cue_t cue;
+          cue.utime = bus.utime();
+          cue.name = c.cue;
+          lcm.publish(channels::kSimCue, &cue);
+          continue;
+        }
         const kitt::teach_command_t m =
             codec::makeCommand(c.command, c.primitive, c.params, ++sequence, bus.utime());
         lcm.publish(channels::kTeachCommand, &m);

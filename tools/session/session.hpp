@@ -16,6 +16,7 @@
 ///       send:                                       # TEACH_COMMANDs, in order
 ///         - {command: SET_PARAMS, params: {fi: 5, fs: 15}}
 ///         - {command: EXECUTE, primitive: ee}
+///         - {cue: grasp}                            # SIM_CUE: arms the sim's `cue: grasp`
 ///       until:                                      # all must hold; checked as messages arrive
 ///         execution_finished: true                  # TTC_STATUS mode left EXECUTE
 ///         primitive_version: {name: ee, increase: 1}
@@ -60,6 +61,8 @@ namespace kitt::tools {
 
 /// One TEACH_COMMAND to send.
 struct CommandSpec {
+  /// A cue for the simulated human ({cue: NAME}, SIM_CUE) instead of a command when not empty.
+  std::string cue;
   int8_t command = 0;
   std::string primitive;
   std::vector<std::pair<std::string, double>> params;
@@ -115,7 +118,8 @@ enum class SessionRobot {
 const char* toString(SessionRobot robot);
 
 /// Why @p scenario cannot run on @p robot ("" when it can): without the lockstep sim there is
-/// no SIM_WORLD, so a phase waiting on human_idle or human_inactive is refused, named.
+/// no SIM_WORLD and no simulated human, so a phase waiting on human_idle or human_inactive, or
+/// sending a cue, is refused, named.
 std::string robotRefusal(const ScenarioSpec& scenario, SessionRobot robot);
 
 struct SessionOptions {

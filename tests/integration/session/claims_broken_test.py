@@ -202,7 +202,9 @@ class BrokenSessions(unittest.TestCase):
         # and without refinement no correction counts.
         one = ["parameters", "corrected execution 1", "the human lets go 1",
                "home after execution 1", "execution without the human"]
-        ee_one = part(cls.root, "ee-refine", one, "sim_ee_refine.yaml", ["correction_1"])
+        # ee-refine's grasp is taught by a touch first; the part is put down at the end.
+        ee_one = part(cls.root, "ee-refine", one + ["the part is put down"],
+                      "sim_ee_refine.yaml", ["grasp_touch", "correction_1"])
         elbow_one = part(cls.root, "elbow-refine",
                          ["parameters", "the original motion", "the human lets go 0",
                           "home after execution 0"] + one[1:],
@@ -265,6 +267,15 @@ class BrokenSessions(unittest.TestCase):
         self.assertEqual(len(runs), 2)
         self.assertEqual(runs[-1].version - runs[0].version, 1)  # refined (with eta = 0)
         self.assertFails(claims.check_reach(runs[0], runs[-1], sessionlog.P_BAR))
+
+    def test_place_with_eta_zero(self):
+        # With eta = 0 the refinement ignores the correction: the release the correction taught
+        # follows the primitive, which still ends at p, so the part goes down there and not
+        # where the human put it.
+        log = self.v["eta0"].log("ee-refine")
+        placements = log.placements()
+        self.assertEqual(len(placements), 2)
+        self.assertFails(claims.check_place(placements, executions(log), log.missed_grasps))
 
     def test_first_three_seconds_without_the_splice(self):
         runs = executions(self.v["nosplice"].log("ee-refine"), "ee")

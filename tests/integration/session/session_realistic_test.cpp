@@ -215,9 +215,13 @@ TEST_F(RealisticSession, TheClaimsAsMeasured) {
   // key -> (result, measured value) of the realistic run (README.md says why each FAILs).
   const std::map<std::string, std::pair<std::string, double>> expected = {
       {"batch", {"PASS", 0.0}},
-      {"reach", {"FAIL", 0.0184}},
+      {"reach", {"FAIL", 0.0185}},
       {"first3", {"PASS", 0.0}},
       {"z", {"FAIL", 0.0184}},
+      // batch: the taught release's end offset; ee-refine: the refined primitive, whose
+      // corrections' recordings end before the hand has pressed the part down.
+      {"place:batch", {"PASS", 0.0}},
+      {"place:ee-refine", {"FAIL", 0.0235}},
       {"elbow", {"PASS", 0.0}},
       {"fs30", {"FAIL", 0.0}},
       {"fifs5", {"PASS", 0.0}},
@@ -230,13 +234,15 @@ TEST_F(RealisticSession, TheClaimsAsMeasured) {
     const std::string key = row.at("key");
     const std::string result = row.at("result");
     if (result == "n.a.") continue;
-    ++judged[key];
+    ++judged[key == "place" ? key + ":" + row.at("log").get<std::string>() : key];
     std::printf("claim %-9s %s %s: %s\n", key.c_str(), result.c_str(),
                 row.at("log").get<std::string>().c_str(),
                 row.at("measured").get<std::string>().c_str());
     EXPECT_EQ(row.at("sensing").get<std::string>(), "realistic sensing") << key;
-    const auto e = expected.find(key);
-    ASSERT_NE(e, expected.end()) << "claim " << key << " has no realistic expectation";
+    const std::string log = row.at("log").get<std::string>();
+    const auto e = expected.find(key == "place" ? key + ":" + log : key);
+    ASSERT_NE(e, expected.end()) << "claim " << key << " (" << log << ") has no realistic "
+                                 << "expectation";
     EXPECT_EQ(result, e->second.first) << key << ": " << row.at("measured").get<std::string>();
     if (e->second.second > 0.0 && row.at("value").is_number()) {
       const double v = row.at("value").get<double>();

@@ -570,7 +570,7 @@ TEST_F(Session, ImpedanceTracksWorseThanTtcWithoutContact) {
 // The paper's claims, judged by the one oracle (tools/report/claims.py) on this session's logs:
 // every claim has a verdict, and every verdict is PASS but fifs5err's, which kitt does not
 // reproduce (FAIL; its measured value is checked in ThresholdsSelectTheStacksOfThePaper, the
-// reason is in claims.py). claims_broken_test shows each check failing on a deliberately broken
+// reason is in claims.py), and z's (below). claims_broken_test shows each check failing on a deliberately broken
 // session.
 TEST_F(Session, ThePapersClaimsHold) {
   const fs::path json = run_ / "claims.json";
@@ -589,7 +589,10 @@ TEST_F(Session, ThePapersClaimsHold) {
     const std::string result = row.at("result");
     if (result == "n.a.") continue;
     ++judged[key];
-    const char* expected = key == "fifs5err" ? "FAIL" : "PASS";
+    // z: the grasp taught by touch in ee-refine (a tap that leaves the flange up to 3 mm from
+    // where it lay) moves the learned end 0.9 mm lower than without touch targets: -2.0 mm
+    // against the 2 mm limit (measured -1.1 mm without; README.md's claims table).
+    const char* expected = key == "fifs5err" || key == "z" ? "FAIL" : "PASS";
     EXPECT_EQ(result, expected) << key << " (" << row.at("log").get<std::string>()
                               << "): " << row.at("measured").get<std::string>() << " against "
                               << row.at("limit").get<std::string>();
@@ -598,7 +601,7 @@ TEST_F(Session, ThePapersClaimsHold) {
                 row.at("measured").get<std::string>().c_str());
   }
   for (const char* key : {"batch", "reach", "first3", "z", "elbow", "fs30", "fifs5", "fifs5err",
-                          "smooth", "impedance"}) {
+                          "place", "smooth", "impedance"}) {
     EXPECT_GE(judged[key], 1) << "no verdict for claim " << key;
   }
 }

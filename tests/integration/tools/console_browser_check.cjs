@@ -2,8 +2,9 @@
 // driven by puppeteer-core: the page loads with no console errors, gets a WebGL context, and
 // its 3-D model shows the joint angles of the LWR_STATUS with the given utime and, when CONTACT
 // is given ({"link", "force", "point"} of a TTC_STATUS, world frame; "worldText": what the
-// obstacle panel must show of a SIM_WORLD), the contact link highlighted, the f_e arrow at the
-// contact point along the force, and the obstacle's nearest link.
+// obstacle panel must show of a SIM_WORLD; "part": {"position", "held", "placed"} of the
+// SIM_WORLD's part), the contact link highlighted, the f_e arrow at the contact point along the
+// force, the obstacle's nearest link, and the part where it is and the last one put down.
 // Usage: node console_browser_check.cjs URL UTIME JOINTS_JSON CONTACT_JSON|null TIMEOUT_MS [SCREENSHOT.png]
 // Exit 0 when all holds; 1 with the reason (and what the page had) otherwise.
 const { fail, withPage } = require('./console_browser_lib.cjs');
@@ -30,9 +31,12 @@ withPage(url, async (page, errors) => {
       const n = Math.hypot(...c.force);
       const near = (v, w) => v.length === w.length && v.every((x, i) => Math.abs(x - w[i]) <= 1e-6);
       const world = document.getElementById('world').textContent;
+      const p = k.part();
       return s.link === c.link && s.arrowVisible && near(s.arrowOrigin, c.point) &&
              near(s.arrowDirection, c.force.map((f) => f / n)) &&
-             (!c.worldText || world.includes(c.worldText));
+             (!c.worldText || world.includes(c.worldText)) &&
+             (!c.part || (p.visible && p.held === c.part.held && near(p.position, c.part.position) &&
+                          p.placedVisible && near(p.placed, c.part.placed)));
     }, { timeout, polling: 50 }, utime, joints, contact, kTolerance);
   } catch (e) {
     shown = false;
@@ -41,6 +45,7 @@ withPage(url, async (page, errors) => {
     const k = window.kittConsole;
     return k ? { connected: k.connected, robotLoaded: k.robotLoaded, lastUtime: k.lastUtime,
                  frames: k.frames, modelJointAngles: k.modelJointAngles(), contact: k.contact(),
+                 part: k.part(),
                  world: document.getElementById('world').textContent,
                  errors: k.errors }
              : null;

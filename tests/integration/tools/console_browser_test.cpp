@@ -101,6 +101,16 @@ kitt::sim_world_t world() {
   w.link_names = {"link_1", "link_2"};
   w.num_distances = 2;
   w.link_obstacle_distance = {0.30, 0.12};
+  // The simulated gripper holds a part; one was put down before.
+  w.gripper_closed = true;
+  w.part_present = true;
+  w.part_held = true;
+  w.part_position[0] = 0.3;
+  w.part_position[1] = -0.2;
+  w.part_position[2] = 0.4;
+  w.parts_placed = 1;
+  w.last_placed[0] = -0.5;
+  w.last_placed[2] = 0.03;
   return w;
 }
 
@@ -126,7 +136,10 @@ TEST_F(ConsoleBrowser, TheModelShowsTheFedJointAnglesAndContact) {
   const json contact = {{"link", t.contact_link},
                         {"force", {t.force_external[0], t.force_external[1], t.force_external[2]}},
                         {"point", {t.contact_point[0], t.contact_point[1], t.contact_point[2]}},
-                        {"worldText", "boxlink_2 0.120 m"}};
+                        {"worldText", "boxlink_2 0.120 m"},
+                        {"part", {{"position", {0.3, -0.2, 0.4}},
+                                  {"held", true},
+                                  {"placed", {-0.5, 0.0, 0.03}}}}};
   const auto r = browserCheck(console, q_, contact, 60000, shot);
   stop.store(true);
   feeder.join();

@@ -413,8 +413,78 @@ TEST_F(ControllerTest, GraspPositionTaughtByTouch) {
   // The primitive ran from the grasp position; with no release set, it now waits for one.
   EXPECT_EQ(controller_->mode(), Mode::kWaitRelease);
   EXPECT_NEAR((plant_->flange() - grasp).x(), 0.05, 2e-3);
-  ASSERT_EQ(applyCommand(*controller_, testing::command(T::CLEAR_TARGETS, 3)), CommandResult::kOk);
+  // The gripper closed at the grasp and holds the part until a release is taught.
+  EXPECT_TRUE(out_.gripper_closed);
+  EXPECT_EQ(out_.gripper_changes, 1);
+  plant_->push(7, core::Vector3(0.0, 0.0, 12.0));  // the human takes it to the release
+  run(0.8);
+  plant_->push(0, core::Vector3::Zero());
+  run(0.35);
+  ASSERT_TRUE(controller_->releaseSet());
+  EXPECT_EQ(controller_->mode(), Mode::kIdle);
+  EXPECT_FALSE(out_.gripper_closed);
+  EXPECT_EQ(out_.gripper_changes, 2);
+  const core::Vector3 release = controller_->release();
+  EXPECT_GT(release.z() - grasp.z(), 0.02);
+  // The next execution runs from the grasp to the taught release without waiting: the
+  // gripper closes at the start and opens at the end, where the release was taught.
+  ASSERT_EQ(applyCommand(*controller_, testing::command(T::EXECUTE, 3)), CommandResult::kOk);
+  settleTare();
+  bool closed_in_run = false;
+  while (controller_->mode() == Mode::kExecute) {
+    stepOnce();
+    closed_in_run = closed_in_run || out_.gripper_closed;
+  }
+  EXPECT_TRUE(closed_in_run);
+  EXPECT_EQ(controller_->mode(), Mode::kIdle);
+  EXPECT_FALSE(out_.gripper_closed);
+  EXPECT_EQ(out_.gripper_changes, 4);
+  EXPECT_LT((plant_->flange() - release).norm(), 2e-3);
+  ASSERT_EQ(applyCommand(*controller_, testing::command(T::CLEAR_TARGETS, 4)), CommandResult::kOk);
   EXPECT_FALSE(controller_->graspSet());
+  EXPECT_FALSE(controller_->releaseSet());
+}
+
+// A correction of the end effector held through the end of the run teaches the release where
+// the hand lets go, and that release follows the primitive: the learner's refinement of the
+// run carries it, so the next execution ends at the primitive's own end (no end offset).
+TEST_F(ControllerTest, ACorrectionHeldToTheEndTeachesTheReleaseAndItFollowsThePrimitive) {
+  make();
+  ASSERT_EQ(applyCommand(*controller_, testing::setParams(1, {{"touch_targets", 1}})), CommandResult::kOk);
+  executeLine(core::Vector3(0.05, 0.0, 0.0), 2.0, 2);
+  ASSERT_EQ(controller_->mode(), Mode::kWaitGrasp);
+  plant_->push(7, core::Vector3(0.0, 12.0, 0.0));
+  run(0.5);
+  plant_->push(0, core::Vector3::Zero());
+  run(0.35);
+  ASSERT_EQ(controller_->mode(), Mode::kExecute);
+  run(1.0);
+  plant_->push(7, core::Vector3(0.0, 0.0, 20.0));  // a correction upwards, held to the end
+  while (controller_->mode() == Mode::kExecute) stepOnce();
+  // The hand is still on the flange: the release waits for it to let go.
+  EXPECT_EQ(controller_->mode(), Mode::kWaitRelease);
+  EXPECT_TRUE(out_.gripper_closed);
+  run(0.3);
+  plant_->push(0, core::Vector3::Zero());
+  run(0.4);
+  ASSERT_TRUE(controller_->releaseSet());
+  EXPECT_EQ(controller_->mode(), Mode::kIdle);
+  EXPECT_FALSE(out_.gripper_closed);
+  const core::Vector3 release = controller_->release();
+  std::vector<kitt::demonstration_t> demos;
+  takeDemonstrations(*controller_, demos);
+  ASSERT_EQ(demos.size(), 1u);  // the refinement of the corrected run
+  EXPECT_EQ(demos[0].kind, kitt::demonstration_t::KIND_REFINEMENT);
+  // The next execution (no refined version came here) ends at the primitive's end, not at the
+  // release: with an end offset it would end there, centimetres higher.
+  const core::Vector3 grasp = controller_->grasp();
+  ASSERT_EQ(applyCommand(*controller_, testing::command(T::EXECUTE, 3)), CommandResult::kOk);
+  settleTare();
+  while (controller_->mode() == Mode::kExecute) stepOnce();
+  EXPECT_EQ(controller_->mode(), Mode::kIdle);
+  EXPECT_GT(release.z() - plant_->flange().z(), 0.01);
+  EXPECT_NEAR((plant_->flange() - grasp).x(), 0.05, 2e-3);
+  EXPECT_NEAR(plant_->flange().z(), grasp.z(), 2e-3);
 }
 
 TEST_F(ControllerTest, BadStatusHoldsTheLastCommandAndFaultsWhenPersistent) {

@@ -214,6 +214,72 @@ TEST_F(SimScenario, HumanReachesTheTargetWhenTheRobotFollows) {
   EXPECT_LT(sim.output().tau_ext_true.norm(), 1e-12);
 }
 
+// A cued interaction waits for its cue (SIM_CUE), however long, and its start time counts
+// from the cue; a cue nobody waits for says so.
+TEST_F(SimScenario, ACuedInteractionStartsOnlyAfterItsCue) {
+  const Scenario sc = parseScenario(R"(
+interactions:
+  - name: touch
+    cue: grasp
+    link: link_7
+    start: {time: 0.5}
+    pull: {target: [-0.4, 0.0, 0.3]}
+)", model_, "cue.yaml");
+  ASSERT_EQ(sc.interactions[0].cue, "grasp");
+  Simulator sim(model_, lwrHome(), SimParams{}, sc);
+  for (int k = 0; k < 2000; ++k) sim.step(positionInput(sim, lwrHome()));
+  EXPECT_FALSE(sim.output().human.active);
+  EXPECT_EQ(sim.cue("release"), 0);
+  EXPECT_EQ(sim.cue("grasp"), 1);
+  for (int k = 0; k < 490; ++k) sim.step(positionInput(sim, lwrHome()));
+  EXPECT_FALSE(sim.output().human.active);  // 0.49 s after the cue
+  for (int k = 0; k < 20; ++k) sim.step(positionInput(sim, lwrHome()));
+  EXPECT_TRUE(sim.output().human.active);
+  KITT_EXPECT_THROW_MSG(parseScenario("interactions:\n  - link: link_7\n    cue: ''\n"
+                                      "    start: {time: 1}\n    pull: {target: [0, 0, 1]}\n",
+                                      model_, "s.yaml"),
+                        "interactions[0].cue: expected a name");
+}
+
+// The gripper grasps the part only with the flange within its radius; the part then moves
+// with the flange, is put down where the gripper opens, and the feeder lays the next one.
+TEST_F(SimScenario, TheGripperCarriesThePartAndTheFeederLaysTheNext) {
+  core::KinematicData kin(model_);
+  core::forwardKinematics(model_, kin, lwrHome());
+  const Vector3 tip = core::tipPose(model_, kin).translation();
+  Scenario sc = parseScenario("part: {position: [0, 0, 0], radius: 0.02}\n", model_);
+  sc.part.position = tip + Vector3(0.0, 0.0, 0.03);  // 3 cm away: out of reach
+  Simulator far(model_, lwrHome(), SimParams{}, sc);
+  far.step(positionInput(far, lwrHome()));
+  far.setGripper(true);
+  EXPECT_FALSE(far.output().gripper.part_held);
+  EXPECT_EQ(far.output().gripper.missed_grasps, 1);
+
+  sc.part.position = tip + Vector3(0.0, 0.0, 0.01);
+  Simulator sim(model_, lwrHome(), SimParams{}, sc);
+  sim.step(positionInput(sim, lwrHome()));
+  sim.setGripper(true);
+  ASSERT_TRUE(sim.output().gripper.part_held);
+  JointVector q = lwrHome();
+  q(0) += 0.3;  // carry it: A1 turns
+  for (int k = 0; k < 2000; ++k) sim.step(positionInput(sim, q));
+  const Vector3 carried = sim.output().gripper.part_W;
+  const Vector3 tip_now = sim.output().X_WT.translation();
+  EXPECT_GT((carried - sc.part.position).norm(), 0.05);
+  EXPECT_NEAR((carried - tip_now).norm(), 0.01, 1e-6);  // held at its grasp offset
+  sim.setGripper(false);
+  const GripperOutput& g = sim.output().gripper;
+  EXPECT_FALSE(g.part_held);
+  EXPECT_EQ(g.parts_placed, 1);
+  EXPECT_LT((g.last_placed_W - carried).norm(), 1e-12);
+  EXPECT_LT((g.part_W - sc.part.position).norm(), 1e-12);  // the feeder's next part
+  EXPECT_EQ(g.missed_grasps, 0);
+  KITT_EXPECT_THROW_MSG(parseScenario("part: {position: [0, 0, 0], size: 1}\n", model_, "s.yaml"),
+                        "part.size: unknown key");
+  KITT_EXPECT_THROW_MSG(parseScenario("part: {position: [0, 0, 0], radius: -1}\n", model_, "s.yaml"),
+                        "radius");
+}
+
 TEST_F(SimScenario, NearObstacleStartAndPushAway) {
   const Scenario sc = loadScenario(test::sourcePath("scenarios/sim_elbow_obstacle.yaml"), model_);
   SimParams p;

@@ -67,6 +67,31 @@ phases:
   EXPECT_EQ(s.process_args.at("sim").size(), 2U);
 }
 
+// {cue: NAME} sends a cue for the simulated human instead of a command; only the lockstep sim
+// has that human, so the other robots refuse the scenario naming the phase.
+TEST_F(SessionTest, ACueIsReadAndOnlyTheSimTakesIt) {
+  const ScenarioSpec s = loadScenario(write("cue.yaml", R"(
+name: touch
+phases:
+  - name: grasp by touch
+    send:
+      - {command: EXECUTE, primitive: ee}
+      - {cue: grasp}
+    until: {controller_mode: WAIT_RELEASE}
+)"));
+  ASSERT_EQ(s.phases[0].send.size(), 2U);
+  EXPECT_TRUE(s.phases[0].send[0].cue.empty());
+  EXPECT_EQ(s.phases[0].send[1].cue, "grasp");
+  EXPECT_EQ(robotRefusal(s, SessionRobot::kSim), "");
+  const std::string why = robotRefusal(s, SessionRobot::kFriSim);
+  EXPECT_NE(why.find("phase 'grasp by touch' cues the simulated human ('grasp', SIM_CUE)"),
+            std::string::npos)
+      << why;
+  KITT_EXPECT_THROW_MSG(
+      loadScenario(write("g.yaml", "name: x\nphases:\n  - send: [{cue: a, command: STOP}]\n")),
+      "g.yaml: phases[0].send[0]: a cue for the human is not a command");
+}
+
 TEST_F(SessionTest, ScenarioErrorsNameFileAndKey) {
   KITT_EXPECT_THROW_MSG(loadScenario((dir_ / "missing.yaml").string()),
                         "missing.yaml: cannot open scenario file");

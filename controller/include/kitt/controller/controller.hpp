@@ -180,6 +180,10 @@ struct ControllerOutput {
   core::JointVector stack_qdot[kNumStacks];
   bool limited = false;
   bool demonstrations_ready = false;  ///< pendingDemonstrations() has something
+  /// The gripper's wanted state (closed at the grasp, open at the release) and its changes
+  /// since start (GRIPPER_COMMAND).
+  bool gripper_closed = false;
+  int gripper_changes = 0;
 };
 
 /// One step's input: the status (validated by codec::decodeStatus), or none when the status
@@ -248,6 +252,13 @@ struct ControllerState {
   core::Vector3 release = core::Vector3::Zero();
   bool touching = false;
   double untouched_time = 0.0;
+  // The release was taught by a correction of the end effector (where the corrected run
+  // ended): the refined primitive the learner makes of that run carries it, so executions end
+  // where the primitive ends (no end offset) until a release is taught by touch again.
+  bool release_follows = false;
+  // The gripper's wanted state (GRIPPER_COMMAND) and its changes since start.
+  bool gripper_closed = false;
+  int gripper_changes = 0;
   // The end-effector reference's return to the primitive (ControllerParams::ee_offset_return):
   // time without contact in this run, s; returning, from which offset, for how long, s.
   double no_contact_time = 0.0;

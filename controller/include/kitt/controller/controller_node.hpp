@@ -52,6 +52,7 @@
 #include "kitt/codec/teach_reply.hpp"
 #include "kitt/controller/controller.hpp"
 #include "kitt/demonstration_t.hpp"
+#include "kitt/gripper_command_t.hpp"
 #include "kitt/learner_status_t.hpp"
 #include "kitt/lwr_command_t.hpp"
 #include "kitt/lwr_status_t.hpp"
@@ -121,6 +122,9 @@ class ControllerNode {
 
   kitt::lwr_status_t status_msg_;
   kitt::lwr_command_t command_msg_;
+  kitt::gripper_command_t gripper_msg_;
+  bool gripper_published_ = false;  // a GRIPPER_COMMAND was published
+  int64_t gripper_utime_ = 0;       // utime of the last one, µs
   kitt::ttc_status_t ttc_msg_;
   kitt::primitive_t primitive_msg_;
   kitt::teach_command_t teach_msg_;

@@ -17,6 +17,10 @@ inline constexpr const char* kSimPush = "SIM_PUSH";
 inline constexpr const char* kSimWorld = "SIM_WORLD";
 /// kitt::sim_gate_t, event, session driver -> sim (lockstep with --gate).
 inline constexpr const char* kSimGate = "SIM_GATE";
+/// kitt::sim_cue_t, event, session driver -> sim (arms scenario interactions with that cue).
+inline constexpr const char* kSimCue = "SIM_CUE";
+/// kitt::gripper_command_t, on change and at 10 Hz, controller -> sim or a gripper driver.
+inline constexpr const char* kGripperCommand = "GRIPPER_COMMAND";
 /// kitt::teach_command_t, event, tools/operator -> controller, learner.
 inline constexpr const char* kTeachCommand = "TEACH_COMMAND";
 /// kitt::teach_reply_t, event, controller, learner -> tools/operator (one per command).

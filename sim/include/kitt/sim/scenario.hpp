@@ -58,6 +58,9 @@ struct Interaction {
   /// Index of an earlier interaction this one waits for (-1: none). The start condition is
   /// evaluated only once that one is done ("armed"); kTime then counts from its end.
   int after = -1;
+  /// A cue (SIM_CUE, sim_cue_t) the interaction waits for besides `after` ("": none): it is
+  /// armed once both hold, at the later of the two; kTime then counts from there.
+  std::string cue;
   Start start = Start::kTime;
   double start_time = 0.0;       ///< kTime: s after being armed (simulated time if no `after`)
   int start_obstacle = -1;       ///< kNear: obstacle index
@@ -90,11 +93,22 @@ struct Interaction {
   double duration = 10.0;          ///< longest the interaction lasts, s
 };
 
-/// Obstacles, interactions and how realistic the sensing and the hand are.
+/// A part for the simulated gripper (scenario `part:` block): it lies at @p position until
+/// the gripper closes with the flange within @p radius, then moves with the flange until the
+/// gripper opens, and stays where it was put down; a feeder then lays the next part at
+/// @p position. The part has no mass or shape in the physics.
+struct Part {
+  bool present = false;
+  core::Vector3 position = core::Vector3::Zero();  ///< where parts are laid, world, m
+  double radius = 0.02;                            ///< m, flange origin to the part
+};
+
+/// Obstacles, interactions, the part and how realistic the sensing and the hand are.
 struct Scenario {
   std::string source;
   std::vector<Obstacle> obstacles;
   std::vector<Interaction> interactions;
+  Part part;
   SensingParams sensing;
 };
 
@@ -128,8 +142,10 @@ enum class InteractionPhase { kPending, kActive, kDone };
 /// State of one interaction (plain, copyable).
 struct InteractionState {
   InteractionPhase phase = InteractionPhase::kPending;
-  bool armed = false;           ///< its `after` interaction (if any) is done
+  bool armed = false;           ///< its `after` interaction (if any) is done, its cue came
   double t_armed = 0.0;         ///< s, when it was armed
+  bool cued = false;            ///< its cue (if any) has been received
+  double t_cued = 0.0;          ///< s, when
   bool seen_rest = false;       ///< kMoving: the point was at rest after arming
   double t_start = 0.0;         ///< s, when it became active
   double t_end = 0.0;           ///< s, when it ended
@@ -164,9 +180,14 @@ struct HumanModel {
   void reset(const Scenario& scenario);
 };
 
-/// Arm pending interactions whose `after` interaction is done (at time @p t, s). Call once per
-/// step before humanStep. RT-safe: yes.
+/// Arm pending interactions whose `after` interaction is done and whose cue (if any) has come
+/// (at time @p t, s). Call once per step before humanStep. RT-safe: yes.
 void armInteractions(const Scenario& scenario, HumanModel& human, double t);
+
+/// A cue named @p name received at time @p t (s): marks every interaction waiting for it.
+/// @return how many interactions wait for that cue (0: nobody does). RT-safe: yes.
+int cueInteractions(const Scenario& scenario, HumanModel& human, const std::string& name,
+                    double t);
 
 /// Advance interaction @p k at time @p t (s) given the contact point's world position and
 /// velocity; returns the force on the robot (N, world) and fills @p target_W. An interaction

@@ -40,10 +40,12 @@
 #include <lcm/lcm-cpp.hpp>
 
 #include "kitt/core/robot_state.hpp"
+#include "kitt/gripper_command_t.hpp"
 #include "kitt/lwr_command_t.hpp"
 #include "kitt/lwr_fri_state_t.hpp"
 #include "kitt/lwr_status_t.hpp"
 #include "kitt/sim/simulator.hpp"
+#include "kitt/sim_cue_t.hpp"
 #include "kitt/sim_gate_t.hpp"
 #include "kitt/sim_push_t.hpp"
 #include "kitt/sim_world_t.hpp"
@@ -82,12 +84,15 @@ struct SimNodeStats {
   int64_t undecodable = 0;   ///< LCM decode failed
   int64_t pushes_received = 0;
   int64_t gates_received = 0;
+  int64_t gripper_commands = 0;  ///< GRIPPER_COMMAND messages decoded
+  int64_t cues_received = 0;     ///< SIM_CUE messages decoded
+  int64_t cues_unused = 0;       ///< cues no pending interaction waited for
 };
 
 /// LCM node around a Simulator.
 class SimNode {
  public:
-  /// Subscribes LWR_COMMAND and SIM_PUSH on @p lcm. Both references must outlive the node.
+  /// Subscribes LWR_COMMAND, SIM_PUSH, SIM_CUE and GRIPPER_COMMAND on @p lcm. Both references must outlive the node.
   /// @throws core::ConfigError on bad options (rate < 0, timeouts <= 0, decimations < 1).
   SimNode(lcm::LCM& lcm, Simulator& sim, const SimNodeConfig& config);
   ~SimNode();
@@ -115,6 +120,8 @@ class SimNode {
   void onCommand(const lcm::ReceiveBuffer* rbuf, const std::string& channel);
   void onPush(const lcm::ReceiveBuffer* rbuf, const std::string& channel);
   void onGate(const lcm::ReceiveBuffer* rbuf, const std::string& channel);
+  void onCue(const lcm::ReceiveBuffer* rbuf, const std::string& channel);
+  void onGripper(const lcm::ReceiveBuffer* rbuf, const std::string& channel);
   bool gateOpen() const;
   void waitForTraffic(Clock::time_point until);
   void drain();
@@ -130,6 +137,8 @@ class SimNode {
   lcm::Subscription* sub_command_ = nullptr;
   lcm::Subscription* sub_push_ = nullptr;
   lcm::Subscription* sub_gate_ = nullptr;
+  lcm::Subscription* sub_cue_ = nullptr;
+  lcm::Subscription* sub_gripper_ = nullptr;
   int64_t gate_until_ = 0;  // largest SIM_GATE step_until received, µs
 
   bool started_ = false;
@@ -151,6 +160,8 @@ class SimNode {
   kitt::lwr_command_t command_msg_;
   kitt::sim_push_t push_msg_;
   kitt::sim_gate_t gate_msg_;
+  kitt::sim_cue_t cue_msg_;
+  kitt::gripper_command_t gripper_msg_;
   kitt::lwr_status_t status_msg_;
   kitt::lwr_fri_state_t fri_msg_;
   kitt::sim_world_t world_msg_;

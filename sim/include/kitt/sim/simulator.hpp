@@ -134,6 +134,16 @@ struct SafetyCounters {
   int64_t pushes_rejected = 0;  ///< pushes with bad fields (non-finite, duration <= 0)
 };
 
+/// The simulated gripper and the scenario's part (Part): ground truth for SIM_WORLD.
+struct GripperOutput {
+  bool closed = false;
+  bool part_held = false;
+  core::Vector3 part_W = core::Vector3::Zero();       ///< the part's position, world, m
+  int parts_placed = 0;                               ///< parts put down so far
+  core::Vector3 last_placed_W = core::Vector3::Zero();  ///< where the last one was put down, m
+  int missed_grasps = 0;  ///< closings with the part out of reach (nothing grasped)
+};
+
 /// Result of one step: the status to publish and ground truth for tests and reports.
 struct SimOutput {
   /// LWR_STATUS content at the new time (utime in µs).
@@ -152,6 +162,8 @@ struct SimOutput {
   bool holding = true;
   /// The simulated human.
   HumanOutput human;
+  /// The simulated gripper and its part.
+  GripperOutput gripper;
   /// False when the ODE state turned non-finite (the world is then frozen: every later step
   /// repeats the last finite status).
   bool healthy = true;
@@ -194,6 +206,16 @@ class Simulator {
   bool makePush(const std::string& link, const core::Vector3& p_LP, const core::Vector3& f_W,
                 double duration, Push& out) const;
 
+  /// The gripper closes (@p closed) or opens now (GRIPPER_COMMAND). Closing with the flange
+  /// origin within the part's radius grasps the part (it then keeps its pose relative to the
+  /// flange); opening puts a held part down where it is, and the feeder lays the next one at
+  /// the scenario's position. No change when the state is already @p closed. RT-safe: yes.
+  void setGripper(bool closed);
+
+  /// A cue for the simulated human (SIM_CUE): arms the interactions waiting for @p name.
+  /// @return how many interactions wait for it. RT-safe: yes.
+  int cue(const std::string& name);
+
   /// Minimum distance (m) between the capsule of link body @p body (1..n) and obstacle @p o,
   /// for the current configuration; negative when they overlap.
   double linkObstacleDistance(int body, int obstacle) const;
@@ -217,6 +239,7 @@ class Simulator {
   core::MomentumObserverParams obs_params_;
   core::MomentumObserverState obs_;
   HumanModel human_;
+  core::Vector3 p_TPart_ = core::Vector3::Zero();  // the held part in the flange frame, m
   // Per interaction: the point the hand grips (body frame; the force acts there) and what the
   // human perceived of the scenario's point (the one it steers) over the last reaction_delay: a
   // ring of positions and velocities, the oldest at seen_head_.

@@ -24,6 +24,8 @@ const kc = {
   modelJointAngles: () => (scene ? scene.jointAngles(kc.jointNames) : []),
   // What the 3-D view shows of the contact: the highlighted link, the f_e arrow (world frame).
   contact: () => (scene ? scene.contactShown() : null),
+  // What it shows of the simulated gripper's part (world frame): where, held, the last put down.
+  part: () => (scene ? scene.partShown() : null),
   send: (obj) => {
     if (!ws || ws.readyState !== WebSocket.OPEN) return false;
     ws.send(JSON.stringify(obj));

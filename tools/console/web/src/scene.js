@@ -76,6 +76,18 @@ export class ArmScene {
                                    new THREE.LineDashedMaterial({ color: 0xf1c40f, dashSize: 0.02, gapSize: 0.015 }));
     this.handLine.visible = false;
     this.world.add(this.handLine);
+    // The simulated gripper's part (SIM_WORLD): a 3 cm cube, orange while held; the last part
+    // put down stays as a grey cube where it went down.
+    this.part = new THREE.Mesh(new THREE.BoxGeometry(0.03, 0.03, 0.03),
+                               new THREE.MeshStandardMaterial({ color: 0x3498db }));
+    this.part.name = 'part';
+    this.part.visible = false;
+    this.world.add(this.part);
+    this.placed = new THREE.Mesh(new THREE.BoxGeometry(0.03, 0.03, 0.03),
+                                 new THREE.MeshStandardMaterial({ color: 0x7f8c8d }));
+    this.placed.name = 'placed part';
+    this.placed.visible = false;
+    this.world.add(this.placed);
     this.paths = new Map();  // primitive name -> lines, oldest first
     this.demos = [];
 
@@ -237,6 +249,20 @@ export class ArmScene {
       this.handLine.geometry.setFromPoints([new THREE.Vector3(...h.point), new THREE.Vector3(...h.target)]);
       this.handLine.computeLineDistances();
     }
+    const g = world.gripper;
+    this.part.visible = !!g && g.part_present;
+    if (this.part.visible) {
+      this.part.position.set(...g.part_position);
+      this.part.material.color.setHex(g.part_held ? 0xe67e22 : 0x3498db);
+    }
+    this.placed.visible = !!g && g.parts_placed > 0;
+    if (this.placed.visible) this.placed.position.set(...g.last_placed);
+  }
+
+  partShown() {
+    return { visible: this.part.visible, held: this.part.material.color.getHex() === 0xe67e22,
+             position: this.part.position.toArray(), placedVisible: this.placed.visible,
+             placed: this.placed.position.toArray() };
   }
 
   // A primitive version's reference path; earlier versions of the same primitive fade.
