@@ -645,7 +645,7 @@ def cross_checks(paths, urdf, ttc_period):
 
 
 # The claims that judge the refinement itself (learner/README.md, "Raw refinement").
-REFINEMENT_CLAIMS = ("reach", "first3", "z", "elbow")
+REFINEMENT_CLAIMS = ("reach", "first3", "z", "elbow", "place")
 
 
 def raw_section(args, engineered_rows, engineered_sensing, target):

@@ -1,6 +1,6 @@
 // The controller step on a fake kinematic plant: tracking, interaction by Table I, recording and
-// demonstrations, teach mode, grasp by touch, limits, bad input, parameters, no allocation, and
-// the measured comparison of TTC against a hard switch of stacks.
+// demonstrations, teach mode, grasp and release by touch and the gripper, limits, bad input,
+// parameters, no allocation, and the measured comparison of TTC against a hard switch of stacks.
 
 #include <gtest/gtest.h>
 
@@ -684,6 +684,27 @@ TEST_F(ControllerTest, StepDoesNotAllocate) {
   }
   EXPECT_EQ(counter.allocations(), 0);
   EXPECT_GT(controller_->counters().steps, 6000);
+}
+
+// The same through grasp and release taught by touch: the waits, the touches that end them, the
+// gripper's changes and the run between them.
+TEST_F(ControllerTest, StepDoesNotAllocateThroughGraspAndRelease) {
+  make();
+  ASSERT_EQ(applyCommand(*controller_, testing::setParams(1, {{"touch_targets", 1}})), CommandResult::kOk);
+  const core::Vector3 a = plant_->flange();
+  ASSERT_TRUE(setPrimitive(*controller_, linePrimitive(a, a + core::Vector3(0.05, 0.0, 0.0), 2.0)));
+  ASSERT_EQ(applyCommand(*controller_, testing::command(T::EXECUTE, 2)), CommandResult::kOk);
+  test::AllocationCounter counter;
+  for (int k = 0; k < 8000; ++k) {
+    const bool touch = (k >= 400 && k < 900) || (k >= 5000 && k < 5500);
+    plant_->push(touch ? 7 : 0, touch ? core::Vector3(0.0, 12.0, 0.0) : core::Vector3::Zero());
+    stepOnce();
+  }
+  EXPECT_EQ(counter.allocations(), 0);
+  EXPECT_TRUE(controller_->graspSet());
+  EXPECT_TRUE(controller_->releaseSet());
+  EXPECT_EQ(controller_->mode(), Mode::kIdle);
+  EXPECT_EQ(out_.gripper_changes, 2);  // closed at the grasp, open at the release
 }
 
 // The tare (controller/README.md, "Tare"): a constant bias on every joint's tau_ext far above the
