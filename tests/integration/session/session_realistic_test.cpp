@@ -118,7 +118,10 @@ class RealisticSession : public ::testing::Test {
       std::ifstream in(kitt::test::sourcePath("scenarios/batch.yaml"));
       std::stringstream text;
       text << in.rdbuf();
+      // Its first two demonstrations only: what the check judges is teaching with the human
+      // away, and the rest of batch would add minutes of the machine's time to the suite.
       std::string s = text.str();
+      s = s.substr(0, s.find("  - name: bring the arm to the grasp position 3\n"));
       const std::string phases = "phases:\n";
       s.insert(s.find(phases) + phases.size(),
                "  - name: no tare\n"
@@ -184,7 +187,7 @@ TEST_F(RealisticSession, NoPhantomContactAndEveryCommandTares) {
     judged += a.judged;
   }
   // Most of the session is judged: executions and teaching without the hand on the robot.
-  EXPECT_GT(judged, 40000);
+  EXPECT_GT(judged, 80000);  // measured 162,438: half of it
 }
 
 // The same check on the batch session whose controller does not tare: the bias is a contact.
@@ -195,7 +198,7 @@ TEST_F(RealisticSession, WithoutTheTareTheCheckFindsPhantomContacts) {
   const ContactAudit a = audit(log);
   std::printf("batch without tare: judged %d statuses with the human away: %d contacts\n",
               a.judged, a.phantom);
-  EXPECT_GT(a.judged, 500);
+  EXPECT_GT(a.judged, 1000);  // measured 2,137 (two demonstrations): half of it
   EXPECT_GT(a.phantom, a.judged / 2);
   EXPECT_EQ(a.tares, 0);
 }

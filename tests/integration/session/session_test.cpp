@@ -57,8 +57,9 @@ bool decodeEvent(const lcm::LogEvent* ev, Message& m, int& bad) {
 
 using Streams = std::map<std::string, std::vector<std::vector<uint8_t>>>;
 
-const std::vector<std::string> kCompared = {"LWR_STATUS", "LWR_COMMAND",  "SIM_WORLD",
-                                            "TTC_STATUS", "DEMONSTRATION", "PRIMITIVE"};
+const std::vector<std::string> kCompared = {"LWR_STATUS", "LWR_COMMAND",   "SIM_WORLD",
+                                            "TTC_STATUS", "DEMONSTRATION", "PRIMITIVE",
+                                            "GRIPPER_COMMAND"};
 
 // TTC_STATUS without its wall-clock fields, re-encoded; empty if it does not decode.
 std::vector<uint8_t> withoutWallClock(const lcm::LogEvent* ev) {
@@ -112,16 +113,20 @@ class Session : public ::testing::Test {
     // The session's bus is kitt-session's lossless relay (--relay), in a private namespace: no
     // check below depends on a datagram arriving. Four runs sharing one store, so that the
     // store after batch, after ee-refine and after elbow-refine can be kept for the broken
-    // sessions of BrokenSessionsFailTheirClaims. At the same time a second session repeats the
-    // first two runs in its own directory and namespace (TwoRunsGiveTheSameMessages); each
-    // loads the other.
+    // sessions of BrokenSessionsFailTheirClaims. After batch a second session repeats ee-refine
+    // in its own directory and namespace (TwoRunsGiveTheSameMessages); each loads the other.
     const std::vector<std::vector<std::string>> parts = {
         {"batch"}, {"ee-refine"}, {"elbow-refine"}, {"thresholds", "impedance"}};
-    const std::vector<std::vector<std::string>> repeated(parts.begin(), parts.begin() + 2);
+    // The second session repeats ee-refine from a copy of the store after batch, beside the
+    // first session's ee-refine and what follows it (repeating batch as well cost the suite a
+    // minute: it is the longest scenario).
     rc_repeat_ = -1;
+    rc_ = runParts(run_, {parts.front()}, true);
+    if (rc_ != 0) return;
     fs::create_directories(run_ / "repeat");
-    std::thread repeat([&repeated] { rc_repeat_ = runParts(run_ / "repeat", repeated, false); });
-    rc_ = runParts(run_, parts, true);
+    fs::copy(run_ / "store-batch", run_ / "repeat" / "store", fs::copy_options::recursive);
+    std::thread repeat([] { rc_repeat_ = runParts(run_ / "repeat", {{"ee-refine"}}, false); });
+    rc_ = runParts(run_, {parts.begin() + 1, parts.end()}, true);
     repeat.join();
   }
   // Runs @p parts one kitt-session each on the store run/store; with @p keep, a copy of the
@@ -422,12 +427,14 @@ std::vector<LoggedRun> readLog(const std::string& name, int& null_space_version)
 // Two runs of the same scenarios with the same build give the same session, message for message:
 // kitt-session gates the lockstep sim (sim_gate_t), so its commands land at the same simulated
 // time however loaded the machine is, and every process takes its time from LWR_STATUS. The
-// second run (run_/repeat) goes at the same time as the first, each in its own network
-// namespace, so each loads the other; each runs on kitt-session's lossless bus, so the
-// comparison never depends on a datagram arriving.
+// second run (run_/repeat: ee-refine, from a copy of the store after batch: refinements, the
+// grasp taught on a cue, the gripper) goes at the same time as the first, each in its own
+// network namespace, so each loads the other; each runs on kitt-session's lossless bus, so the
+// comparison never depends on a datagram arriving. (Batch's fit is the learner replay test's:
+// bit for bit from the logged demonstrations.)
 //
 // Compared byte for byte, per channel, in order: LWR_STATUS, LWR_COMMAND, SIM_WORLD,
-// TTC_STATUS, DEMONSTRATION, PRIMITIVE. TTC_STATUS is compared with its two wall-clock fields
+// TTC_STATUS, DEMONSTRATION, PRIMITIVE, GRIPPER_COMMAND. TTC_STATUS is compared with its two wall-clock fields
 // (step_time_ns, overruns: measured compute time, ttc_status_t.lcm) set to 0, and LWR_STATUS
 // with the copies of the first status that the lockstep sim re-publishes until a controller
 // answers (a wall-clock handshake at start-up: how many depends on when the controller
@@ -437,7 +444,7 @@ std::vector<LoggedRun> readLog(const std::string& name, int& null_space_version)
 TEST_F(Session, TwoRunsGiveTheSameMessages) {
   ASSERT_EQ(rc_repeat_, 0) << "the second kitt-session failed; its output is in "
                            << (run_ / "repeat").string() << ".out";
-  for (const char* scenario : {"batch", "ee-refine"}) {
+  for (const char* scenario : {"ee-refine"}) {
     const Streams a = readStreams(run_ / (std::string(scenario) + ".lcmlog"));
     const Streams b = readStreams(run_ / "repeat" / (std::string(scenario) + ".lcmlog"));
     for (const std::string& channel : kCompared) {
