@@ -58,9 +58,10 @@ LIMIT_WEIGHT_RATE = 5.4        # 1/s
 
 # Sec. V-A: grasp and release taught by touch. An execution without the human puts the part
 # down where the human last put it down (batch: by the taught release's end offset, measured
-# 0.0 mm; ee-refine: by the refined primitive alone, measured 1.6 mm ideal and 4.6 mm
-# realistic, where the hand pressed the flange 6 mm below p̄ at the taught release).
-LIMIT_PLACE = 0.005           # m
+# 0.0 mm; ee-refine: where the refined primitive ends, measured 0.5 mm, 2.1 mm with the raw
+# refinement). In ee-refine the part goes down where the learned motion ends, so the limit is
+# the reach claim's.
+LIMIT_PLACE = LIMIT_REACH     # m
 # A placement belongs to the execution that ended at most this long before SIM_WORLD shows it
 # (SIM_WORLD comes every 0.1 s).
 PLACE_AFTER_RUN = 0.2         # s
