@@ -6,6 +6,7 @@ kitt_lcm_types(
   FILES
     lwr_status_t.lcm
     lwr_command_t.lcm
+    lwr_impedance_command_t.lcm
     lwr_fri_state_t.lcm
     sim_push_t.lcm
     sim_obstacle_t.lcm

@@ -254,6 +254,21 @@ void SimNode::publishFriState() {
   // The emulated KRL program is in command mode from the start (kitt-fri's handshake values).
   m.krl_request = 0;
   m.krl_status = 20;
+  // The simulator takes no LWR_IMPEDANCE_COMMAND: its torque mode is zero stiffness.
+  const bool torque = sim_.params().mode == ControlMode::kTorque;
+  m.krl_strategy = torque ? 30 : 10;
+  m.desired_strategy = m.krl_strategy;
+  m.stiffness_min = 0.0;
+  m.stiffness_max = 0.0;
+  m.damping_max = 0.0;
+  m.impedance_received = 0;
+  m.impedance_accepted = 0;
+  m.impedance_rejected = 0;
+  m.impedance_stale = 0;
+  m.impedance_guarded = 0;
+  m.impedance_clamped = 0;
+  m.impedance_rate_limited = 0;
+  m.strategy_switches = 0;
   double max_step = 1e300;
   for (int j = 0; j < n; ++j) {
     max_step = std::min(max_step, sim_.model().jointLimits(j).velocity * sim_.params().dt);

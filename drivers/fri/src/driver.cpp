@@ -120,11 +120,23 @@ bool plausible(const DriverParams& p, const MsrData& msr, const DriverState& s, 
   return true;
 }
 
+// The KRL program runs the wanted strategy: it reports it in $FRI_TO_INT[15] and the KRC's
+// robot.control is the matching FRI_CTRL value.
+bool strategyReady(const MsrData& msr, int32_t wanted) {
+  const int32_t krl = msr.krl.int_data[kKrlStrategySlot - 1];
+  const Control control = toControl(msr.robot.control);
+  if (krl != wanted) return false;
+  if (wanted == kKrlStrategyPosition) return control == Control::kPosition;
+  if (wanted == kKrlStrategyJointImpedance) return control == Control::kJointImpedance;
+  return false;
+}
+
 int32_t handshakeRequest(const DriverParams& p, State fri_state, Quality quality,
-                         DriverState& s) {
+                         bool strategy_ready, DriverState& s) {
   if (s.shutdown_requested) return kRequestStop;
   if (!p.auto_command) return kRequestNone;
-  if (fri_state == State::kCmd) return kRequestStart;
+  // Another strategy is wanted: back to monitor mode, where the KRL program may switch.
+  if (fri_state == State::kCmd) return strategy_ready ? kRequestStart : kRequestStop;
   if (fri_state != State::kMon) {
     s.quality_ok = false;
     return kRequestNone;
@@ -138,7 +150,7 @@ int32_t handshakeRequest(const DriverParams& p, State fri_state, Quality quality
     s.quality_ok = false;
   }
   const bool settled = s.quality_ok && s.robot_time - s.quality_ok_since >= p.quality_settle;
-  return settled ? kRequestStart : kRequestNone;
+  return settled && strategy_ready ? kRequestStart : kRequestNone;
 }
 
 void updateTrip(const DriverParams& p, const MsrData& msr, DriverState& s) {
@@ -172,6 +184,65 @@ void updateTrip(const DriverParams& p, const MsrData& msr, DriverState& s) {
   }
 }
 
+// Move @p value towards @p wanted by at most @p step; sets @p limited when it had to.
+double rateLimited(double value, double wanted, double step, bool& limited) {
+  const double v = std::clamp(wanted, value - step, value + step);
+  if (v != wanted) limited = true;
+  return v;
+}
+
+// The impedance of a strategy-30 answer (see driver.hpp's file comment); writes
+// last_sent_stiffness/damping/torque. `use_command`: following with a fresh impedance command.
+void impedanceAnswer(const DriverParams& p, const MsrData& msr, bool commanding,
+                     bool use_command, double cycle, DriverState& s) {
+  const ImpedanceParams& ip = p.impedance;
+  Counters& c = s.counters;
+  if (!commanding) {
+    // Outside command mode the KRC does not use them; friStart then begins at the hold values.
+    s.last_sent_stiffness.setConstant(ip.hold_stiffness);
+    s.last_sent_damping.setConstant(ip.hold_damping);
+    s.last_sent_torque.setZero();
+    return;
+  }
+  bool clamped = false;
+  bool limited = false;
+  for (int j = 0; j < kNumJoints; ++j) {
+    double k = ip.hold_stiffness;
+    double d = ip.hold_damping;
+    double tau = 0.0;
+    if (use_command) {
+      const ImpedanceCommand& cmd = s.impedance;
+      k = std::clamp(cmd.stiffness(j), 0.0, ip.max_stiffness);
+      d = std::clamp(cmd.damping(j), 0.0, 1.0);
+      tau = std::clamp(cmd.torque(j), -ip.max_torque(j), ip.max_torque(j));
+      if (k != cmd.stiffness(j) || d != cmd.damping(j) || tau != cmd.torque(j)) clamped = true;
+      // Near a joint limit the joint is held stiff towards the inside (the set-point is clamped
+      // inside the shrunk limits): no zero-stiffness joint is pushed into its end stop.
+      const double q = static_cast<double>(msr.data.msr_jnt_pos[j]);
+      if ((q < p.lower(j) + p.limit_margin || q > p.upper(j) - p.limit_margin) &&
+          k < ip.hold_stiffness) {
+        k = ip.hold_stiffness;
+        d = std::max(d, ip.hold_damping);
+        clamped = true;
+      }
+    }
+    s.last_sent_stiffness(j) = rateLimited(s.last_sent_stiffness(j), k,
+                                           ip.max_stiffness_rate * cycle, limited);
+    s.last_sent_damping(j) = rateLimited(s.last_sent_damping(j), d, ip.max_damping_rate * cycle,
+                                         limited);
+    s.last_sent_torque(j) = rateLimited(s.last_sent_torque(j), tau, ip.max_torque_rate * cycle,
+                                        limited);
+  }
+  if (use_command && clamped && s.impedance_id_clamped != s.impedance_id) {
+    s.impedance_id_clamped = s.impedance_id;
+    ++c.impedance_clamped;
+  }
+  if (use_command && limited && s.impedance_id_rate != s.impedance_id) {
+    s.impedance_id_rate = s.impedance_id;
+    ++c.impedance_rate_limited;
+  }
+}
+
 }  // namespace
 
 const char* toString(HoldReason reason) {
@@ -192,19 +263,32 @@ DriverState::DriverState() {
   command.resize(kNumJoints);
   last_sent.setZero(kNumJoints);
   last_sent_torque.setZero(kNumJoints);
+  last_sent_stiffness.setZero(kNumJoints);
+  last_sent_damping.setZero(kNumJoints);
+  hold_position.setZero(kNumJoints);
+}
+
+ImpedanceCommand::ImpedanceCommand() {
+  stiffness.setZero(kNumJoints);
+  damping.setZero(kNumJoints);
+  torque.setZero(kNumJoints);
 }
 
 DriverOutput::DriverOutput() { status.resize(kNumJoints); }
 
 DriverParams DriverParams::fromModel(const core::KinematicModel& model,
-                                     double ext_torque_fraction) {
+                                     double ext_torque_fraction, double torque_fraction) {
   if (model.numJoints() != kNumJoints) {
     configError("URDF joint count (" + model.source() + ")", model.numJoints(), "7 (LWR 4+)");
   }
   if (!(ext_torque_fraction > 0.0 && ext_torque_fraction <= 1.0)) {
     configError("ext_torque_fraction", ext_torque_fraction, "(0, 1] of the effort limits");
   }
+  if (!(torque_fraction >= 0.0 && torque_fraction <= 1.0)) {
+    configError("torque_fraction", torque_fraction, "[0, 1] of the effort limits");
+  }
   DriverParams p;
+  p.impedance.max_torque = torque_fraction * model.effortLimits();
   p.lower = model.lowerLimits();
   p.upper = model.upperLimits();
   p.velocity_limit = model.velocityLimits();
@@ -243,6 +327,37 @@ void DriverParams::validate() const {
   if (!(velocity_cutoff > 0.0)) configError("velocity_cutoff", velocity_cutoff, "> 0 Hz");
   if (!(clock_filter >= 0.0 && clock_filter < 1.0)) configError("clock_filter", clock_filter, "[0, 1)");
   if (!(link_timeout > 0.0 && link_timeout <= 10.0)) configError("link_timeout", link_timeout, "(0, 10] s");
+  if (strategy != kKrlStrategyPosition && strategy != kKrlStrategyJointImpedance) {
+    configError("strategy", strategy, "10 (joint position) or 30 (joint impedance)");
+  }
+  const ImpedanceParams& ip = impedance;
+  if (!(ip.max_stiffness > 0.0 && ip.max_stiffness <= 5000.0)) {
+    configError("impedance.max_stiffness", ip.max_stiffness, "(0, 5000] Nm/rad");
+  }
+  if (!(ip.hold_stiffness >= kMinHoldStiffness && ip.hold_stiffness <= ip.max_stiffness)) {
+    configError("impedance.hold_stiffness", ip.hold_stiffness,
+                "[100, max_stiffness] Nm/rad (the hold is never limp)");
+  }
+  if (!(ip.hold_damping >= 0.0 && ip.hold_damping <= 1.0)) {
+    configError("impedance.hold_damping", ip.hold_damping, "[0, 1]");
+  }
+  if (!(ip.max_stiffness_rate > 0.0 && std::isfinite(ip.max_stiffness_rate))) {
+    configError("impedance.max_stiffness_rate", ip.max_stiffness_rate, "> 0 Nm/rad per s");
+  }
+  if (!(ip.max_damping_rate > 0.0 && std::isfinite(ip.max_damping_rate))) {
+    configError("impedance.max_damping_rate", ip.max_damping_rate, "> 0 per s");
+  }
+  if (!(ip.max_torque_rate > 0.0 && std::isfinite(ip.max_torque_rate))) {
+    configError("impedance.max_torque_rate", ip.max_torque_rate, "> 0 Nm/s");
+  }
+  if (ip.max_torque.size() != kNumJoints) {
+    configError("impedance.max_torque size", static_cast<double>(ip.max_torque.size()), "7 entries");
+  }
+  for (int j = 0; j < kNumJoints; ++j) {
+    if (!(ip.max_torque(j) >= 0.0 && std::isfinite(ip.max_torque(j)))) {
+      configError("impedance.max_torque[" + std::to_string(j) + "]", ip.max_torque(j), ">= 0 Nm");
+    }
+  }
 }
 
 double maxStep(const DriverParams& params, int j, double cycle) {
@@ -250,6 +365,43 @@ double maxStep(const DriverParams& params, int j, double cycle) {
 }
 
 void requestShutdown(DriverState& state) { state.shutdown_requested = true; }
+
+Admission admitImpedance(const DriverParams& params, bool decode_ok,
+                         const ImpedanceCommand& command, DriverState& state) {
+  Counters& c = state.counters;
+  ++c.impedance_received;
+  bool valid = decode_ok && (command.strategy == kKrlStrategyPosition ||
+                             command.strategy == kKrlStrategyJointImpedance);
+  if (valid) {
+    valid = command.stiffness.size() == kNumJoints && command.damping.size() == kNumJoints &&
+            command.torque.size() == kNumJoints && command.stiffness.allFinite() &&
+            command.damping.allFinite() && command.torque.allFinite();
+  }
+  if (!valid) {
+    ++c.impedance_rejected;
+    return Admission::kRejected;
+  }
+  if (!state.session_active ||
+      state.robot_time - state.session_start_time < params.start_guard) {
+    ++c.impedance_guarded;
+    return Admission::kGuarded;
+  }
+  const double t = echoedTime(state, command.utime);
+  if (std::isnan(t)) {
+    ++c.impedance_stale;
+    return Admission::kStale;
+  }
+  state.impedance = command;
+  state.impedance_valid = true;
+  state.impedance_time = t;
+  ++state.impedance_id;
+  ++c.impedance_accepted;
+  if (state.desired_strategy != command.strategy) {
+    if (state.desired_strategy != 0) ++c.strategy_changes;
+    state.desired_strategy = command.strategy;
+  }
+  return Admission::kAccepted;
+}
 
 Admission admitCommand(const DriverParams& params, core::DecodeStatus decode,
                        const core::JointCommand& command, DriverState& state) {
@@ -362,7 +514,12 @@ StepStatus step(const DriverParams& params, const DriverInput& input, DriverStat
   // ---- interface state and handshake ----------------------------------------------------
   const State fri_state = toState(msr.intf.state);
   const Quality quality = toQuality(msr.intf.quality);
-  state.krl_request = handshakeRequest(params, fri_state, quality, state);
+  if (state.desired_strategy == 0) state.desired_strategy = params.strategy;
+  const bool strategy_ready = strategyReady(msr, state.desired_strategy);
+  state.krl_request = handshakeRequest(params, fri_state, quality, strategy_ready, state);
+  // cmdFlags and the meaning of the answer follow the KRC's active strategy, which changes in
+  // monitor mode only.
+  const bool impedance = toControl(msr.robot.control) == Control::kJointImpedance;
 
   // ---- command decision -------------------------------------------------------------------
   const bool commanding = fri_state == State::kCmd && drivesOk(msr);
@@ -416,6 +573,25 @@ StepStatus step(const DriverParams& params, const DriverInput& input, DriverStat
       }
     }
     if (was_following && !state.following) ++c.hold_events;
+    if (impedance) {
+      // Holding in joint impedance: the set-point goes to where the arm was when the hold
+      // began (it may have been moving under the hand at zero stiffness), not to the KRC's
+      // set-point, which a zero-stiffness arm may have left far behind.
+      if (!state.following) {
+        if (!state.hold_latched) {
+          for (int j = 0; j < kNumJoints; ++j) {
+            state.hold_position(j) =
+                std::clamp(static_cast<double>(msr.data.msr_jnt_pos[j]),
+                           params.lower(j) + params.limit_margin,
+                           params.upper(j) - params.limit_margin);
+          }
+          state.hold_latched = true;
+        }
+        target = state.hold_position;
+      } else {
+        state.hold_latched = false;
+      }
+    }
 
     // Per-cycle step: within one step of the KRC's set-point and of the previous answer.
     bool limited = false;
@@ -436,22 +612,44 @@ StepStatus step(const DriverParams& params, const DriverInput& input, DriverStat
   }
   state.commanding = commanding;
   state.hold_reason = reason;
+  if (!commanding) state.hold_latched = false;
+  if (impedance) {
+    const double max_age = std::max(params.command_timeout, 2.0 * cycle) + 1e-9;
+    if (state.impedance_valid && state.robot_time - state.impedance_time > max_age) {
+      state.impedance_valid = false;
+    }
+    impedanceAnswer(params, msr, commanding,
+                    state.following && state.impedance_valid &&
+                        state.impedance.strategy == kKrlStrategyJointImpedance,
+                    cycle, state);
+  } else {
+    state.last_sent_stiffness.setZero();
+    state.last_sent_damping.setZero();
+    state.last_sent_torque.setZero();
+  }
 
   // ---- answer ---------------------------------------------------------------------------------
   CmdData& a = output.answer;
   a = CmdData{};
-  a.krl.int_data[kKrlStrategySlot - 1] = kKrlStrategyPosition;
+  a.krl.int_data[kKrlStrategySlot - 1] = state.desired_strategy;
   a.krl.int_data[kKrlRequestSlot - 1] = state.krl_request;
-  // cmdFlags may change in monitor mode only; position mode uses JNTPOS throughout.
-  a.cmd.cmd_flags = flags::kJntPos;
+  // cmdFlags may change in monitor mode only: they follow robot.control (see above).
+  a.cmd.cmd_flags = impedance ? flags::kJointImpedance : flags::kJntPos;
   for (int j = 0; j < kNumJoints; ++j) a.cmd.jnt_pos[j] = static_cast<float>(target(j));
+  if (impedance) {
+    for (int j = 0; j < kNumJoints; ++j) {
+      a.cmd.jnt_stiffness[j] = static_cast<float>(state.last_sent_stiffness(j));
+      a.cmd.jnt_damping[j] = static_cast<float>(state.last_sent_damping(j));
+      a.cmd.add_jnt_trq[j] = static_cast<float>(state.last_sent_torque(j));
+    }
+  }
   for (int j = 0; j < kNumJoints; ++j) state.last_sent(j) = static_cast<double>(a.cmd.jnt_pos[j]);
   state.last_answer = a;
 
   for (int j = 0; j < kNumJoints; ++j) {
     // The contract of LWR_STATUS: the KRC's total set-point (cmdJntPos + cmdJntPosFriOffset).
     st.q_cmd(j) = mirrorOf(msr, j);
-    st.tau_cmd(j) = 0.0;
+    st.tau_cmd(j) = state.last_sent_torque(j);  // the added torque (0 in strategy 10)
   }
   output.fri_state = fri_state;
   output.quality = quality;
@@ -461,6 +659,11 @@ StepStatus step(const DriverParams& params, const DriverInput& input, DriverStat
   output.max_step = min_step;
   output.hold_reason = reason;
   output.holding = reason != HoldReason::kNone;
+  output.krl_strategy = msr.krl.int_data[kKrlStrategySlot - 1];
+  output.desired_strategy = state.desired_strategy;
+  output.stiffness_min = impedance ? state.last_sent_stiffness.minCoeff() : 0.0;
+  output.stiffness_max = impedance ? state.last_sent_stiffness.maxCoeff() : 0.0;
+  output.damping_max = impedance ? state.last_sent_damping.maxCoeff() : 0.0;
   return StepStatus::kAnswered;
 }
 

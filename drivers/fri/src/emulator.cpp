@@ -33,20 +33,57 @@ void requireProbability(const char* field, double p) {
 
 // ---- SimplePlant ----------------------------------------------------------------------------
 
-SimplePlant::SimplePlant(const JointArray& q0, double time_constant)
-    : q_(q0), q_set_(q0), time_constant_(time_constant) {}
+void Plant::stepImpedance(double /*dt*/, const JointArray& /*q_set*/,
+                          const JointImpedance& /*impedance*/) {
+  KITT_DEMAND(!"stepImpedance called on a plant without supportsImpedance()");
+}
+
+SimplePlant::SimplePlant(const JointArray& q0, double time_constant, double inertia,
+                         double friction)
+    : q_(q0), q_set_(q0), time_constant_(time_constant), inertia_(inertia), friction_(friction) {
+  KITT_DEMAND(inertia > 0.0 && friction >= 0.0);
+}
 
 void SimplePlant::step(double dt, const JointArray& q_set) {
   q_set_ = q_set;
+  impedance_ = false;
   const double a = time_constant_ <= 0.0 ? 1.0 : 1.0 - std::exp(-dt / time_constant_);
-  for (size_t j = 0; j < q_.size(); ++j) q_[j] += a * (q_set[j] - q_[j]);
+  for (size_t j = 0; j < q_.size(); ++j) {
+    const double q = q_[j] + a * (q_set[j] - q_[j]);
+    qd_[j] = dt > 0.0 ? (q - q_[j]) / dt : 0.0;
+    q_[j] = q;
+  }
+}
+
+void SimplePlant::stepImpedance(double dt, const JointArray& q_set,
+                                const JointImpedance& impedance) {
+  q_set_ = q_set;
+  impedance_ = true;
+  constexpr double kSubstep = 1e-4;  // s: far below 1 / sqrt(k_max / I) = 16 ms at 5000 Nm/rad
+  const int n = std::max(1, static_cast<int>(std::lround(dt / kSubstep)));
+  const double h = dt / n;
+  for (size_t j = 0; j < q_.size(); ++j) {
+    const double k = impedance.stiffness[j];
+    const double damping = 2.0 * impedance.damping[j] * std::sqrt(std::max(k, 0.0) * inertia_);
+    double motor = 0.0;
+    for (int i = 0; i < n; ++i) {
+      motor = k * (q_set[j] - q_[j]) - damping * qd_[j] + impedance.torque[j];
+      const double qdd = (motor - friction_ * qd_[j] + tau_ext_[j]) / inertia_;
+      qd_[j] += h * qdd;
+      q_[j] += h * qd_[j];
+    }
+    tau_motor_[j] = motor;
+  }
 }
 
 void SimplePlant::measure(PlantMeasurement& out) const {
   out.q = q_;
   out.tau_ext = tau_ext_;
-  // A stiff joint servo: the measured torque is the servo effort plus the external torque.
-  for (size_t j = 0; j < q_.size(); ++j) out.tau[j] = 1000.0 * (q_set_[j] - q_[j]) + tau_ext_[j];
+  for (size_t j = 0; j < q_.size(); ++j) {
+    // Position control: a stiff joint servo, its effort plus the external torque. Joint
+    // impedance: the impedance law's motor torque plus the external torque.
+    out.tau[j] = (impedance_ ? tau_motor_[j] : 1000.0 * (q_set_[j] - q_[j])) + tau_ext_[j];
+  }
 }
 
 // ---- configuration --------------------------------------------------------------------------
@@ -60,6 +97,14 @@ void EmulatorConfig::validate() const {
     if (!(v > 0.0)) throw core::ConfigError("kitt-krc-emulator: velocity_limit must be > 0");
   }
   if (!(krc_step_scale > 0.0)) throw core::ConfigError("kitt-krc-emulator: krc_step_scale must be > 0");
+  if (strategy != kKrlStrategyPosition && strategy != kKrlStrategyJointImpedance) {
+    throw core::ConfigError("kitt-krc-emulator: strategy = " + std::to_string(strategy) +
+                            " is invalid: expected 10 (joint position) or 30 (joint impedance)");
+  }
+  if (!(monitor_stiffness >= 0.0 && monitor_damping >= 0.0 && monitor_damping <= 1.0)) {
+    throw core::ConfigError("kitt-krc-emulator: monitor_stiffness must be >= 0 and "
+                            "monitor_damping in [0, 1]");
+  }
   if (open_delay < 0.0 || krl_poll < 0.0 || drives_on_delay < 0.0) {
     throw core::ConfigError("kitt-krc-emulator: open_delay, krl_poll and drives_on_delay must be >= 0");
   }
@@ -89,6 +134,11 @@ KrcEmulator::KrcEmulator(const EmulatorConfig& config, Plant& plant)
   setpoint_ = measurement_.q;
   off_until_cycle_ = std::llround(config_.open_delay / config_.cycle);
   tx_.resize(kMsrSize);
+  if (config_.strategy == kKrlStrategyJointImpedance && !plant_.supportsImpedance()) {
+    throw core::ConfigError("kitt-krc-emulator: strategy = 30 needs a plant that models joint "
+                            "impedance (supportsImpedance)");
+  }
+  strategy_ = config_.strategy;
 }
 
 void KrcEmulator::setFaults(const FaultConfig& faults) {
@@ -111,6 +161,7 @@ void KrcEmulator::restart(int silent_cycles) {
   have_answer_ = false;
   request_ = 0;
   requested_strategy_ = 0;
+  strategy_ = config_.strategy;  // the KRL program starts again with its initial strategy
   window_.fill(0);
   consecutive_misses_ = 0;
   quality_ = Quality::kUnacceptable;
@@ -130,6 +181,44 @@ void KrcEmulator::interpolationError() {
   ++stats_.interpolation_errors;
   enterMonitor();
   power_ = 0;
+}
+
+void KrcEmulator::commandError() {
+  ++stats_.command_errors;
+  enterMonitor();
+  power_ = 0;
+}
+
+namespace {
+
+uint32_t flagsOf(int32_t strategy) {
+  return strategy == kKrlStrategyJointImpedance ? flags::kJointImpedance : flags::kJntPos;
+}
+
+}  // namespace
+
+void KrcEmulator::applyImpedance() {
+  const JointImpedance& a = answer_impedance_;
+  for (size_t j = 0; j < a.stiffness.size(); ++j) {
+    if (!(std::isfinite(a.stiffness[j]) && a.stiffness[j] >= 0.0 &&
+          std::isfinite(a.damping[j]) && a.damping[j] >= 0.0 && a.damping[j] <= 1.0 &&
+          std::isfinite(a.torque[j]))) {
+      commandError();
+      return;
+    }
+  }
+  for (size_t j = 0; j < a.stiffness.size(); ++j) {
+    stats_.max_stiffness_change =
+        std::max(stats_.max_stiffness_change, std::fabs(a.stiffness[j] - impedance_.stiffness[j]));
+    stats_.max_damping_change =
+        std::max(stats_.max_damping_change, std::fabs(a.damping[j] - impedance_.damping[j]));
+    stats_.max_torque_change =
+        std::max(stats_.max_torque_change, std::fabs(a.torque[j] - impedance_.torque[j]));
+    stats_.min_stiffness = std::min(stats_.min_stiffness, a.stiffness[j]);
+    stats_.max_stiffness = std::max(stats_.max_stiffness, a.stiffness[j]);
+    stats_.max_abs_torque = std::max(stats_.max_abs_torque, std::fabs(a.torque[j]));
+  }
+  impedance_ = a;
 }
 
 void KrcEmulator::updateQuality() {
@@ -201,8 +290,24 @@ void KrcEmulator::runKrl() {
         closed_ = true;
         return;
       }
-      if (request_ == kRequestStart && requested_strategy_ == kKrlStrategyPosition &&
+      // $stiffness.strategy changes in monitor mode only, one switch per poll.
+      if ((requested_strategy_ == kKrlStrategyPosition ||
+           requested_strategy_ == kKrlStrategyJointImpedance) &&
+          requested_strategy_ != strategy_) {
+        if (requested_strategy_ == kKrlStrategyJointImpedance && !plant_.supportsImpedance()) {
+          ++stats_.strategy_refusals;
+          return;
+        }
+        strategy_ = requested_strategy_;
+        ++stats_.strategy_changes;
+        return;
+      }
+      if (request_ == kRequestStart && requested_strategy_ == strategy_ &&
           quality_ == Quality::kPerfect && have_answer_) {
+        if (last_flags_ != flagsOf(strategy_)) {
+          ++stats_.start_refusals;
+          return;
+        }
         for (int j = 0; j < kNumJoints; ++j) {
           if (std::fabs(last_jnt_pos_[static_cast<size_t>(j)] - setpoint_[static_cast<size_t>(j)]) >
               config_.start_tolerance) {
@@ -212,6 +317,11 @@ void KrcEmulator::runKrl() {
         }
         state_ = State::kCmd;  // friStart
         krl_status_ = kKrlStatusCommand;
+        command_flags_ = last_flags_;
+        // The impedance starts from the monitor mode's $STIFFNESS values.
+        impedance_.stiffness.fill(config_.monitor_stiffness);
+        impedance_.damping.fill(config_.monitor_damping);
+        impedance_.torque.fill(0.0);
         drives_on_cycle_ = cycle_index_ + std::llround(config_.drives_on_delay / config_.cycle);
         ++stats_.command_entries;
       }
@@ -235,7 +345,7 @@ void KrcEmulator::buildMeasurement() {
   stampMeasurementHeader(m, seq_, last_answer_seq_);
   ++seq_;
   m.krl.int_data[kKrlStatusSlot - 1] = krl_status_;
-  m.krl.int_data[kKrlStrategySlot - 1] = kKrlStrategyPosition;
+  m.krl.int_data[kKrlStrategySlot - 1] = strategy_;
   m.intf.timestamp = static_cast<float>(time_);
   m.intf.state = static_cast<uint16_t>(state_);
   m.intf.quality = static_cast<uint16_t>(quality_);
@@ -243,7 +353,9 @@ void KrcEmulator::buildMeasurement() {
   m.intf.desired_cmd_sample_time = static_cast<float>(config_.cycle);
   m.intf.safety_limits = 1.0f;
   m.robot.power = power_;
-  m.robot.control = static_cast<uint16_t>(Control::kPosition);
+  m.robot.control = static_cast<uint16_t>(strategy_ == kKrlStrategyJointImpedance
+                                               ? Control::kJointImpedance
+                                               : Control::kPosition);
   m.robot.error = 0;
   m.robot.warning = 0;
   for (float& t : m.robot.temperature) t = 35.0f;
@@ -323,7 +435,21 @@ void KrcEmulator::tick() {
     power_ = 0;
   }
   if (state_ == State::kCmd && power_ != 0) ++stats_.cycles_in_command;
-  plant_.step(config_.cycle, setpoint_);
+  if (strategy_ == kKrlStrategyJointImpedance) {
+    JointImpedance held;
+    const JointImpedance* applied = &impedance_;
+    if (state_ != State::kCmd || power_ == 0) {
+      // Monitor mode (or drives still off): the KRL program's own $STIFFNESS holds the arm.
+      held.stiffness.fill(config_.monitor_stiffness);
+      held.damping.fill(config_.monitor_damping);
+      applied = &held;
+    } else {
+      ++stats_.cycles_in_impedance;
+    }
+    plant_.stepImpedance(config_.cycle, setpoint_, *applied);
+  } else {
+    plant_.step(config_.cycle, setpoint_);
+  }
   plant_.measure(measurement_);
   answer_expected_ = false;
   if (state_ != State::kOff) {
@@ -364,11 +490,26 @@ void KrcEmulator::handleAnswer(long length) {
   last_answer_seq_ = cmd.head.send_seq_count;
   request_ = cmd.krl.int_data[kKrlRequestSlot - 1];
   requested_strategy_ = cmd.krl.int_data[kKrlStrategySlot - 1];
+  last_flags_ = cmd.cmd.cmd_flags;
   for (int j = 0; j < kNumJoints; ++j) {
-    last_jnt_pos_[static_cast<size_t>(j)] = static_cast<double>(cmd.cmd.jnt_pos[j]);
+    const auto u = static_cast<size_t>(j);
+    last_jnt_pos_[u] = static_cast<double>(cmd.cmd.jnt_pos[j]);
+    answer_impedance_.stiffness[u] = static_cast<double>(cmd.cmd.jnt_stiffness[j]);
+    answer_impedance_.damping[u] = static_cast<double>(cmd.cmd.jnt_damping[j]);
+    answer_impedance_.torque[u] = static_cast<double>(cmd.cmd.add_jnt_trq[j]);
   }
   have_answer_ = true;
-  if (state_ != State::kCmd || power_ == 0) return;  // the KRC ignores jntPos then
+  if (state_ != State::kCmd) return;
+  // cmdFlags may change in monitor mode only (friRemote).
+  if (last_flags_ != command_flags_) {
+    commandError();
+    return;
+  }
+  if (power_ == 0) return;  // the KRC ignores the command then
+  if (strategy_ == kKrlStrategyJointImpedance) {
+    applyImpedance();
+    if (state_ != State::kCmd) return;
+  }
   double ratio = 0.0;
   for (int j = 0; j < kNumJoints; ++j) {
     const auto u = static_cast<size_t>(j);

@@ -25,7 +25,8 @@ int main(int argc, char** argv) {
       "kitt-krc-emulator: the robot side of FRI 1.x (a fake KUKA KRC2lr) for kitt-fri.\n"
       "Sends measurement datagrams every cycle, walks OFF -> MON -> CMD through kitt-fri's KRL\n"
       "handshake, computes quality from the answers, applies the commanded joint positions to a\n"
-      "first-order joint model and injects faults. Prints a summary at the end; exits 1 if\n"
+      "first-order joint model (strategy 10) or its impedance to a joint mass model (strategy 30)\n"
+      "and injects faults. Prints a summary at the end; exits 1 if\n"
       "--expect-command is given and command mode was never reached or an interpolation error\n"
       "occurred."};
   std::string remote = "127.0.0.1:49938";
@@ -38,6 +39,7 @@ int main(int argc, char** argv) {
   kitt::fri::FaultConfig faults;
   bool drives_in_monitor = false;
   bool expect_command = false;
+  int strategy = 10;
   app.add_option("--remote", remote, "HOST:PORT of kitt-fri")->capture_default_str();
   app.add_option("--bind", bind, "local IPv4 address of the emulated KRC")->capture_default_str();
   app.add_option("--port", port, "local UDP port (0: any)")->capture_default_str()->check(CLI::Range(0, 65535));
@@ -55,6 +57,8 @@ int main(int argc, char** argv) {
   app.add_option("--restart-after", restart_after, "s after which the KRC restarts once (0: never)")
       ->capture_default_str();
   app.add_flag("--drives-on-in-monitor", drives_in_monitor, "drives powered in monitor mode too");
+  app.add_option("--strategy", strategy, "KRL strategy at start: 10 joint position, 30 joint impedance")
+      ->capture_default_str()->check(CLI::IsMember({10, 30}));
   app.add_flag("--expect-command", expect_command, "exit 1 unless command mode was reached cleanly");
   CLI11_PARSE(app, argc, argv);
 
@@ -66,6 +70,7 @@ int main(int argc, char** argv) {
     config.cycle = cycle_ms * 1e-3;
     config.faults = faults;
     config.drives_on_in_monitor = drives_in_monitor;
+    config.strategy = strategy;
     kitt::fri::JointArray q0{};
     for (size_t j = 0; j < q0.size(); ++j) q0[j] = home[j];
     kitt::fri::SimplePlant plant(q0);
@@ -85,16 +90,21 @@ int main(int argc, char** argv) {
     std::printf(
         "state %s quality %s cycles %lld sent %lld answers %lld on_time %lld late %lld "
         "rejected %lld missed %lld command_entries %lld cycles_in_command %lld fallbacks %lld "
-        "interpolation_errors %lld restarts %lld max_step_ratio %.3f\n",
+        "interpolation_errors %lld command_errors %lld restarts %lld strategy %d strategy_changes %lld "
+        "max_step_ratio %.3f\n",
         kitt::fri::toString(krc.state()), kitt::fri::toString(krc.quality()),
         static_cast<long long>(s.cycles), static_cast<long long>(s.datagrams_sent),
         static_cast<long long>(s.answers), static_cast<long long>(s.answers_on_time),
         static_cast<long long>(s.answers_late), static_cast<long long>(s.answers_rejected),
         static_cast<long long>(s.missed), static_cast<long long>(s.command_entries),
         static_cast<long long>(s.cycles_in_command), static_cast<long long>(s.fallbacks),
-        static_cast<long long>(s.interpolation_errors), static_cast<long long>(s.restarts),
-        s.max_step_ratio);
-    if (expect_command && (s.command_entries == 0 || s.interpolation_errors > 0)) return 1;
+        static_cast<long long>(s.interpolation_errors), static_cast<long long>(s.command_errors),
+        static_cast<long long>(s.restarts), krc.strategy(),
+        static_cast<long long>(s.strategy_changes), s.max_step_ratio);
+    if (expect_command &&
+        (s.command_entries == 0 || s.interpolation_errors > 0 || s.command_errors > 0)) {
+      return 1;
+    }
   } catch (const std::exception& e) {
     std::fprintf(stderr, "%s\n", e.what());
     return 1;

@@ -55,7 +55,8 @@ int main(int argc, char** argv) {
   CLI::App app{
       "kitt-fri: KUKA LWR 4+ driver over the Fast Research Interface 1.x (KRC2lr).\n"
       "Answers every FRI measurement datagram at once, publishes LWR_STATUS (every datagram)\n"
-      "and LWR_FRI_STATE (decimated), follows LWR_COMMAND (joint positions) in command mode.\n"
+      "and LWR_FRI_STATE (decimated), follows LWR_COMMAND (joint positions) in command mode,\n"
+      "and in joint impedance (--strategy 30) LWR_IMPEDANCE_COMMAND (stiffness, damping, torque).\n"
       "Holds the KRC's set-point outside command mode, before the drives are on, without a\n"
       "fresh command and after an external-torque trip. See drivers/fri/README.md."};
   std::string bind = "0.0.0.0";
@@ -78,6 +79,9 @@ int main(int argc, char** argv) {
   bool monitor_only = false;
   double fri_state_rate = 50.0;
   bool realtime = false;
+  int strategy = 10;
+  double torque_fraction = 0.1;
+  kitt::fri::ImpedanceParams imp;
   int priority = 80;
   app.add_option("--port", port, "UDP port the KRC sends to (FRISOCK in dlrrc.ini)")
       ->capture_default_str()->check(CLI::Range(1, 65535));
@@ -118,6 +122,26 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   app.add_flag("--monitor-only", monitor_only, "never request command mode (publish only)");
   app.add_option("--fri-state-rate", fri_state_rate, "Hz of LWR_FRI_STATE")->capture_default_str();
+  app.add_option("--strategy", strategy,
+                 "KRL strategy to ask for at start: 10 joint position, 30 joint impedance "
+                 "(stiffness, damping and torque from LWR_IMPEDANCE_COMMAND)")
+      ->capture_default_str()->check(CLI::IsMember({10, 30}));
+  app.add_option("--max-stiffness", imp.max_stiffness, "Nm/rad, limit of the commanded joint stiffness")
+      ->capture_default_str();
+  app.add_option("--max-stiffness-rate", imp.max_stiffness_rate, "Nm/rad per s, its change limit")
+      ->capture_default_str();
+  app.add_option("--max-damping-rate", imp.max_damping_rate, "1/s, change limit of the normalised damping")
+      ->capture_default_str();
+  app.add_option("--torque-fraction", torque_fraction,
+                 "limit of the added joint torque, fraction of the URDF effort limits")
+      ->capture_default_str();
+  app.add_option("--max-torque-rate", imp.max_torque_rate, "Nm/s, change limit of the added torque")
+      ->capture_default_str();
+  app.add_option("--hold-stiffness", imp.hold_stiffness,
+                 "Nm/rad without a fresh impedance command and while holding (>= 100)")
+      ->capture_default_str();
+  app.add_option("--hold-damping", imp.hold_damping, "normalised damping of the hold")
+      ->capture_default_str();
   app.add_flag("--realtime", realtime, "mlockall and SCHED_FIFO (refuses to start if denied)");
   app.add_option("--priority", priority, "SCHED_FIFO priority with --realtime (capped at 90)")
       ->capture_default_str()->check(CLI::Range(1, 90));
@@ -131,7 +155,10 @@ int main(int argc, char** argv) {
     if (tip.empty()) tip = rc.tip_link;
     const auto model = kitt::core::KinematicModel::fromUrdfFile(urdf, base, tip);
     kitt::fri::DriverParams params =
-        kitt::fri::DriverParams::fromModel(model, ext_torque_fraction);
+        kitt::fri::DriverParams::fromModel(model, ext_torque_fraction, torque_fraction);
+    imp.max_torque = params.impedance.max_torque;
+    params.impedance = imp;
+    params.strategy = strategy;
     params.limit_margin = limit_margin_deg * M_PI / 180.0;
     params.velocity_scale = velocity_scale;
     params.start_guard = start_guard;

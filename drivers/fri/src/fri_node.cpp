@@ -19,6 +19,8 @@ namespace {
 // Largest encoded lwr_command_t we accept: 8 (hash) + 8 + 4 + 12*8 + 4 + 12*8.
 constexpr int kMaxCommandBytes = 8 + 8 + 4 + core::kMaxJoints * 8 + 4 + core::kMaxJoints * 8;
 constexpr size_t kPublishBufferBytes = 4096;
+// Largest encoded lwr_impedance_command_t we accept: 8 (hash) + 8 + 4 + 4 + 3 * kMaxJoints * 8.
+constexpr int kMaxImpedanceBytes = 8 + 8 + 4 + 4 + 3 * core::kMaxJoints * 8;
 
 }  // namespace
 
@@ -42,6 +44,11 @@ FriNode::FriNode(lcm::LCM& lcm, const DriverParams& params, const NodeConfig& co
   config_.validate();
   if (!lcm_.good()) throw core::ConfigError("kitt-fri: the LCM instance is not usable (bad URL?)");
   subscription_ = lcm_.subscribe(channels::kLwrCommand, &FriNode::onCommand, this);
+  impedance_subscription_ =
+      lcm_.subscribe(channels::kLwrImpedanceCommand, &FriNode::onImpedance, this);
+  impedance_msg_.stiffness.reserve(core::kMaxJoints);
+  impedance_msg_.damping.reserve(core::kMaxJoints);
+  impedance_msg_.torque.reserve(core::kMaxJoints);
   publish_buffer_.resize(kPublishBufferBytes);
   command_.resize(kNumJoints);
   fri_state_msg_.wrench_frame = config_.wrench_frame;
@@ -52,6 +59,38 @@ FriNode::FriNode(lcm::LCM& lcm, const DriverParams& params, const NodeConfig& co
 
 FriNode::~FriNode() {
   if (subscription_ != nullptr) lcm_.unsubscribe(subscription_);
+  if (impedance_subscription_ != nullptr) lcm_.unsubscribe(impedance_subscription_);
+}
+
+void FriNode::onImpedance(const lcm::ReceiveBuffer* rbuf, const std::string& /*channel*/) {
+  // The generated decode (with kitt's bounds checks, cmake/KittLcmGuard.cmake) on a message whose
+  // arrays are emptied first, so a count of 0 cannot leave the previous message's values; the
+  // size cap keeps the arrays within the reserved kMaxJoints (no allocation).
+  kitt::lwr_impedance_command_t& m = impedance_msg_;
+  m.stiffness.clear();
+  m.damping.clear();
+  m.torque.clear();
+  bool ok = false;
+  if (static_cast<int>(rbuf->data_size) <= kMaxImpedanceBytes) {
+    try {
+      ok = m.decode(rbuf->data, 0, static_cast<int>(rbuf->data_size)) >= 0;
+    } catch (...) {
+      ok = false;
+    }
+  }
+  ok = ok && m.num_joints == kNumJoints && m.stiffness.size() == kNumJoints &&
+       m.damping.size() == kNumJoints && m.torque.size() == kNumJoints;
+  if (ok) {
+    impedance_.utime = m.utime;
+    impedance_.strategy = m.control_strategy;
+    for (int j = 0; j < kNumJoints; ++j) {
+      const auto k = static_cast<size_t>(j);
+      impedance_.stiffness(j) = m.stiffness[k];
+      impedance_.damping(j) = m.damping[k];
+      impedance_.torque(j) = m.torque[k];
+    }
+  }
+  admitImpedance(params_, ok, impedance_, state_);
 }
 
 void FriNode::onCommand(const lcm::ReceiveBuffer* rbuf, const std::string& /*channel*/) {
@@ -188,6 +227,19 @@ void FriNode::publishFriState(const MsrData& msr, int64_t utime) {
   m.krl_status = msr.krl.int_data[kKrlStatusSlot - 1];
   m.max_step = output_.max_step;
   m.answer_time_max = answer_time_max_;
+  m.krl_strategy = output_.krl_strategy;
+  m.desired_strategy = output_.desired_strategy;
+  m.stiffness_min = output_.stiffness_min;
+  m.stiffness_max = output_.stiffness_max;
+  m.damping_max = output_.damping_max;
+  m.impedance_received = c.impedance_received;
+  m.impedance_accepted = c.impedance_accepted;
+  m.impedance_rejected = c.impedance_rejected;
+  m.impedance_stale = c.impedance_stale;
+  m.impedance_guarded = c.impedance_guarded;
+  m.impedance_clamped = c.impedance_clamped;
+  m.impedance_rate_limited = c.impedance_rate_limited;
+  m.strategy_switches = c.strategy_changes;
   const int size = m.encode(publish_buffer_.data(), 0, static_cast<int>(publish_buffer_.size()));
   if (size > 0) lcm_.publish(channels::kLwrFriState, publish_buffer_.data(), static_cast<unsigned>(size));
   answered_since_fri_state_ = 0;

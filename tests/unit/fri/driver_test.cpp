@@ -35,6 +35,7 @@ struct ScriptedKrc {
     msr.intf.desired_cmd_sample_time = static_cast<float>(kCycle);
     msr.intf.safety_limits = 1.0f;
     msr.robot.control = static_cast<uint16_t>(Control::kPosition);
+    msr.krl.int_data[kKrlStrategySlot - 1] = kKrlStrategyPosition;  // the KRL program's report
     setState(State::kMon, Quality::kPerfect, 0);
   }
   void setState(State s, Quality q, uint16_t power) {

@@ -9,6 +9,8 @@ namespace kitt::channels {
 inline constexpr const char* kLwrStatus = "LWR_STATUS";
 /// kitt::lwr_command_t, one per status, controller -> sim or fri.
 inline constexpr const char* kLwrCommand = "LWR_COMMAND";
+/// kitt::lwr_impedance_command_t, one per status in joint impedance, controller -> fri.
+inline constexpr const char* kLwrImpedanceCommand = "LWR_IMPEDANCE_COMMAND";
 /// kitt::lwr_fri_state_t, 10-100 Hz, fri (sim emulates) -> spy, logger.
 inline constexpr const char* kLwrFriState = "LWR_FRI_STATE";
 /// kitt::sim_push_t, event, any -> sim.

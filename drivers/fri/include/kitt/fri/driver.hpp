@@ -61,6 +61,30 @@
 /// sees at most one step, and a slightly corrupted set-point cannot push the answer further than
 /// one step from what the driver sent before.
 
+/// Joint impedance (KRL strategy 30, FRI control 3). The driver asks for the strategy in
+/// $FRI_FRM_INT[15] (params.strategy at start; later the control_strategy of an admitted
+/// impedance command) and requests friStart only when the KRL program reports it in
+/// $FRI_TO_INT[15] and robot.control matches (10 <-> 1, 30 <-> 3). When the wanted strategy
+/// differs in command mode it requests friStop: the strategy, and with it cmdFlags, changes in
+/// monitor mode only (ICRA 2010 Sec. V-B; friRemote). cmdFlags follow robot.control, which the
+/// KRC changes only in monitor mode: JNTPOS in 1, JNTPOS|JNTTRQ|JNTSTIFF|JNTDAMP in 3.
+/// In strategy 30 every answer carries finite stiffness (Nm/rad), damping (normalised) and added
+/// torque (Nm):
+/// - outside command mode (or with drives off): the mirrored set-point with the hold impedance
+///   (hold_stiffness, hold_damping, no added torque), so friStart starts stiff;
+/// - following, with an admitted impedance command younger than the command age limit: its
+///   values, clamped to [0, max_stiffness], [0, 1], [-max_torque, max_torque]; a joint measured
+///   outside its limits shrunk by limit_margin gets at least hold_stiffness (the set-point is
+///   clamped inside, so the spring pushes it back in: zero stiffness only where it is safe);
+/// - otherwise (no fresh impedance command while following): the hold impedance;
+/// - holding (any hold reason): the set-point moves, within the step limit, to the measured
+///   position latched when the hold began, and the impedance goes to the hold impedance: an arm
+///   in gravity compensation whose controller stops is caught where it is, never left limp.
+/// Each value then changes by at most its rate limit times the cycle from the previous answer
+/// (stiffness, damping, torque), so neither a command nor a hold steps the joint torque.
+/// The node decodes LWR_IMPEDANCE_COMMAND into ImpedanceCommand; admitImpedance checks it like
+/// a position command (finite, right size, strategy 10 or 30, start guard, echo of a status).
+
 #include <array>
 #include <cstdint>
 
@@ -78,6 +102,20 @@ inline constexpr int kReorderWindow = 32;      ///< older datagrams within this 
 inline constexpr int kMaxSequenceGap = 1000;   ///< larger forward jumps are implausible
 inline constexpr int kImplausibleRun = 3;      ///< implausible datagrams in a row = new session
 inline constexpr int kTripCycles = 2;          ///< datagrams above the torque limit to trip
+
+/// Joint impedance limits and the hold impedance (strategy 30; see the file comment).
+struct ImpedanceParams {
+  double max_stiffness = 2000.0;       ///< Nm/rad, per joint, (0, 5000]
+  double max_stiffness_rate = 20000.0;  ///< Nm/rad per s (1000 Nm/rad in 50 ms)
+  double max_damping_rate = 10.0;      ///< 1/s, change of the normalised damping
+  core::JointVector max_torque;        ///< Nm, |added torque| per joint
+  double max_torque_rate = 200.0;      ///< Nm/s
+  double hold_stiffness = 1000.0;      ///< Nm/rad, with no fresh command, >= kMinHoldStiffness
+  double hold_damping = 0.7;           ///< normalised, [0, 1]
+};
+
+/// Hold stiffness may not be lower (Nm/rad): 10 Nm of an unmodelled load then sags 0.1 rad.
+inline constexpr double kMinHoldStiffness = 100.0;
 
 /// Driver parameters. Build with fromModel() and adjust; validate() before use.
 struct DriverParams {
@@ -99,11 +137,15 @@ struct DriverParams {
   double velocity_cutoff = 40.0;     ///< Hz, low-pass cutoff of the velocity estimate
   double clock_filter = 0.99;        ///< exponential factor of the host - robot offset filter
   double link_timeout = 0.2;         ///< s of host time without datagrams = new session
+  int32_t strategy = kKrlStrategyPosition;  ///< KRL strategy wanted at start: 10 or 30
+  ImpedanceParams impedance;         ///< strategy 30's limits
 
-  /// Limits from @p model (must have 7 joints); ext_torque_limit = ext_torque_fraction * effort.
-  /// @throws core::ConfigError when the model does not have 7 joints.
+  /// Limits from @p model (must have 7 joints); ext_torque_limit = ext_torque_fraction * effort,
+  /// impedance.max_torque = torque_fraction * effort.
+  /// @throws core::ConfigError when the model does not have 7 joints or a fraction is outside
+  /// (0, 1] ([0, 1] for torque_fraction).
   static DriverParams fromModel(const core::KinematicModel& model,
-                                double ext_torque_fraction = 0.4);
+                                double ext_torque_fraction = 0.4, double torque_fraction = 0.1);
 
   /// @throws core::ConfigError naming the field, value and allowed range.
   void validate() const;
@@ -130,6 +172,25 @@ struct Counters {
   int64_t commands_step_limited = 0;  ///< altered by the per-cycle step limit
   int64_t hold_events = 0;          ///< switches from following to holding in command mode
   int64_t ext_torque_trips = 0;     ///< external-torque limit exceeded
+  int64_t impedance_received = 0;   ///< LWR_IMPEDANCE_COMMAND messages seen
+  int64_t impedance_accepted = 0;   ///< admitted
+  int64_t impedance_rejected = 0;   ///< undecodable, wrong size, non-finite, unknown strategy
+  int64_t impedance_stale = 0;      ///< not echoing a recent status
+  int64_t impedance_guarded = 0;    ///< ignored by the start guard
+  int64_t impedance_clamped = 0;    ///< a value altered by its limit (once per command)
+  int64_t impedance_rate_limited = 0;  ///< a value altered by its rate limit (once per command)
+  int64_t strategy_changes = 0;     ///< changes of the wanted KRL strategy
+};
+
+/// One LWR_IMPEDANCE_COMMAND, decoded (SI; vectors of size 7).
+struct ImpedanceCommand {
+  int64_t utime = 0;                 ///< echo of the status it answers, µs
+  int32_t strategy = kKrlStrategyJointImpedance;  ///< KRL strategy wanted: 10 or 30
+  core::JointVector stiffness;       ///< Nm/rad
+  core::JointVector damping;         ///< normalised
+  core::JointVector torque;          ///< Nm, added joint torque
+
+  ImpedanceCommand();
 };
 
 /// Why the driver is not following the controller.
@@ -194,6 +255,18 @@ struct DriverState {
 
   core::JointVector last_sent;       ///< rad, jntPos of the last answer
   core::JointVector last_sent_torque;  ///< Nm, addJntTrq of the last answer
+  core::JointVector last_sent_stiffness;  ///< Nm/rad, jntStiffness of the last answer
+  core::JointVector last_sent_damping;    ///< jntDamping of the last answer
+
+  int32_t desired_strategy = 0;      ///< KRL strategy wanted (0: params.strategy not read yet)
+  ImpedanceCommand impedance;        ///< last admitted impedance command
+  bool impedance_valid = false;
+  double impedance_time = 0.0;       ///< robot time of the status it answers
+  int64_t impedance_id = 0;          ///< increments per admitted impedance command
+  int64_t impedance_id_clamped = -1;
+  int64_t impedance_id_rate = -1;
+  bool hold_latched = false;         ///< strategy 30: hold_position is the hold's set-point
+  core::JointVector hold_position;   ///< rad, measured position when the hold began
   CmdData last_answer{};             ///< the last answer (header unstamped), for repeats
 
   Counters counters;
@@ -217,6 +290,11 @@ struct DriverOutput {
   double max_step = 0.0;         ///< rad, largest per-cycle step allowed this cycle (min joint)
   HoldReason hold_reason = HoldReason::kNotCommandMode;
   bool holding = true;
+  int32_t krl_strategy = 0;      ///< strategy the KRL program reports ($FRI_TO_INT[15])
+  int32_t desired_strategy = 0;  ///< strategy the answer asks for ($FRI_FRM_INT[15])
+  double stiffness_min = 0.0;    ///< Nm/rad over the joints of the answer (0 in strategy 10)
+  double stiffness_max = 0.0;
+  double damping_max = 0.0;
 
   DriverOutput();
 };
@@ -232,6 +310,13 @@ enum class Admission : uint8_t { kAccepted = 0, kRejected, kGuarded, kStale };
 /// result of codec::decodeCommand for @p command. Counts the outcome. RT-safe: yes.
 Admission admitCommand(const DriverParams& params, core::DecodeStatus decode,
                        const core::JointCommand& command, DriverState& state);
+
+/// Decide whether a decoded LWR_IMPEDANCE_COMMAND may be used; @p decode_ok is false when the
+/// message did not decode or had the wrong joint count. Non-finite values and a strategy other
+/// than 10 or 30 are rejected; the values are clamped to their limits when used (step). An
+/// admitted command's strategy becomes the wanted one. Counts the outcome. RT-safe: yes.
+Admission admitImpedance(const DriverParams& params, bool decode_ok,
+                         const ImpedanceCommand& command, DriverState& state);
 
 /// Ask the KRL side to leave command mode (friStop) from the next answer on. RT-safe: yes.
 void requestShutdown(DriverState& state);

@@ -35,6 +35,16 @@
 ///   (cmdJntPos = set-point, offset 0), so the mirror rule stays consistent.
 /// - A restart (KRC reboot) goes OFF for the given cycles, then friOpen again with the sequence
 ///   counter and the KRC clock starting from 0.
+/// - Strategies 10 and 30 (joint impedance), as krl/kitt_fri.src: the KRL program reports its
+///   strategy in $FRI_TO_INT[15] and robot.control (1 or 3); in monitor mode it switches to the
+///   strategy asked for in $FRI_FRM_INT[15] (30 only when the plant supportsImpedance(); refused
+///   and counted otherwise), one switch per poll; in command mode it never switches. friStart
+///   needs the last answer's cmdFlags to be those of the strategy (JNTPOS; JNTPOS|JNTTRQ|
+///   JNTSTIFF|JNTDAMP), else it is refused and counted. In command mode a change of cmdFlags, a
+///   negative or non-finite stiffness, a damping outside [0, 1] or a non-finite torque is an
+///   error (-> MON, drives off), like an interpolation error. In strategy 30 the plant gets the
+///   answer's stiffness, damping and torque (stepImpedance); in monitor mode the KRC holds the
+///   set-point with its own $STIFFNESS values (monitor_stiffness, monitor_damping).
 ///
 /// Not RT-safe (it is a test tool); it does not allocate per cycle except in fault delays.
 
@@ -64,31 +74,58 @@ struct PlantMeasurement {
   core::Jacobian6 J = core::Jacobian6::Zero(6, kNumJoints);  ///< [v; w], task frame
 };
 
+/// The KRC's joint impedance parameters of one cycle (strategy 30), joint order A1..A7.
+struct JointImpedance {
+  JointArray stiffness{};  ///< Nm/rad
+  JointArray damping{};    ///< normalised, 0..1
+  JointArray torque{};     ///< Nm, added joint torque
+};
+
 /// The joint model the emulated KRC drives.
 class Plant {
  public:
   virtual ~Plant() = default;
-  /// Advance by @p dt seconds towards the joint set-point @p q_set (rad).
+  /// Advance by @p dt seconds towards the joint set-point @p q_set (rad), position control.
   virtual void step(double dt, const JointArray& q_set) = 0;
+  /// Whether stepImpedance is modelled (the emulator refuses strategy 30 otherwise).
+  virtual bool supportsImpedance() const { return false; }
+  /// Advance by @p dt seconds under the KRC's joint impedance law with gravity compensated:
+  /// tau = k (q_set - q) - D qd + torque (ICRA 2010 Sec. V-D). Called only when
+  /// supportsImpedance(); the default is a programmer error.
+  virtual void stepImpedance(double dt, const JointArray& q_set, const JointImpedance& impedance);
   /// Report the current state.
   virtual void measure(PlantMeasurement& out) const = 0;
 };
 
-/// First-order joint model: q approaches the set-point with time constant tau (0: at once).
-/// External torques are set by the user (e.g. a test pushing the robot).
+/// Position control: first-order joint model, q approaches the set-point with time constant
+/// tau (0: at once); the external torques set by the user are only reported (a stiff servo).
+/// Joint impedance: each joint a gravity-compensated rigid body, inertia I, viscous friction b,
+///   I qdd = k (q_set - q) - 2 d sqrt(k I) qd - b qd + torque + tau_ext,
+/// integrated semi-implicitly in 0.1 ms substeps: with k = 0 the joint moves freely under the
+/// external torque (terminal velocity tau_ext / b). I and b are our choices, of the order of a
+/// LWR joint's link inertia and joint friction, not KUKA data.
 class SimplePlant : public Plant {
  public:
-  explicit SimplePlant(const JointArray& q0, double time_constant = 0.005);
+  explicit SimplePlant(const JointArray& q0, double time_constant = 0.005, double inertia = 0.5,
+                       double friction = 5.0);
   void step(double dt, const JointArray& q_set) override;
+  bool supportsImpedance() const override { return true; }
+  void stepImpedance(double dt, const JointArray& q_set, const JointImpedance& impedance) override;
   void measure(PlantMeasurement& out) const override;
   void setExternalTorque(const JointArray& tau_ext) { tau_ext_ = tau_ext; }
   const JointArray& q() const { return q_; }
+  const JointArray& qd() const { return qd_; }
 
  private:
   JointArray q_;
+  JointArray qd_{};
   JointArray q_set_;
+  JointArray tau_motor_{};
   JointArray tau_ext_{};
   double time_constant_;
+  double inertia_;
+  double friction_;
+  bool impedance_ = false;
 };
 
 /// Faults injected on the link (probabilities per datagram, seeded).
@@ -117,6 +154,9 @@ struct EmulatorConfig {
   JointArray velocity_limit = {1.919862177, 1.919862177, 2.234021443, 2.234021443,
                                3.560471674, 3.211405824, 3.211405824};  ///< rad/s (LWR 4+)
   bool lockstep = false;                    ///< true: latency does not count for quality
+  int32_t strategy = 10;                    ///< KRL strategy at start (10 or 30)
+  double monitor_stiffness = 1000.0;        ///< Nm/rad, $STIFFNESS.AXISSTIFFNESS in monitor mode
+  double monitor_damping = 0.7;             ///< $STIFFNESS.AXISDAMPING in monitor mode
   FaultConfig faults;
 
   /// @throws core::ConfigError naming the field.
@@ -140,6 +180,17 @@ struct EmulatorStats {
   int64_t cycles_in_command = 0;   ///< cycles in CMD with drives on
   JointArray max_step{};           ///< rad, largest set-point step per joint while commanded
   double max_step_ratio = 0.0;     ///< max over joints of step / (velocity limit * cycle)
+  int64_t strategy_changes = 0;    ///< KRL strategy switches (monitor mode only)
+  int64_t strategy_refusals = 0;   ///< strategy 30 asked with a plant that cannot model it
+  int64_t start_refusals = 0;      ///< friStart refused: cmdFlags do not fit the strategy
+  int64_t command_errors = 0;      ///< in CMD: cmdFlags changed or invalid impedance (-> MON)
+  int64_t cycles_in_impedance = 0;  ///< cycles in CMD, drives on, strategy 30
+  double min_stiffness = 1e300;    ///< Nm/rad, smallest stiffness applied in CMD (strategy 30)
+  double max_stiffness = 0.0;      ///< Nm/rad, largest
+  double max_stiffness_change = 0.0;  ///< Nm/rad, largest change per cycle in CMD
+  double max_damping_change = 0.0;    ///< largest damping change per cycle in CMD
+  double max_torque_change = 0.0;     ///< Nm, largest added-torque change per cycle in CMD
+  double max_abs_torque = 0.0;        ///< Nm, largest |added torque| applied in CMD
 };
 
 class KrcEmulator {
@@ -167,6 +218,10 @@ class KrcEmulator {
   Quality quality() const { return quality_; }
   bool drivesOn() const { return power_ != 0; }
   int32_t krlStatus() const { return krl_status_; }
+  /// The KRL program's strategy (10 or 30).
+  int32_t strategy() const { return strategy_; }
+  /// The impedance applied in the last cycle (strategy 30).
+  const JointImpedance& impedance() const { return impedance_; }
   const JointArray& setpoint() const { return setpoint_; }
   const EmulatorStats& stats() const { return stats_; }
   uint16_t localPort() const { return socket_.localPort(); }
@@ -181,6 +236,8 @@ class KrcEmulator {
   void runKrl();
   void enterMonitor();
   void interpolationError();
+  void commandError();
+  void applyImpedance();
   void updateQuality();
   void buildMeasurement();
   void sendWithFaults();
@@ -220,6 +277,11 @@ class KrcEmulator {
   bool have_answer_ = false;
   int32_t request_ = 0;
   int32_t requested_strategy_ = 0;
+  int32_t strategy_ = 10;
+  uint32_t last_flags_ = 0;      ///< cmdFlags of the last on-time answer
+  uint32_t command_flags_ = 0;   ///< cmdFlags at friStart (fixed in command mode)
+  JointImpedance impedance_;     ///< applied in command mode (strategy 30)
+  JointImpedance answer_impedance_;  ///< of the last on-time answer
 
   std::array<uint8_t, 100> window_{};   ///< 1 = answered on time
   std::array<double, 100> latency_{};

@@ -30,6 +30,7 @@
 #include "kitt/fri/udp.hpp"
 #include "kitt/lwr_command_t.hpp"
 #include "kitt/lwr_fri_state_t.hpp"
+#include "kitt/lwr_impedance_command_t.hpp"
 #include "kitt/lwr_status_t.hpp"
 
 namespace kitt::fri {
@@ -55,7 +56,7 @@ int64_t hostTimeMicros();
 
 class FriNode {
  public:
-  /// Binds the FRI socket and subscribes LWR_COMMAND on @p lcm.
+  /// Binds the FRI socket and subscribes LWR_COMMAND and LWR_IMPEDANCE_COMMAND on @p lcm.
   /// @throws core::ConfigError on invalid parameters or when the socket cannot be bound.
   FriNode(lcm::LCM& lcm, const DriverParams& params, const NodeConfig& config);
   ~FriNode();
@@ -77,6 +78,7 @@ class FriNode {
 
  private:
   void onCommand(const lcm::ReceiveBuffer* rbuf, const std::string& channel);
+  void onImpedance(const lcm::ReceiveBuffer* rbuf, const std::string& channel);
   void processDatagram(long length, const Endpoint& from, int64_t host_us);
   void publishStatus();
   void publishFriState(const MsrData& msr, int64_t utime);
@@ -87,6 +89,7 @@ class FriNode {
   NodeConfig config_;
   UdpSocket socket_;
   lcm::Subscription* subscription_ = nullptr;
+  lcm::Subscription* impedance_subscription_ = nullptr;
 
   DriverState state_;
   DriverOutput output_;
@@ -98,6 +101,8 @@ class FriNode {
 
   kitt::lwr_command_t command_msg_;
   core::JointCommand command_;
+  kitt::lwr_impedance_command_t impedance_msg_;
+  ImpedanceCommand impedance_;
   kitt::lwr_status_t status_msg_;
   kitt::lwr_fri_state_t fri_state_msg_;
   std::vector<uint8_t> publish_buffer_;

@@ -72,6 +72,8 @@ inline constexpr uint32_t kCartPos = 0x0100;
 inline constexpr uint32_t kTcpFt = 0x0400;
 inline constexpr uint32_t kCartStiff = 0x1000;
 inline constexpr uint32_t kCartDamp = 0x2000;
+/// The flags of joint impedance control (FRI control 3): position, torque, stiffness, damping.
+inline constexpr uint32_t kJointImpedance = kJntPos | kJntTrq | kJntStiff | kJntDamp;
 }  // namespace flags
 
 // ---- wire structs ----------------------------------------------------------------------------
