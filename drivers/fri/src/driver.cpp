@@ -45,7 +45,7 @@ double echoedTime(const DriverState& s, int64_t utime) {
   return std::numeric_limits<double>::quiet_NaN();
 }
 
-void startSession(DriverState& s, const MsrData& msr, int64_t host_us) {
+void startSession(const DriverParams& p, DriverState& s, const MsrData& msr, int64_t host_us) {
   if (s.session_active) ++s.counters.resyncs;
   s.session_active = true;
   s.msr_period = msr.intf.desired_msr_sample_time;
@@ -67,6 +67,12 @@ void startSession(DriverState& s, const MsrData& msr, int64_t host_us) {
   s.quality_ok = false;
   for (int j = 0; j < kNumJoints; ++j) s.last_sent(j) = mirrorOf(msr, j);
   s.last_sent_torque.setZero(kNumJoints);
+  // Whatever the KRC ran before (a driver restarted in command mode), the session starts at
+  // the hold impedance; the rate limits apply from there.
+  s.last_sent_stiffness.setConstant(kNumJoints, p.impedance.hold_stiffness);
+  s.last_sent_damping.setConstant(kNumJoints, p.impedance.hold_damping);
+  s.impedance_valid = false;
+  s.hold_latched = false;
 }
 
 double floatUlp(float x);
@@ -468,7 +474,7 @@ StepStatus step(const DriverParams& params, const DriverInput& input, DriverStat
     }
   }
   if (new_session) {
-    startSession(state, msr, input.host_time_us);
+    startSession(params, state, msr, input.host_time_us);
     d = 1;
   } else {
     c.datagrams_lost += d - 1;

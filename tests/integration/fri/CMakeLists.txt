@@ -1,3 +1,6 @@
 # In-process (driver node and KRC emulator over loopback UDP, their threads): both sanitizer stages.
 kitt_add_test(NAME fri_driver_emulator_test LABEL integration SOURCES driver_emulator_test.cpp
   LIBS kitt::harness_fri TIMEOUT 120 STAGES asan tsan)
+# Joint impedance (strategy 30) against the emulator, in lockstep with a simulated host clock.
+kitt_add_test(NAME fri_impedance_emulator_test LABEL integration SOURCES impedance_emulator_test.cpp
+  LIBS kitt::harness_fri TIMEOUT 120 STAGES asan)

@@ -29,6 +29,7 @@ struct ScriptedKrc {
   int64_t host_us = 5'000'000;
   double ipo[kNumJoints] = {0, 0.85, 0, -1.6, 0, 0.7, 0};
   double setpoint[kNumJoints] = {0, 0.85, 0, -1.6, 0, 0.7, 0};
+  double msr_offset[kNumJoints] = {};  // measured - set-point (an arm moved by hand)
 
   ScriptedKrc() {
     msr.intf.desired_msr_sample_time = static_cast<float>(kCycle);
@@ -50,11 +51,17 @@ struct ScriptedKrc {
     stampMeasurementHeader(msr, seq, 0);
     msr.intf.timestamp = static_cast<float>(t);
     for (int j = 0; j < kNumJoints; ++j) {
-      msr.data.msr_jnt_pos[j] = static_cast<float>(setpoint[j]);
+      msr.data.msr_jnt_pos[j] = static_cast<float>(setpoint[j] + msr_offset[j]);
       msr.data.cmd_jnt_pos[j] = static_cast<float>(ipo[j]);
       msr.data.cmd_jnt_pos_fri_offset[j] = static_cast<float>(setpoint[j] - ipo[j]);
     }
     return msr;
+  }
+  // The KRL program in strategy 10 or 30 (what it reports and robot.control).
+  void setStrategy(int32_t strategy) {
+    msr.krl.int_data[kKrlStrategySlot - 1] = strategy;
+    msr.robot.control = static_cast<uint16_t>(
+        strategy == kKrlStrategyJointImpedance ? Control::kJointImpedance : Control::kPosition);
   }
   void apply(const CmdData& answer) {
     if (toState(msr.intf.state) != State::kCmd) return;
@@ -97,6 +104,35 @@ class DriverTest : public ::testing::Test {
     for (int i = 0; i < 60; ++i) cycle();  // past the start guard
   }
   double sent(int j) const { return static_cast<double>(out_.answer.cmd.jnt_pos[j]); }
+  double sentStiffness(int j) const { return static_cast<double>(out_.answer.cmd.jnt_stiffness[j]); }
+  double sentDamping(int j) const { return static_cast<double>(out_.answer.cmd.jnt_damping[j]); }
+  double sentTorque(int j) const { return static_cast<double>(out_.answer.cmd.add_jnt_trq[j]); }
+  int32_t request() const { return out_.answer.krl.int_data[kKrlRequestSlot - 1]; }
+  // An impedance command echoing the last published status, the same values on every joint.
+  Admission impedance(double k, double d, double tau, int32_t strategy = kKrlStrategyJointImpedance) {
+    ImpedanceCommand cmd;
+    cmd.utime = out_.status.utime;
+    cmd.strategy = strategy;
+    cmd.stiffness.setConstant(k);
+    cmd.damping.setConstant(d);
+    cmd.torque.setConstant(tau);
+    return admitImpedance(params_, true, cmd, state_);
+  }
+  // Strategy 30 on both sides, in command mode past the start guard.
+  void enterImpedanceMode() {
+    params_.strategy = kKrlStrategyJointImpedance;
+    krc_.setStrategy(kKrlStrategyJointImpedance);
+    enterCommandMode();
+  }
+  // One cycle with a fresh position command at the KRC's set-point and, if k >= 0, a fresh
+  // impedance command (k, d, tau) before it.
+  void followCycle(double k, double d = 0.7, double tau = 0.0) {
+    core::JointVector q(kNumJoints);
+    for (int j = 0; j < kNumJoints; ++j) q(j) = krc_.setpoint[j];
+    command(q);
+    if (k >= 0.0) impedance(k, d, tau);
+    cycle();
+  }
 
   core::KinematicModel model_;
   DriverParams params_;
@@ -525,4 +561,218 @@ TEST_F(DriverTest, StepAndAdmissionDoNotAllocate) {
 }
 
 }  // namespace
+// ---- joint impedance (strategy 30) ----------------------------------------------------------
+
+TEST_F(DriverTest, ImpedanceParamsValidateWithNamedFields) {
+  params_.strategy = 20;
+  KITT_EXPECT_THROW_MSG(params_.validate(), "strategy = 20");
+  params_.strategy = kKrlStrategyJointImpedance;
+  EXPECT_NO_THROW(params_.validate());
+  DriverParams bad = params_;
+  bad.impedance.hold_stiffness = 0.0;
+  KITT_EXPECT_THROW_MSG(bad.validate(), "impedance.hold_stiffness = 0");
+  bad = params_;
+  bad.impedance.hold_stiffness = 3000.0;  // above max_stiffness
+  KITT_EXPECT_THROW_MSG(bad.validate(), "impedance.hold_stiffness = 3000");
+  bad = params_;
+  bad.impedance.max_stiffness_rate = 0.0;
+  KITT_EXPECT_THROW_MSG(bad.validate(), "impedance.max_stiffness_rate");
+  bad = params_;
+  bad.impedance.hold_damping = 1.5;
+  KITT_EXPECT_THROW_MSG(bad.validate(), "impedance.hold_damping = 1.5");
+  bad = params_;
+  bad.impedance.max_torque(6) = -1.0;
+  KITT_EXPECT_THROW_MSG(bad.validate(), "impedance.max_torque[6]");
+  EXPECT_NEAR(params_.impedance.max_torque(0), 0.1 * 176.0, 1e-9);
+  KITT_EXPECT_THROW_MSG(DriverParams::fromModel(model_, 0.4, 1.5), "torque_fraction");
+}
+
+TEST_F(DriverTest, JointImpedanceAnswersCarryTheFourFlagsAndTheHoldImpedanceInMonitorMode) {
+  params_.strategy = kKrlStrategyJointImpedance;
+  krc_.setStrategy(kKrlStrategyJointImpedance);
+  krc_.setpoint[1] = 0.86;  // an FRI offset
+  for (int i = 0; i < 20; ++i) cycle();
+  EXPECT_EQ(out_.answer.cmd.cmd_flags, flags::kJntPos | flags::kJntTrq | flags::kJntStiff |
+                                           flags::kJntDamp);
+  EXPECT_EQ(out_.answer.krl.int_data[kKrlStrategySlot - 1], kKrlStrategyJointImpedance);
+  EXPECT_EQ(request(), kRequestStart);
+  EXPECT_FLOAT_EQ(out_.answer.cmd.jnt_pos[1], 0.86f) << "mirrored";
+  for (int j = 0; j < kNumJoints; ++j) {
+    EXPECT_EQ(sentStiffness(j), params_.impedance.hold_stiffness);
+    EXPECT_FLOAT_EQ(out_.answer.cmd.jnt_damping[j], 0.7f);
+    EXPECT_EQ(sentTorque(j), 0.0);
+  }
+  EXPECT_EQ(out_.stiffness_min, 1000.0);
+  EXPECT_EQ(out_.krl_strategy, kKrlStrategyJointImpedance);
+}
+
+TEST_F(DriverTest, FriStartWaitsUntilTheKrlProgramRunsTheWantedStrategy) {
+  params_.strategy = kKrlStrategyJointImpedance;  // the KRL program still reports 10
+  for (int i = 0; i < 40; ++i) cycle();
+  EXPECT_EQ(request(), kRequestNone);
+  EXPECT_EQ(out_.answer.krl.int_data[kKrlStrategySlot - 1], kKrlStrategyJointImpedance);
+  EXPECT_EQ(out_.answer.cmd.cmd_flags, flags::kJntPos) << "flags follow robot.control";
+  // The KRL program reports 30 but the KRC still runs position control: not yet.
+  krc_.msr.krl.int_data[kKrlStrategySlot - 1] = kKrlStrategyJointImpedance;
+  cycle();
+  EXPECT_EQ(request(), kRequestNone);
+  krc_.setStrategy(kKrlStrategyJointImpedance);
+  cycle();
+  EXPECT_EQ(request(), kRequestStart);
+  EXPECT_EQ(out_.answer.cmd.cmd_flags, flags::kJointImpedance);
+}
+
+TEST_F(DriverTest, AnotherStrategyInCommandModeRequestsStopAndKeepsTheFlags) {
+  enterCommandMode();  // strategy 10
+  followCycle(-1.0);
+  EXPECT_EQ(out_.hold_reason, HoldReason::kNone);
+  EXPECT_EQ(request(), kRequestStart);
+  ASSERT_EQ(impedance(0.0, 0.7, 0.0), Admission::kAccepted);
+  EXPECT_EQ(state_.counters.strategy_changes, 1);
+  for (int i = 0; i < 5; ++i) followCycle(-1.0);
+  EXPECT_EQ(request(), kRequestStop);
+  EXPECT_EQ(out_.answer.cmd.cmd_flags, flags::kJntPos) << "cmdFlags change in monitor mode only";
+  EXPECT_EQ(out_.desired_strategy, kKrlStrategyJointImpedance);
+  // Monitor mode, the KRL program switches; the driver asks for friStart again in 30.
+  krc_.setState(State::kMon, Quality::kPerfect, 0);
+  cycle();
+  EXPECT_EQ(request(), kRequestNone);
+  krc_.setStrategy(kKrlStrategyJointImpedance);
+  for (int i = 0; i < 15; ++i) cycle();
+  EXPECT_EQ(request(), kRequestStart);
+  EXPECT_EQ(out_.answer.cmd.cmd_flags, flags::kJointImpedance);
+  // Asking for 10 again counts a second change.
+  ASSERT_EQ(impedance(1000.0, 0.7, 0.0, kKrlStrategyPosition), Admission::kAccepted);
+  EXPECT_EQ(state_.counters.strategy_changes, 2);
+  cycle();
+  EXPECT_EQ(request(), kRequestNone) << "monitor mode, strategy 30 running, 10 wanted";
+}
+
+TEST_F(DriverTest, ImpedanceIsClampedToItsLimitsAndRateLimitedPerCycle) {
+  enterImpedanceMode();
+  const double k_step = params_.impedance.max_stiffness_rate * kCycle;  // 20 Nm/rad
+  const double d_step = params_.impedance.max_damping_rate * kCycle;    // 0.01
+  const double t_step = params_.impedance.max_torque_rate * kCycle;     // 0.2 Nm
+  followCycle(5000.0, 1.5, 1000.0);  // each above its limit
+  EXPECT_EQ(state_.counters.impedance_clamped, 1);
+  EXPECT_EQ(state_.counters.impedance_rate_limited, 1);
+  EXPECT_NEAR(sentStiffness(0), 1000.0 + k_step, 1e-3);
+  EXPECT_NEAR(sentDamping(0), 0.7 + d_step, 1e-6);
+  EXPECT_NEAR(sentTorque(0), t_step, 1e-6);
+  for (int i = 0; i < 200; ++i) {
+    const double k0 = sentStiffness(2);
+    const double tau0 = sentTorque(6);
+    followCycle(5000.0, 1.5, 1000.0);
+    ASSERT_LE(std::fabs(sentStiffness(2) - k0), k_step + 1e-3);
+    ASSERT_LE(std::fabs(sentTorque(6) - tau0), t_step + 1e-5);
+  }
+  EXPECT_EQ(out_.hold_reason, HoldReason::kNone);
+  for (int j = 0; j < kNumJoints; ++j) {
+    EXPECT_NEAR(sentStiffness(j), params_.impedance.max_stiffness, 1e-3);
+    EXPECT_NEAR(sentDamping(j), 1.0, 1e-6);
+    // The torque limit: 0.1 of the effort limits, reached at 0.2 Nm per cycle (A1: 17.6 Nm in
+    // 88 cycles).
+    EXPECT_NEAR(sentTorque(j), params_.impedance.max_torque(j), 1e-4);
+  }
+  EXPECT_EQ(state_.counters.impedance_clamped, 201) << "once per command";
+  EXPECT_NEAR(out_.status.tau_cmd(0), sentTorque(0), 1e-5) << "LWR_STATUS carries the added torque";
+}
+
+TEST_F(DriverTest, ZeroStiffnessFollowsAndAStoppedControllerIsCaughtWhereTheArmIs) {
+  enterImpedanceMode();
+  for (int i = 0; i < 80; ++i) followCycle(0.0, 0.0, 0.0);
+  EXPECT_EQ(out_.stiffness_max, 0.0) << "gravity compensation after 50 cycles of ramp";
+  EXPECT_EQ(out_.damping_max, 0.0);
+  // The hand moves joint 4 by 0.05 rad in 50 cycles; the controller follows the measured arm.
+  for (int i = 0; i < 50; ++i) {
+    krc_.msr_offset[3] += 0.001;
+    followCycle(0.0, 0.0, 0.0);
+  }
+  const double held = krc_.setpoint[3] + krc_.msr_offset[3];
+  // The controller stops: after the command age limit the driver holds.
+  for (int i = 0; i < 25; ++i) cycle();
+  EXPECT_EQ(out_.hold_reason, HoldReason::kNoCommand);
+  EXPECT_TRUE(state_.hold_latched);
+  EXPECT_NEAR(state_.hold_position(3), held, 2.5e-3) << "the measured position at the hold";
+  // The stiffness rises to the hold value at its rate, never limp; the set-point goes to the
+  // latched position within the step limit.
+  for (int i = 0; i < 60; ++i) cycle();
+  for (int j = 0; j < kNumJoints; ++j) EXPECT_EQ(sentStiffness(j), 1000.0);
+  EXPECT_NEAR(sent(3), state_.hold_position(3), 1e-6);
+}
+
+TEST_F(DriverTest, WithoutAFreshImpedanceCommandTheStiffnessReturnsToTheHoldValue) {
+  enterImpedanceMode();
+  for (int i = 0; i < 60; ++i) followCycle(0.0, 0.2, 0.0);
+  EXPECT_EQ(out_.stiffness_max, 0.0);
+  // Positions keep coming, impedance commands stop: the driver follows at the hold impedance.
+  for (int i = 0; i < 25; ++i) followCycle(-1.0);
+  EXPECT_EQ(out_.hold_reason, HoldReason::kNone);
+  EXPECT_GT(out_.stiffness_min, 0.0);
+  for (int i = 0; i < 60; ++i) followCycle(-1.0);
+  EXPECT_EQ(out_.stiffness_min, 1000.0);
+  EXPECT_NEAR(out_.damping_max, 0.7, 1e-9);
+}
+
+TEST_F(DriverTest, AJointOutsideItsShrunkLimitsIsNotLeftAtZeroStiffness) {
+  enterImpedanceMode();
+  for (int i = 0; i < 60; ++i) followCycle(0.0, 0.0, 0.0);
+  // The hand pushes joint 1 to within the margin of its upper limit (2.967 rad).
+  const double target = params_.upper(0) - 0.5 * params_.limit_margin;
+  while (krc_.setpoint[0] + krc_.msr_offset[0] < target) {
+    krc_.msr_offset[0] += 0.005;
+    followCycle(0.0, 0.0, 0.0);
+  }
+  for (int i = 0; i < 60; ++i) followCycle(0.0, 0.0, 0.0);
+  EXPECT_EQ(sentStiffness(0), params_.impedance.hold_stiffness);
+  EXPECT_EQ(sentStiffness(1), 0.0) << "the other joints stay free";
+  EXPECT_LE(sent(0), params_.upper(0) - params_.limit_margin + 1e-6) << "set-point inside";
+}
+
+TEST_F(DriverTest, BadImpedanceCommandsAreRejectedAndCounted) {
+  params_.strategy = kKrlStrategyJointImpedance;
+  krc_.setStrategy(kKrlStrategyJointImpedance);
+  cycle();
+  EXPECT_EQ(impedance(0.0, 0.7, 0.0), Admission::kGuarded);
+  enterCommandMode();
+  EXPECT_EQ(impedance(std::nan(""), 0.7, 0.0), Admission::kRejected);
+  EXPECT_EQ(impedance(0.0, 0.7, INFINITY), Admission::kRejected);
+  EXPECT_EQ(impedance(0.0, 0.7, 0.0, kKrlStrategyCartImpedance), Admission::kRejected);
+  ImpedanceCommand cmd;
+  cmd.utime = out_.status.utime;
+  EXPECT_EQ(admitImpedance(params_, false, cmd, state_), Admission::kRejected);
+  cmd.utime = 12345;  // echoes no status
+  EXPECT_EQ(admitImpedance(params_, true, cmd, state_), Admission::kStale);
+  const Counters& c = state_.counters;
+  EXPECT_EQ(c.impedance_received, 6);
+  EXPECT_EQ(c.impedance_rejected, 4);
+  EXPECT_EQ(c.impedance_stale, 1);
+  EXPECT_EQ(c.impedance_guarded, 1);
+  EXPECT_EQ(c.impedance_accepted, 0);
+  EXPECT_EQ(state_.desired_strategy, kKrlStrategyJointImpedance) << "a rejected command changes nothing";
+  for (int j = 0; j < kNumJoints; ++j) EXPECT_EQ(sentStiffness(j), 1000.0);
+}
+
+TEST_F(DriverTest, ImpedanceStepAndAdmissionDoNotAllocate) {
+  enterImpedanceMode();
+  core::JointCommand cmd;
+  cmd.resize(kNumJoints);
+  cmd.has_position = true;
+  ImpedanceCommand imp;
+  imp.strategy = kKrlStrategyJointImpedance;
+  test::AllocationCounter counter;
+  for (int i = 0; i < 300; ++i) {
+    cmd.utime = out_.status.utime;
+    for (int j = 0; j < kNumJoints; ++j) cmd.q(j) = krc_.setpoint[j];
+    admitCommand(params_, codec::DecodeStatus::kOk, cmd, state_);
+    imp.utime = out_.status.utime;
+    imp.stiffness.setConstant(i < 150 ? 0.0 : 3000.0);
+    admitImpedance(params_, true, imp, state_);
+    cycle();
+  }
+  for (int i = 0; i < 100; ++i) cycle();  // the hold
+  EXPECT_EQ(counter.allocations(), 0);
+  EXPECT_EQ(state_.counters.impedance_accepted, 300);
+}
+
 }  // namespace kitt::fri
