@@ -646,7 +646,37 @@ StepStatus step(const ControllerParams& p, const ControllerInput& input, Control
   }
 
   out.command.utime = status.utime;
-  if (s.mode == Mode::kImpedance) {
+  // Hand guiding on a joint-impedance arm: the arm is compliant by its stiffness, not by the
+  // admittance, and the set-point follows the measured arm, so that the stiffness can rise
+  // again without a pull (drivers/fri/README.md, "Joint impedance").
+  const bool hand_guided = p.joint_impedance && !ts.tare.active &&
+                           (s.mode == Mode::kTeach || s.mode == Mode::kWaitGrasp ||
+                            s.mode == Mode::kWaitRelease);
+  if (hand_guided) {
+    s.q_cmd = status.q;
+    ts.qdot.setZero(s.n);
+  }
+  out.impedance = p.joint_impedance;
+  out.impedance_torque.setZero(s.n);
+  if (hand_guided) {
+    out.stiffness = p.teach_stiffness;
+    out.damping = p.teach_damping;
+  } else if (s.mode == Mode::kImpedance) {
+    // Fig. 6 through joint impedance: zero stiffness, the Cartesian law's torques added.
+    out.stiffness = 0.0;
+    out.damping = 0.0;
+    out.impedance_torque = s.tau_cmd;
+  } else {
+    out.stiffness = p.execute_stiffness;
+    out.damping = p.execute_damping;
+  }
+  if (s.mode == Mode::kImpedance && p.joint_impedance) {
+    // kitt-fri takes the torques on LWR_IMPEDANCE_COMMAND and the set-point here: the
+    // measured arm (executeImpedance keeps q_cmd on it).
+    out.command.has_position = true;
+    out.command.has_torque = false;
+    out.command.q = s.q_cmd;
+  } else if (s.mode == Mode::kImpedance) {
     out.command.has_position = false;
     out.command.has_torque = true;
     out.command.tau = s.tau_cmd;

@@ -33,6 +33,11 @@ ControllerNode::ControllerNode(lcm::LCM& lcm, Controller& controller)
   for (int i = 0; i < kNumStacks; ++i) {
     ttc_msg_.stack_names[static_cast<size_t>(i)] = stackName(i);
   }
+  impedance_msg_.control_strategy = kitt::lwr_impedance_command_t::STRATEGY_JOINT_IMPEDANCE;
+  impedance_msg_.num_joints = n_;
+  impedance_msg_.stiffness.assign(static_cast<size_t>(n_), 0.0);
+  impedance_msg_.damping.assign(static_cast<size_t>(n_), 0.0);
+  impedance_msg_.torque.assign(static_cast<size_t>(n_), 0.0);
   ttc_msg_.num_joints = n_;
   ttc_msg_.tau_bias.assign(static_cast<size_t>(n_), 0.0);
   ttc_msg_.contact_threshold.assign(static_cast<size_t>(n_), 0.0);
@@ -107,6 +112,17 @@ void ControllerNode::onStatus(const lcm::ReceiveBuffer* rbuf, const std::string&
   }
   codec::encodeCommand(out_.command, command_msg_);
   publish(channels::kLwrCommand, command_msg_);
+  if (out_.impedance) {
+    // Joint impedance for kitt-fri in strategy 30, answering the same status.
+    impedance_msg_.utime = out_.command.utime;
+    for (int j = 0; j < n_; ++j) {
+      const auto k = static_cast<size_t>(j);
+      impedance_msg_.stiffness[k] = out_.stiffness;
+      impedance_msg_.damping[k] = out_.damping;
+      impedance_msg_.torque[k] = out_.impedance_torque(j);
+    }
+    publish(channels::kLwrImpedanceCommand, impedance_msg_);
+  }
   ++stats_.commands_published;
   // Only a valid status counts as answered: bad copies keep being answered with the hold.
   has_answered_ = valid;

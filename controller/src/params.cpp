@@ -69,6 +69,12 @@ bool forEachCheck(const ControllerParams& p, int n, F&& fail) {
             nonnegative("impedance_rot_stiffness", p.impedance_rot_stiffness) &&
             nonnegative("impedance_rot_damping", p.impedance_rot_damping) &&
             nonnegative("impedance_joint_damping", p.impedance_joint_damping) &&
+            nonnegative("teach_stiffness", p.teach_stiffness) &&
+            ((p.teach_damping >= 0.0 && p.teach_damping <= 1.0) ||
+             fail("teach_damping", p.teach_damping, "in [0, 1]")) &&
+            positive("execute_stiffness", p.execute_stiffness) &&
+            ((p.execute_damping >= 0.0 && p.execute_damping <= 1.0) ||
+             fail("execute_damping", p.execute_damping, "in [0, 1]")) &&
             (p.force.torque_threshold.size() == n ||
              fail("contact_thresholds", static_cast<double>(p.force.torque_threshold.size()),
                   "one per joint")) &&

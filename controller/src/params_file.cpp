@@ -54,6 +54,20 @@ ControllerParams loadParams(const std::string& path, int num_joints) {
         p.max_record_time = v;
       } else if (key == "impedance_joint_damping") {
         p.impedance_joint_damping = v;
+      } else if (key == "joint_impedance") {
+        if (v != 0.0 && v != 1.0) {
+          throw core::ConfigError("controller config '" + path + "': " +
+                                  describeParam(key, v, "0 or 1"));
+        }
+        p.joint_impedance = v != 0.0;
+      } else if (key == "teach_stiffness") {
+        p.teach_stiffness = v;
+      } else if (key == "teach_damping") {
+        p.teach_damping = v;
+      } else if (key == "execute_stiffness") {
+        p.execute_stiffness = v;
+      } else if (key == "execute_damping") {
+        p.execute_damping = v;
       } else if (key == "tare_rest_speed") {
         p.tare_rest_speed = v;
       } else if (key == "tare_max_wait") {

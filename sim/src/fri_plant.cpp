@@ -9,16 +9,13 @@
 namespace kitt::sim {
 
 FriPlant::FriPlant(Simulator& sim) : sim_(sim), kin_(sim.model()) {
-  if (sim.params().mode != ControlMode::kPosition) {
-    throw core::ConfigError(std::string("fri plant: mode is ") + toString(sim.params().mode) +
-                            "; FRI joint position control needs mode position");
-  }
   if (sim.numJoints() != fri::kNumJoints) {
     throw core::ConfigError("fri plant: the chain has " + std::to_string(sim.numJoints()) +
                             " joints; FRI 1.x needs " + std::to_string(fri::kNumJoints));
   }
   input_.command.resize(sim.numJoints());
   input_.command.has_position = true;
+  input_.command.tau.setZero(sim.numJoints());
   J_.resize(6, sim.numJoints());
   updateKinematics();
 }
@@ -29,9 +26,30 @@ void FriPlant::updateKinematics() {
 }
 
 void FriPlant::step(double dt, const fri::JointArray& q_set) {
+  for (int j = 0; j < fri::kNumJoints; ++j) input_.command.q(j) = q_set[static_cast<size_t>(j)];
+  input_.command.has_torque = false;
+  run(dt);
+}
+
+void FriPlant::stepImpedance(double dt, const fri::JointArray& q_set,
+                             const fri::JointImpedance& impedance) {
+  KITT_DEMAND(supportsImpedance());
+  bool free = true;
+  for (double k : impedance.stiffness) free = free && k == 0.0;
+  for (int j = 0; j < fri::kNumJoints; ++j) {
+    const auto k = static_cast<size_t>(j);
+    input_.command.q(j) = q_set[k];
+    input_.command.tau(j) = impedance.torque[k];
+  }
+  // Zero stiffness: the torque mode (gravity compensation plus the added torque); else the
+  // stiff servo at the set-point (see the file comment).
+  input_.command.has_torque = free;
+  run(dt);
+}
+
+void FriPlant::run(double dt) {
   const int substeps =
       std::max(1, static_cast<int>(std::lround(dt / sim_.params().dt)));
-  for (int j = 0; j < fri::kNumJoints; ++j) input_.command.q(j) = q_set[static_cast<size_t>(j)];
   input_.has_command = true;
   for (int i = 0; i < substeps; ++i) {
     input_.command.utime = sim_.utime();

@@ -180,15 +180,49 @@ TEST_F(SimFriTest, PushShowsAsExternalTorqueOnKittFriStatus) {
   EXPECT_GT(peak, 5.0);
 }
 
-TEST(FriPlantTest, RejectsTorqueMode) {
+// Joint impedance on the ODE arm (FriPlant's file comment): only a torque-mode simulator
+// models it; at zero stiffness a 10 N push on the flange moves the gravity-compensated arm,
+// with stiffness the servo holds the set-point against the same push.
+TEST(FriPlantTest, TorqueModeModelsGravityCompensationAndStiffJointsAsTheServo) {
   const core::KinematicModel model =
       core::KinematicModel::fromUrdfFile(test::lwrUrdfPath(), "link_0", "link_7");
   core::JointVector q0(7);
   for (int j = 0; j < 7; ++j) q0(j) = kHome[static_cast<size_t>(j)];
-  SimParams params;
-  params.mode = ControlMode::kTorque;
-  Simulator sim(model, q0, params);
-  KITT_EXPECT_THROW_MSG(FriPlant plant(sim), "mode position");
+  {
+    Simulator position_sim(model, q0);
+    FriPlant plant(position_sim);
+    EXPECT_FALSE(plant.supportsImpedance());
+    fri::EmulatorConfig config;
+    config.strategy = 30;
+    KITT_EXPECT_THROW_MSG(fri::KrcEmulator krc(config, plant), "supportsImpedance");
+  }
+  auto moved = [&](double stiffness) {
+    SimParams params;
+    params.mode = ControlMode::kTorque;
+    Simulator sim(model, q0, params);
+    FriPlant plant(sim);
+    EXPECT_TRUE(plant.supportsImpedance());
+    fri::JointArray q_set{};
+    for (int j = 0; j < 7; ++j) q_set[static_cast<size_t>(j)] = kHome[static_cast<size_t>(j)];
+    fri::JointImpedance imp;
+    imp.stiffness.fill(stiffness);
+    for (int i = 0; i < 600; ++i) plant.stepImpedance(0.001, q_set, imp);  // past the guard
+    const core::Vector3 before = sim.output().X_WT.translation();
+    Push push;
+    push.body = 7;
+    push.f_W = core::Vector3(0.0, 10.0, 0.0);
+    push.duration = 0.3;
+    EXPECT_TRUE(plant.addPush(push));
+    for (int i = 0; i < 300; ++i) plant.stepImpedance(0.001, q_set, imp);
+    return (sim.output().X_WT.translation() - before).norm();
+  };
+  const double free = moved(0.0);
+  const double stiff = moved(1000.0);
+  std::printf("10 N for 0.3 s on the flange: %.1f mm at zero stiffness, %.2f mm stiff\n",
+              free * 1e3, stiff * 1e3);
+  // Measured: 281.8 mm free (a light model arm, torque-mode damping only), 0.00 mm stiff.
+  EXPECT_GT(free, 0.14);
+  EXPECT_LT(stiff, 1e-3);
 }
 
 // Starts @p args (argv[0] the program) with stdout and stderr to @p log; returns the pid.

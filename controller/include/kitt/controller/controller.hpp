@@ -184,6 +184,13 @@ struct ControllerOutput {
   /// since start (GRIPPER_COMMAND).
   bool gripper_closed = false;
   int gripper_changes = 0;
+  /// Joint impedance (params.joint_impedance; LWR_IMPEDANCE_COMMAND): whether it is given, the
+  /// stiffness (Nm/rad) and normalised damping of every joint, and the added torque (Nm:
+  /// IMPEDANCE mode's torques, else 0).
+  bool impedance = false;
+  double stiffness = 0.0;
+  double damping = 0.0;
+  core::JointVector impedance_torque;
 };
 
 /// One step's input: the status (validated by codec::decodeStatus), or none when the status

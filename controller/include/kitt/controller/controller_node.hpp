@@ -55,6 +55,7 @@
 #include "kitt/gripper_command_t.hpp"
 #include "kitt/learner_status_t.hpp"
 #include "kitt/lwr_command_t.hpp"
+#include "kitt/lwr_impedance_command_t.hpp"
 #include "kitt/lwr_status_t.hpp"
 #include "kitt/primitive_request_t.hpp"
 #include "kitt/primitive_t.hpp"
@@ -123,6 +124,7 @@ class ControllerNode {
   kitt::lwr_status_t status_msg_;
   kitt::lwr_command_t command_msg_;
   kitt::gripper_command_t gripper_msg_;
+  kitt::lwr_impedance_command_t impedance_msg_;
   bool gripper_published_ = false;  // a GRIPPER_COMMAND was published
   int64_t gripper_utime_ = 0;       // utime of the last one, µs
   kitt::ttc_status_t ttc_msg_;

@@ -104,6 +104,19 @@ struct ControllerParams {
   double impedance_rot_stiffness = 20.0;
   double impedance_rot_damping = 0.05;
   double impedance_joint_damping = 0.05;
+  // Joint impedance output, for kitt-fri in KRL strategy 30 (drivers/fri/README.md). Off: joint
+  // positions only, and teach mode is the position-mode admittance above (the fallback). On:
+  // every step also gives a stiffness (Nm/rad) and a normalised damping for LWR_IMPEDANCE_COMMAND:
+  // hand guiding (TEACH, WAIT_GRASP, WAIT_RELEASE, not during a tare) at teach_stiffness
+  // (0: gravity compensation) and teach_damping with the set-point on the measured arm, so the
+  // arm moves freely under the hand and the recording is the hand's motion; IMPEDANCE (Fig. 6)
+  // at zero stiffness with its torques as the added torque; every other mode at
+  // execute_stiffness and execute_damping under the kinematic control. Read from the file only.
+  bool joint_impedance = false;
+  double teach_stiffness = 0.0;
+  double teach_damping = 0.3;
+  double execute_stiffness = 1000.0;
+  double execute_damping = 0.7;
 };
 
 /// Defaults for a robot with @p num_joints joints (thresholds from defaultTorqueThresholds,
