@@ -82,3 +82,13 @@ impedance_damping_ratio: 0.7
 impedance_rot_stiffness: 20.0
 impedance_rot_damping: 0.05
 impedance_joint_damping: 0.05
+# Joint impedance output for kitt-fri --strategy 30 (controller/README.md, "Joint impedance"):
+# 1 publishes LWR_IMPEDANCE_COMMAND every step. Hand guiding (TEACH, WAIT_GRASP, WAIT_RELEASE)
+# at teach_stiffness Nm/rad (0: gravity compensation) and teach_damping (normalised), the set-point
+# on the measured arm; every other mode at execute_stiffness and execute_damping. 0 (default):
+# joint positions only, and teach mode is the admittance above.
+joint_impedance: 0
+teach_stiffness: 0.0
+teach_damping: 0.3
+execute_stiffness: 1000.0
+execute_damping: 0.7

@@ -4,3 +4,7 @@ kitt_add_test(NAME fri_driver_emulator_test LABEL integration SOURCES driver_emu
 # Joint impedance (strategy 30) against the emulator, in lockstep with a simulated host clock.
 kitt_add_test(NAME fri_impedance_emulator_test LABEL integration SOURCES impedance_emulator_test.cpp
   LIBS kitt::harness_fri TIMEOUT 120 STAGES asan)
+# Teaching in gravity compensation: controller -> kitt-fri (strategy 30) -> KRC emulator ->
+# the simulated arm in torque mode, in lockstep; the admittance fallback for comparison.
+kitt_add_test(NAME fri_gravity_teach_test LABEL integration SOURCES gravity_teach_test.cpp
+  LIBS kitt::harness_fri kitt::fault_support kitt::controller kitt::sim TIMEOUT 120)

@@ -707,6 +707,44 @@ TEST_F(ControllerTest, StepDoesNotAllocateThroughGraspAndRelease) {
   EXPECT_EQ(out_.gripper_changes, 2);  // closed at the grasp, open at the release
 }
 
+// Joint impedance output (params.joint_impedance, for kitt-fri in strategy 30): off by default;
+// on, the tare and idle run at the execute stiffness, hand guiding at the teach stiffness with
+// the set-point on the measured arm (the admittance does not move it), and the step stays
+// allocation-free.
+TEST_F(ControllerTest, JointImpedanceOutputLowersTheStiffnessForHandGuidingOnly) {
+  make();
+  EXPECT_FALSE(out_.impedance);
+  ControllerParams p = defaultParams(7);
+  p.joint_impedance = true;
+  p.teach_stiffness = 0.0;
+  p.teach_damping = 0.3;
+  make(p);
+  EXPECT_TRUE(out_.impedance);
+  EXPECT_EQ(out_.stiffness, p.execute_stiffness);
+  EXPECT_EQ(out_.damping, p.execute_damping);
+  ASSERT_EQ(applyCommand(*controller_, testing::command(T::TEACH, 1)), CommandResult::kOk);
+  stepOnce();
+  EXPECT_TRUE(controller_->state().tasks.tare.active);
+  EXPECT_EQ(out_.stiffness, p.execute_stiffness) << "the tare holds the arm";
+  settleTare();
+  test::AllocationCounter counter;
+  for (int k = 0; k < 500; ++k) {
+    plant_->push(7, core::Vector3(0.0, 12.0, 0.0));
+    stepOnce();
+    ASSERT_EQ(out_.stiffness, 0.0);
+    ASSERT_EQ(out_.damping, 0.3);
+    // The set-point is the measured arm: the admittance's q_dot is not integrated.
+    ASSERT_LT((out_.command.q - plant_->status().q).cwiseAbs().maxCoeff(), 1e-12);
+  }
+  EXPECT_EQ(counter.allocations(), 0);
+  ASSERT_EQ(applyCommand(*controller_, testing::command(T::STOP, 2)), CommandResult::kOk);
+  plant_->push(0, core::Vector3::Zero());
+  stepOnce();
+  EXPECT_EQ(out_.stiffness, p.execute_stiffness);
+  p.teach_damping = 1.5;
+  KITT_EXPECT_THROW_MSG(validate(p, 7), "teach_damping");
+}
+
 // The tare (controller/README.md, "Tare"): a constant bias on every joint's tau_ext far above the
 // contact thresholds, plus white noise, is measured while the arm is held at TEACH; from then on
 // nothing is a contact and the arm stays where it is, while a real push is still felt.
