@@ -21,8 +21,10 @@ void copy3(const core::Vector3& v, double out[3]) {
 
 }  // namespace
 
-ControllerNode::ControllerNode(lcm::LCM& lcm, Controller& controller)
-    : lcm_(lcm), controller_(controller), n_(controller.model().numJoints()) {
+ControllerNode::ControllerNode(lcm::LCM& lcm, Controller& controller,
+                               const channels::ArmChannels& arm)
+    : lcm_(lcm), controller_(controller), n_(controller.model().numJoints()), arm_(arm) {
+  channels::validate(arm_, "kitt-controller");
   status_.resize(n_);
   out_.command.resize(n_);
   buffer_.resize(4096);
@@ -51,7 +53,7 @@ ControllerNode::ControllerNode(lcm::LCM& lcm, Controller& controller)
   demo_views_.resize(static_cast<size_t>(controller.maxDemonstrations()));
   // Raw subscriptions: decode ourselves into preallocated members (a typed subscription
   // prints on decode errors and decodes into a fresh object).
-  sub_status_ = lcm_.subscribe(channels::kLwrStatus, &ControllerNode::onStatus, this);
+  sub_status_ = lcm_.subscribe(arm_.status, &ControllerNode::onStatus, this);
   sub_primitive_ = lcm_.subscribe(channels::kPrimitive, &ControllerNode::onPrimitive, this);
   sub_command_ = lcm_.subscribe(channels::kTeachCommand, &ControllerNode::onTeachCommand, this);
   sub_learner_ = lcm_.subscribe(channels::kLearnerStatus, &ControllerNode::onLearnerStatus, this);
@@ -111,7 +113,7 @@ void ControllerNode::onStatus(const lcm::ReceiveBuffer* rbuf, const std::string&
     gripper_utime_ = out_.command.utime;
   }
   codec::encodeCommand(out_.command, command_msg_);
-  publish(channels::kLwrCommand, command_msg_);
+  publish(arm_.command.c_str(), command_msg_);
   if (out_.impedance) {
     // Joint impedance for kitt-fri in strategy 30, answering the same status.
     impedance_msg_.utime = out_.command.utime;
@@ -121,7 +123,7 @@ void ControllerNode::onStatus(const lcm::ReceiveBuffer* rbuf, const std::string&
       impedance_msg_.damping[k] = out_.damping;
       impedance_msg_.torque[k] = out_.impedance_torque(j);
     }
-    publish(channels::kLwrImpedanceCommand, impedance_msg_);
+    publish(arm_.impedance_command.c_str(), impedance_msg_);
   }
   ++stats_.commands_published;
   // Only a valid status counts as answered: bad copies keep being answered with the hold.

@@ -10,6 +10,7 @@
 
 #include <lcm/lcm-cpp.hpp>
 
+#include "kitt/bus/channel_options.hpp"
 #include "kitt/bus/bus.hpp"
 #include "kitt/controller/controller.hpp"
 #include "kitt/controller/controller_node.hpp"
@@ -46,6 +47,8 @@ int main(int argc, char** argv) {
   app.add_option("--urdf", urdf, "URDF of the arm (default: the robot configuration's)");
   app.add_option("--base", base, "base link (default: the robot configuration's base_link)");
   app.add_option("--tip", tip, "tip link (default: the robot configuration's tip_link)");
+  kitt::channels::ArmChannels arm;
+  kitt::bus::addChannelOptions(app, arm);
   CLI11_PARSE(app, argc, argv);
 
   try {
@@ -60,7 +63,7 @@ int main(int argc, char** argv) {
 
     const std::unique_ptr<lcm::LCM> bus = kitt::bus::open(lcm_url, "kitt-controller");
     lcm::LCM& lcm = *bus;
-    kitt::controller::ControllerNode node(lcm, controller);
+    kitt::controller::ControllerNode node(lcm, controller, arm);
 
     struct sigaction sa {};
     sa.sa_handler = &onSignal;

@@ -9,6 +9,7 @@
 #include <cstdio>
 #include <string>
 
+#include "kitt/bus/channel_options.hpp"
 #include "kitt/bus/bus.hpp"
 #include "kitt/core/check.hpp"
 #include "kitt/learner/learner_node.hpp"
@@ -47,9 +48,13 @@ int main(int argc, char** argv) {
   app.add_option("--crash-at", crash_at,
                  "test hook: SIGKILL itself at after-demo-stored, before-model-rename or "
                  "after-model-written");
+  kitt::channels::ArmChannels arm;
+  kitt::bus::addChannelOptions(app, arm);
   CLI11_PARSE(app, argc, argv);
 
   try {
+    kitt::channels::validate(arm, "kitt-learner");
+    config.status_channel = arm.status;
     config.store = store;
     if (!method.empty()) {
       const auto m = kitt::learner::methodFromName(method);

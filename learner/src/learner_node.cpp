@@ -195,7 +195,7 @@ LearnerNode::LearnerNode(lcm::LCM& lcm, LearnerNodeConfig config)
   sub_request_ =
       lcm_.subscribe(channels::kPrimitiveRequest, &LearnerNode::onPrimitiveRequest, this);
   // Only the robot's clock is taken from the status (its utime, without decoding the arrays).
-  sub_status_ = lcm_.subscribe(channels::kLwrStatus, &LearnerNode::onStatus, this);
+  sub_status_ = lcm_.subscribe(config_.status_channel, &LearnerNode::onStatus, this);
   sub_status_->setQueueCapacity(4);
   worker_ = std::thread(&LearnerNode::workerLoop, this);
 }

@@ -24,6 +24,7 @@
 #include "kitt/sim/scenario.hpp"
 #include "kitt/sim/sim_node.hpp"
 #include "kitt/sim/simulator.hpp"
+#include "kitt/bus/channel_options.hpp"
 
 namespace {
 
@@ -126,6 +127,7 @@ int main(int argc, char** argv) {
                  "--fri: robot time of a fault burst, s (-1: none; SIGUSR1 starts one at any "
                  "time)")
       ->capture_default_str();
+  kitt::bus::addChannelOptions(app, node_cfg.channels);
   CLI11_PARSE(app, argc, argv);
 
   try {

@@ -59,8 +59,9 @@ SimNode::SimNode(lcm::LCM& lcm, Simulator& sim, const SimNodeConfig& config)
                             std::to_string(config_.fri_state_every) + " / " +
                             std::to_string(config_.world_every));
   }
+  channels::validate(config_.channels, "sim node");
   input_.command.resize(sim_.numJoints());
-  sub_command_ = lcm_.subscribe(channels::kLwrCommand, &SimNode::onCommand, this);
+  sub_command_ = lcm_.subscribe(config_.channels.command, &SimNode::onCommand, this);
   sub_push_ = lcm_.subscribe(channels::kSimPush, &SimNode::onPush, this);
   if (config_.gate) sub_gate_ = lcm_.subscribe(channels::kSimGate, &SimNode::onGate, this);
   sub_cue_ = lcm_.subscribe(channels::kSimCue, &SimNode::onCue, this);
@@ -196,7 +197,7 @@ void SimNode::drain() {
 
 void SimNode::publishStatus() {
   codec::encodeStatus(sim_.output().status, status_msg_);
-  lcm_.publish(channels::kLwrStatus, &status_msg_);
+  lcm_.publish(config_.channels.status, &status_msg_);
   ++stats_.statuses_published;
   last_publish_ = Clock::now();
 }
@@ -275,7 +276,7 @@ void SimNode::publishFriState() {
   }
   m.max_step = max_step;
   m.answer_time_max = 0.0;
-  lcm_.publish(channels::kLwrFriState, &m);
+  lcm_.publish(config_.channels.fri_state, &m);
 }
 
 void SimNode::publishWorld() {

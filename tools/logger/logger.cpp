@@ -30,7 +30,7 @@ Logger::Logger(const LoggerConfig& config) : config_(config) {
 }
 
 void Logger::onMessage(const lcm::ReceiveBuffer* rbuf, const std::string& channel) {
-  if (channel == channels::kLwrStatus) {
+  if (channel == config_.status_channel) {
     int64_t t = 0;
     if (codec::statusUtime(rbuf->data, rbuf->data_size, t)) robot_utime_ = t;
   }

@@ -28,6 +28,7 @@ struct LoggerConfig {
   std::string path;                    ///< log file, overwritten
   int queue_capacity = 1'000'000;      ///< messages LCM may hold for the writer (~1 KiB each)
   bool robot_clock = true;             ///< timestamps from LWR_STATUS utime (else receive time)
+  std::string status_channel = "LWR_STATUS";  ///< the arm's status channel (--status-channel)
 };
 
 struct LoggerCounters {

@@ -10,6 +10,7 @@
 #include <string>
 
 #include "logger.hpp"
+#include "kitt/bus/channel_options.hpp"
 
 namespace {
 std::atomic<bool> g_stop{false};
@@ -34,7 +35,10 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   bool quiet = false;
   app.add_flag("-q,--quiet", quiet, "no summary at exit");
+  kitt::channels::ArmChannels arm;
+  kitt::bus::addChannelOptions(app, arm);
   CLI11_PARSE(app, argc, argv);
+  config.status_channel = arm.status;
   std::signal(SIGINT, onSignal);
   std::signal(SIGTERM, onSignal);
   config.robot_clock = clock == "robot";

@@ -17,6 +17,7 @@
 #include "session.hpp"
 #include "teach.hpp"
 #include "teach_node.hpp"
+#include "kitt/bus/channel_options.hpp"
 
 int main(int argc, char** argv) {
   using namespace kitt::teach;
@@ -29,6 +30,8 @@ int main(int argc, char** argv) {
   app.add_option("--lcm-url", url, "LCM URL (default $LCM_DEFAULT_URL)");
   app.add_option("--timeout", timeout_s, "seconds to wait for the replies (resending meanwhile)")
       ->capture_default_str();
+  kitt::channels::ArmChannels arm;
+  kitt::bus::addChannelOptions(app, arm);
   app.prefix_command();
   try {
     app.parse(argc, argv);
@@ -70,7 +73,7 @@ int main(int argc, char** argv) {
   try {
     const std::unique_ptr<lcm::LCM> bus = kitt::bus::open(url, "kitt-teach");
     lcm::LCM& lcm = *bus;
-    TeachNode node(lcm);
+    TeachNode node(lcm, arm);
     if (session) return runSession(node, timeout_s);
     if (run) return runScript(node, script, words[1], timeout_s, stdout, stderr);
     const Outcome o = node.run(*parsed.request, newSequence(), timeout_s);

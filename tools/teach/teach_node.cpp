@@ -31,13 +31,14 @@ int32_t newSequence() {
   return static_cast<int32_t>(mixed & uint64_t{0x7fffffff});
 }
 
-TeachNode::TeachNode(lcm::LCM& lcm) : lcm_(lcm) {
+TeachNode::TeachNode(lcm::LCM& lcm, const channels::ArmChannels& arm) : lcm_(lcm) {
+  channels::validate(arm, "kitt-teach");
   subs_.push_back(lcm_.subscribe(channels::kTeachReply, &TeachNode::onReply, this));
   subs_.push_back(lcm_.subscribe(channels::kTtcStatus, &TeachNode::onTtc, this));
   subs_.push_back(lcm_.subscribe(channels::kLearnerStatus, &TeachNode::onLearner, this));
-  subs_.push_back(lcm_.subscribe(channels::kLwrFriState, &TeachNode::onFri, this));
+  subs_.push_back(lcm_.subscribe(arm.fri_state, &TeachNode::onFri, this));
   subs_.push_back(lcm_.subscribe(channels::kSimWorld, &TeachNode::onWorld, this));
-  subs_.push_back(lcm_.subscribe(channels::kLwrStatus, &TeachNode::onStatus, this));
+  subs_.push_back(lcm_.subscribe(arm.status, &TeachNode::onStatus, this));
   subs_.push_back(lcm_.subscribe(channels::kPrimitive, &TeachNode::onPrimitive, this));
   for (lcm::Subscription* s : subs_) s->setQueueCapacity(100);
 }

@@ -16,6 +16,7 @@
 #include <string>
 #include <vector>
 
+#include "kitt/core/channels.hpp"
 #include "kitt/lwr_status_t.hpp"
 #include "teach.hpp"
 
@@ -27,8 +28,8 @@ int32_t newSequence();
 
 class TeachNode {
  public:
-  /// Subscribes on @p lcm (which must outlive the node).
-  explicit TeachNode(lcm::LCM& lcm);
+  /// Subscribes on @p lcm (which must outlive the node); @p arm: the arm's channels.
+  explicit TeachNode(lcm::LCM& lcm, const channels::ArmChannels& arm = channels::ArmChannels{});
   ~TeachNode();
   TeachNode(const TeachNode&) = delete;
   TeachNode& operator=(const TeachNode&) = delete;

@@ -20,6 +20,7 @@
 #include "kitt/core/data_dir.hpp"
 #include "kitt/core/kinematics.hpp"
 #include "kitt/fri/fri_node.hpp"
+#include "kitt/bus/channel_options.hpp"
 
 namespace {
 
@@ -145,6 +146,8 @@ int main(int argc, char** argv) {
   app.add_flag("--realtime", realtime, "mlockall and SCHED_FIFO (refuses to start if denied)");
   app.add_option("--priority", priority, "SCHED_FIFO priority with --realtime (capped at 90)")
       ->capture_default_str()->check(CLI::Range(1, 90));
+  kitt::channels::ArmChannels arm;
+  kitt::bus::addChannelOptions(app, arm);
   CLI11_PARSE(app, argc, argv);
 
   try {
@@ -175,6 +178,7 @@ int main(int argc, char** argv) {
     config.bind_address = bind;
     config.port = static_cast<uint16_t>(port);
     config.fri_state_rate = fri_state_rate;
+    config.channels = arm;
 
     const std::unique_ptr<lcm::LCM> bus = kitt::bus::open(lcm_url, "kitt-fri");
     lcm::LCM& lcm = *bus;

@@ -36,6 +36,7 @@ void NodeConfig::validate() const {
                             " Hz is invalid: expected (0, 1000]");
   }
   if (wrench_frame.empty()) throw core::ConfigError("kitt-fri: wrench_frame must not be empty");
+  kitt::channels::validate(channels, "kitt-fri");
 }
 
 FriNode::FriNode(lcm::LCM& lcm, const DriverParams& params, const NodeConfig& config)
@@ -43,9 +44,9 @@ FriNode::FriNode(lcm::LCM& lcm, const DriverParams& params, const NodeConfig& co
   params_.validate();
   config_.validate();
   if (!lcm_.good()) throw core::ConfigError("kitt-fri: the LCM instance is not usable (bad URL?)");
-  subscription_ = lcm_.subscribe(channels::kLwrCommand, &FriNode::onCommand, this);
+  subscription_ = lcm_.subscribe(config_.channels.command, &FriNode::onCommand, this);
   impedance_subscription_ =
-      lcm_.subscribe(channels::kLwrImpedanceCommand, &FriNode::onImpedance, this);
+      lcm_.subscribe(config_.channels.impedance_command, &FriNode::onImpedance, this);
   impedance_msg_.stiffness.reserve(core::kMaxJoints);
   impedance_msg_.damping.reserve(core::kMaxJoints);
   impedance_msg_.torque.reserve(core::kMaxJoints);
@@ -175,7 +176,7 @@ void FriNode::publishStatus() {
   codec::encodeStatus(output_.status, status_msg_);
   const int size = status_msg_.encode(publish_buffer_.data(), 0,
                                       static_cast<int>(publish_buffer_.size()));
-  if (size > 0) lcm_.publish(channels::kLwrStatus, publish_buffer_.data(), static_cast<unsigned>(size));
+  if (size > 0) lcm_.publish(config_.channels.status, publish_buffer_.data(), static_cast<unsigned>(size));
 }
 
 void FriNode::publishFriState(const MsrData& msr, int64_t utime) {
@@ -241,7 +242,7 @@ void FriNode::publishFriState(const MsrData& msr, int64_t utime) {
   m.impedance_rate_limited = c.impedance_rate_limited;
   m.strategy_switches = c.strategy_changes;
   const int size = m.encode(publish_buffer_.data(), 0, static_cast<int>(publish_buffer_.size()));
-  if (size > 0) lcm_.publish(channels::kLwrFriState, publish_buffer_.data(), static_cast<unsigned>(size));
+  if (size > 0) lcm_.publish(config_.channels.fri_state, publish_buffer_.data(), static_cast<unsigned>(size));
   answered_since_fri_state_ = 0;
   answer_time_max_ = 0.0;
   last_published_state_ = output_.fri_state;

@@ -141,7 +141,7 @@ TEST_F(ImpedanceEmulatorTest, HandshakeSwitchesTheKrlProgramInMonitorModeThenSta
   EXPECT_GT(stats().cycles_in_impedance, 150);
   // No impedance command: the KRC holds at the driver's hold impedance, not limp.
   for (double k : krc_->impedance().stiffness) EXPECT_EQ(k, params_.impedance.hold_stiffness);
-  for (double d : krc_->impedance().damping) EXPECT_FLOAT_EQ(d, 0.7f);
+  for (double d : krc_->impedance().damping) EXPECT_NEAR(d, 0.7, 1e-6);
   EXPECT_EQ(stats().min_stiffness, params_.impedance.hold_stiffness);
   ASSERT_TRUE(controller_->have_fri_state);
   EXPECT_EQ(controller_->fri_state.krl_strategy, kKrlStrategyJointImpedance);
@@ -241,7 +241,7 @@ TEST_F(ImpedanceEmulatorTest, LimitsAndTheirPerCycleChangeHoldOnTheWire) {
   EXPECT_NEAR(stats().max_stiffness, ip.max_stiffness, 1e-3);
   EXPECT_LE(stats().max_stiffness, ip.max_stiffness + 1e-3);
   EXPECT_NEAR(stats().max_abs_torque, ip.max_torque.maxCoeff(), 1e-4);
-  for (double d : krc_->impedance().damping) EXPECT_FLOAT_EQ(d, 1.0f);
+  for (double d : krc_->impedance().damping) EXPECT_NEAR(d, 1.0, 1e-6);
   // From the hold values the ramps ran at their limits, never above.
   EXPECT_NEAR(stats().max_stiffness_change, ip.max_stiffness_rate * 1e-3, 1e-3);
   EXPECT_NEAR(stats().max_torque_change, ip.max_torque_rate * 1e-3, 1e-5);

@@ -51,6 +51,7 @@
 
 #include "kitt/codec/teach_reply.hpp"
 #include "kitt/controller/controller.hpp"
+#include "kitt/core/channels.hpp"
 #include "kitt/demonstration_t.hpp"
 #include "kitt/gripper_command_t.hpp"
 #include "kitt/learner_status_t.hpp"
@@ -86,7 +87,10 @@ struct NodeStats {
 class ControllerNode {
  public:
   /// Subscribes on @p lcm. @p lcm and @p controller must outlive the node.
-  ControllerNode(lcm::LCM& lcm, Controller& controller);
+  /// @p arm: the arm's channels (status in; command and impedance command out).
+  /// @throws core::ConfigError for an invalid channel name.
+  ControllerNode(lcm::LCM& lcm, Controller& controller,
+                 const channels::ArmChannels& arm = channels::ArmChannels{});
   ~ControllerNode();
   ControllerNode(const ControllerNode&) = delete;
   ControllerNode& operator=(const ControllerNode&) = delete;
@@ -125,6 +129,7 @@ class ControllerNode {
   kitt::lwr_command_t command_msg_;
   kitt::gripper_command_t gripper_msg_;
   kitt::lwr_impedance_command_t impedance_msg_;
+  channels::ArmChannels arm_;
   bool gripper_published_ = false;  // a GRIPPER_COMMAND was published
   int64_t gripper_utime_ = 0;       // utime of the last one, µs
   kitt::ttc_status_t ttc_msg_;

@@ -45,6 +45,7 @@
 #include <thread>
 #include <vector>
 
+#include "kitt/core/channels.hpp"
 #include "kitt/codec/teach_reply.hpp"
 #include "kitt/demonstration_t.hpp"
 #include "kitt/learner/generation.hpp"
@@ -69,6 +70,8 @@ struct LearnerNodeConfig {
   LearnerParams params;
   /// Fault-injection hook for the crash tests (see Store).
   FaultHook fault;
+  /// The arm's status channel (the robot's clock; kitt/core/channels.hpp, ArmChannels).
+  std::string status_channel = channels::kLwrStatus;
 };
 
 /// The primitive_t message of a version with its reference trajectory.

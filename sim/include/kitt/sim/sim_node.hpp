@@ -39,6 +39,7 @@
 
 #include <lcm/lcm-cpp.hpp>
 
+#include "kitt/core/channels.hpp"
 #include "kitt/core/robot_state.hpp"
 #include "kitt/gripper_command_t.hpp"
 #include "kitt/lwr_command_t.hpp"
@@ -72,6 +73,8 @@ struct SimNodeConfig {
   int world_every = 100;
   /// Log rejected commands to stderr (at most once per second).
   bool log_rejections = true;
+  /// The arm's channels (status, command, FRI state; kitt/core/channels.hpp).
+  kitt::channels::ArmChannels channels;
 };
 
 /// Node statistics (for tests and the final summary).

@@ -26,6 +26,7 @@
 #include <string>
 #include <vector>
 
+#include "kitt/core/channels.hpp"
 #include "kitt/fri/driver.hpp"
 #include "kitt/fri/udp.hpp"
 #include "kitt/lwr_command_t.hpp"
@@ -40,6 +41,7 @@ struct NodeConfig {
   uint16_t port = kDefaultPort;          ///< FRI port (0: ephemeral, for tests)
   double fri_state_rate = 50.0;          ///< Hz of LWR_FRI_STATE (also sent on changes)
   std::string wrench_frame = "TASKFRAME";  ///< name of $STIFFNESS.TASKFRAME for the wrench
+  kitt::channels::ArmChannels channels;  ///< the arm's channels (kitt/core/channels.hpp)
   /// The host clock of the driver (µs; the time base of the published utime and of the link
   /// timeout). Empty: hostTimeMicros(). A test that steps the KRC emulator in lockstep gives a
   /// simulated clock that advances one FRI cycle per datagram, so that the controller's time
