@@ -55,6 +55,7 @@ ConsoleNode::ConsoleNode(const ConsoleConfig& config)
     throw ConfigError("kitt-console: --port " + std::to_string(config_.port) +
                       " is not a TCP port (1..65535)");
   }
+  channels::validate(config_.channels, "kitt-console");
   if (!(config_.rate_hz >= 1.0 && config_.rate_hz <= 1000.0)) {
     throw ConfigError("kitt-console: --rate " + std::to_string(config_.rate_hz) +
                       " Hz is outside 1..1000 Hz");
@@ -140,7 +141,7 @@ void ConsoleNode::lcmLoop() {
   pthread_setname_np(pthread_self(), "console-bus");  // for top -H and bench_console
   if (udpm_ != nullptr) {
     const UdpmAssembler::Sink sink = [this](const std::string& channel, const uint8_t* data,
-                                            size_t size) { inbox_.post(channel, data, size); };
+                                            size_t size) { postCanonical(channel, data, size); };
     while (!lcm_stop_.load()) {
       if (!udpm_->wait(50)) continue;
       udpm_->drain(assembler_, sink);
@@ -163,7 +164,27 @@ void ConsoleNode::lcmLoop() {
 }
 
 void ConsoleNode::onLcm(const lcm::ReceiveBuffer* rbuf, const std::string& channel) {
-  inbox_.post(channel, rbuf->data, rbuf->data_size);
+  postCanonical(channel, rbuf->data, rbuf->data_size);
+}
+
+void ConsoleNode::postCanonical(const std::string& channel, const void* data, size_t size) {
+  // The arm's channels under kitt's names (the page and ConsoleModel know only those).
+  static const std::string kStatus = channels::kLwrStatus;
+  static const std::string kCommand = channels::kLwrCommand;
+  static const std::string kFriState = channels::kLwrFriState;
+  static const std::string kIgnored = "";
+  const channels::ArmChannels& arm = config_.channels;
+  const std::string* name = &channel;
+  if (channel == arm.status) {
+    name = &kStatus;
+  } else if (channel == arm.command) {
+    name = &kCommand;
+  } else if (channel == arm.fri_state) {
+    name = &kFriState;
+  } else if (channel == kStatus || channel == kCommand || channel == kFriState) {
+    name = &kIgnored;  // a kitt name given to another channel: not this arm's
+  }
+  inbox_.post(*name, data, size);
 }
 
 void ConsoleNode::run(const std::atomic<bool>& stop) {

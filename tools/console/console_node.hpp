@@ -32,6 +32,7 @@
 #include "console_core.hpp"
 #include "operator_desk.hpp"
 #include "udpm_reader.hpp"
+#include "kitt/core/channels.hpp"
 
 struct mg_context;
 struct mg_connection;
@@ -48,6 +49,9 @@ struct ConsoleConfig {
   double rate_hz = 60.0;           ///< state frames per second of wall time, 1..1000
   size_t event_capacity = 1024;    ///< events queued at most between two frames
   DeskConfig desk;                 ///< operator commands: reply timeout, resend period
+  /// The arm's channels; the page sees them under kitt's names (LWR_STATUS, ...), and kitt's
+  /// default names that were renamed are ignored.
+  channels::ArmChannels channels;
 };
 
 class ConsoleNode {
@@ -81,6 +85,7 @@ class ConsoleNode {
     bool failed = false;
   };
   void lcmLoop();
+  void postCanonical(const std::string& channel, const void* data, size_t size);
   void onLcm(const lcm::ReceiveBuffer* rbuf, const std::string& channel);
   void tick(double now_s, Decimator& decimator, int64_t& world_sent);
   void broadcast(const std::string& text);

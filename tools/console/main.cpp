@@ -13,6 +13,7 @@
 #include "kitt/core/data_dir.hpp"
 #include "kitt/core/kinematics.hpp"
 #include "kitt/config/robot_config.hpp"
+#include "kitt/bus/channel_options.hpp"
 
 namespace {
 std::atomic<bool> g_stop{false};
@@ -43,6 +44,7 @@ int main(int argc, char** argv) {
   app.add_option("--web-dir", config.web_dir,
                  "the bundled page (default: console/ of the data directory, "
                  "kitt/core/data_dir.hpp)");
+  kitt::bus::addChannelOptions(app, config.channels);
   CLI11_PARSE(app, argc, argv);
   std::signal(SIGINT, onSignal);
   std::signal(SIGTERM, onSignal);

@@ -127,6 +127,13 @@ TEST(SimExecutable, BadOptionsAndFilesFailWithAMessage) {
   r = inNetns(sim() + " --urdf robots/test_arm7.urdf --rate 0 --duration 0.05");
   EXPECT_EQ(r.exit_code, 1) << r.output;
   EXPECT_NE(r.output.find("link_0"), std::string::npos) << r.output;
+  // The arm's channels from options (kitt/core/channels.hpp): names checked before the run.
+  r = inNetns(sim() + " --config robots/test_arm7.yaml --rate 0 --duration 0.05 "
+                      "--status-channel IIWA_STATUS --command-channel IIWA_COMMAND");
+  EXPECT_EQ(r.exit_code, 0) << r.output;
+  r = inNetns(sim() + " --rate 0 --duration 0.05 --status-channel 'IIWA.*'");
+  EXPECT_EQ(r.exit_code, 1) << r.output;
+  EXPECT_NE(r.output.find("--status-channel = 'IIWA.*' is invalid"), std::string::npos) << r.output;
 }
 
 }  // namespace
