@@ -5,6 +5,9 @@
 // the arm at zero stiffness, the recording is the demonstration, STOP holds the arm at the
 // execute stiffness. The same push under the position-mode admittance (strategy 10, the
 // fallback) is the comparison: it moves the flange by what the admittance law allows.
+// Fig. 6 on the driver path: the IMPEDANCE execution (Cartesian impedance at the flange, kitt's
+// own law) runs through joint impedance at zero stiffness with its torques as kitt-fri's added
+// torque, and tracks like the same execution on kitt-sim's torque mode directly.
 
 #include <gtest/gtest.h>
 #include <lcm/lcm-cpp.hpp>
@@ -24,7 +27,9 @@
 #include "kitt/fri/fri_node.hpp"
 #include "kitt/harness/fri_lockstep.hpp"
 #include "kitt/sim/fri_plant.hpp"
+#include "kitt/sim/sim_node.hpp"
 #include "kitt/sim/simulator.hpp"
+#include "kitt/test/fake_plant.hpp"
 #include "kitt/test/paths.hpp"
 #include "kitt/ttc_status_t.hpp"
 
@@ -141,6 +146,140 @@ class GravityTeach : public ::testing::Test {
   std::unique_ptr<controller::ControllerNode> controller_node_;
   Watch watch_;
 };
+
+// The tracking of an IMPEDANCE execution of a 2 s line (0.1 m along y) on the arm in torque mode
+// (0.3 Nm s/rad joint damping, as scenarios/impedance.yaml): largest and final |x_d - x|.
+struct Tracking {
+  double max_error = 0.0;
+  double final_error = 0.0;
+  int64_t steps = 0;
+};
+
+class ImpedancePath : public GravityTeach {
+ protected:
+  static sim::SimParams torqueSim() {
+    sim::SimParams sp;
+    sp.mode = sim::ControlMode::kTorque;
+    sp.torque_mode_damping = 0.3;
+    return sp;
+  }
+  core::JointVector taskHome() const {
+    core::JointVector q0(7);
+    for (int j = 0; j < 7; ++j) q0(j) = kTaskHome[static_cast<size_t>(j)];
+    return q0;
+  }
+  // Publishes the line from the flange and EXECUTE impedance 1; steps with @p cycle until the
+  // execution ends, recording the error.
+  template <typename Cycle>
+  Tracking execute(const Cycle& cycle) {
+    for (int i = 0; i < 600; ++i) cycle();  // past the guards
+    const core::Vector3 a = sim_->output().X_WT.translation();
+    const kitt::primitive_t line =
+        controller::testing::linePrimitive(a, a + core::Vector3(0.0, 0.1, 0.0), 2.0);
+    lcm_.publish(channels::kPrimitive, &line);
+    faults::sendCommand(lcm_, 11, kitt::teach_command_t::EXECUTE, "ee", {{"impedance", 1.0}});
+    Tracking t;
+    bool started = false;
+    for (int i = 0; i < 6000; ++i) {
+      cycle();
+      const bool running = watch_.ttc.mode == kitt::ttc_status_t::MODE_IMPEDANCE;
+      if (running) {
+        started = true;
+        t.max_error = std::max(t.max_error, watch_.ttc.ee_position_error);
+        t.final_error = watch_.ttc.ee_position_error;
+        ++t.steps;
+      } else if (started) {
+        break;
+      }
+    }
+    return t;
+  }
+};
+
+TEST_F(ImpedancePath, Fig6ImpedanceThroughJointImpedanceTracksLikeTheSimulatorsTorqueMode) {
+  // Directly: kitt-sim's node in lockstep, torque mode, the controller's torque commands.
+  Tracking direct;
+  {
+    lcm::LCM bus("memq://");
+    sim::Simulator sim(model_, taskHome(), torqueSim());
+    sim::SimNodeConfig nc;
+    nc.lockstep = true;
+    nc.lockstep_timeout = 1.0;
+    nc.log_rejections = false;
+    sim::SimNode sim_node(bus, sim, nc);
+    controller::Controller controller(
+        model_, controller::loadParams(test::sourcePath("scenarios/controller_task.yaml"), 7));
+    controller::ControllerNode node(bus, controller);
+    Watch w;
+    bus.subscribe(channels::kTtcStatus, &Watch::onTtc, &w);
+    for (int i = 0; i < 600; ++i) sim_node.spinOnce(50);
+    const core::Vector3 a = sim.output().X_WT.translation();
+    const kitt::primitive_t line =
+        controller::testing::linePrimitive(a, a + core::Vector3(0.0, 0.1, 0.0), 2.0);
+    bus.publish(channels::kPrimitive, &line);
+    faults::sendCommand(bus, 11, kitt::teach_command_t::EXECUTE, "ee", {{"impedance", 1.0}});
+    bool started = false;
+    for (int i = 0; i < 6000; ++i) {
+      sim_node.spinOnce(50);
+      if (w.ttc.mode == kitt::ttc_status_t::MODE_IMPEDANCE) {
+        started = true;
+        direct.max_error = std::max(direct.max_error, w.ttc.ee_position_error);
+        direct.final_error = w.ttc.ee_position_error;
+        ++direct.steps;
+      } else if (started) {
+        break;
+      }
+    }
+  }
+  // Through kitt-fri in strategy 30 and the KRC emulator (joint_impedance on).
+  sim_ = std::make_unique<sim::Simulator>(model_, taskHome(), torqueSim());
+  plant_ = std::make_unique<sim::FriPlant>(*sim_);
+  DriverParams params = DriverParams::fromModel(model_);
+  params.start_guard = 0.3;
+  params.strategy = kKrlStrategyJointImpedance;
+  fri_ = std::make_unique<harness::FriLockstep>(
+      lcm_, *plant_, harness::FriLockstepConfig{.params = params, .simulated_clock = true});
+  controller::ControllerParams cp =
+      controller::loadParams(test::sourcePath("scenarios/controller_task.yaml"), 7);
+  cp.joint_impedance = true;
+  controller_ = std::make_unique<controller::Controller>(model_, cp);
+  controller_node_ = std::make_unique<controller::ControllerNode>(lcm_, *controller_);
+  lcm_.subscribe(channels::kTtcStatus, &Watch::onTtc, &watch_);
+  KrcEmulator& krc = fri_->krc();
+  ASSERT_TRUE(fri_->runUntil([&] {
+    return krc.state() == State::kCmd && krc.drivesOn() &&
+           krc.strategy() == kKrlStrategyJointImpedance;
+  }, 4000));
+  double stiffness_during = 0.0;
+  double torque_during = 0.0;
+  int impedance_cycles = 0;
+  const Tracking fri = execute([&] {
+    fri_->cycle();
+    if (watch_.ttc.mode != kitt::ttc_status_t::MODE_IMPEDANCE) return;
+    // From the execute stiffness down to 0 at kitt-fri's rate limit: 50 ms.
+    if (++impedance_cycles <= 50) return;
+    for (size_t j = 0; j < 7; ++j) {
+      stiffness_during = std::max(stiffness_during, krc.impedance().stiffness[j]);
+      torque_during = std::max(torque_during, std::fabs(krc.impedance().torque[j]));
+    }
+  });
+  std::printf("Fig. 6 impedance, 0.1 m in 2 s: directly max %.2f mm final %.2f mm (%lld steps); "
+              "through kitt-fri max %.2f mm final %.2f mm (%lld steps); KRC |torque| max %.2f Nm, "
+              "clamped %lld, rate limited %lld\n",
+              direct.max_error * 1e3, direct.final_error * 1e3,
+              static_cast<long long>(direct.steps), fri.max_error * 1e3, fri.final_error * 1e3,
+              static_cast<long long>(fri.steps), torque_during,
+              static_cast<long long>(fri_->node().state().counters.impedance_clamped),
+              static_cast<long long>(fri_->node().state().counters.impedance_rate_limited));
+  ASSERT_GT(direct.steps, 1900);
+  ASSERT_GT(fri.steps, 1900);
+  // Measured: 5.48 mm directly, 5.43 mm through kitt-fri; 0.50 Nm of added torque at most.
+  EXPECT_EQ(stiffness_during, 0.0) << "zero stiffness after the 50 ms ramp";
+  EXPECT_GT(torque_during, 0.25) << "the law's torques reached the KRC";
+  EXPECT_NEAR(fri.max_error, direct.max_error, 0.1 * direct.max_error);
+  EXPECT_NEAR(fri.final_error, direct.final_error, 0.1 * direct.final_error);
+  EXPECT_EQ(krc.stats().command_errors, 0);
+}
 
 TEST_F(GravityTeach, TheArmMovesFreelyUnderTheHandAndTheMotionIsTheDemonstration) {
   const Taught r = teach(true);
