@@ -22,9 +22,15 @@ void copy3(const core::Vector3& v, double out[3]) {
 }  // namespace
 
 ControllerNode::ControllerNode(lcm::LCM& lcm, Controller& controller,
-                               const channels::ArmChannels& arm)
-    : lcm_(lcm), controller_(controller), n_(controller.model().numJoints()), arm_(arm) {
+                               const ControllerNodeConfig& config)
+    : lcm_(lcm), controller_(controller), n_(controller.model().numJoints()),
+      arm_(config.channels), command_delay_us_(std::llround(config.command_delay * 1e6)) {
   channels::validate(arm_, "kitt-controller");
+  if (!(config.command_delay >= 0.0 && config.command_delay <= 10.0)) {
+    throw core::ConfigError("kitt-controller: --command-delay = " +
+                            std::to_string(config.command_delay) +
+                            " s is invalid: expected [0, 10] s");
+  }
   status_.resize(n_);
   out_.command.resize(n_);
   buffer_.resize(4096);
@@ -102,6 +108,11 @@ void ControllerNode::onStatus(const lcm::ReceiveBuffer* rbuf, const std::string&
   stats_.last_step_ns = ns;
   stats_.max_step_ns = std::max(stats_.max_step_ns, ns);
   if (static_cast<double>(ns) * 1e-9 > controller_.params().step_budget) ++stats_.overruns;
+  if (first_status_utime_ < 0) first_status_utime_ = status_msg_.utime;
+  if (status_msg_.utime - first_status_utime_ < command_delay_us_) {
+    ++stats_.commands_withheld;
+    return;
+  }
   // The gripper before the joint command: a lockstep sim applies it before its next step.
   if (!gripper_published_ || out_.gripper_closed != gripper_msg_.closed ||
       out_.command.utime - gripper_utime_ >= kGripperRepeatUs) {

@@ -47,8 +47,12 @@ int main(int argc, char** argv) {
   app.add_option("--urdf", urdf, "URDF of the arm (default: the robot configuration's)");
   app.add_option("--base", base, "base link (default: the robot configuration's base_link)");
   app.add_option("--tip", tip, "tip link (default: the robot configuration's tip_link)");
-  kitt::channels::ArmChannels arm;
-  kitt::bus::addChannelOptions(app, arm);
+  kitt::controller::ControllerNodeConfig node_config;
+  kitt::bus::addChannelOptions(app, node_config.channels);
+  app.add_option("--command-delay", node_config.command_delay,
+                 "s of robot time after the first status before the first command (0.3 for "
+                 "drake-iiwa-driver, which ends itself on a command within 250 ms)")
+      ->capture_default_str();
   CLI11_PARSE(app, argc, argv);
 
   try {
@@ -63,7 +67,7 @@ int main(int argc, char** argv) {
 
     const std::unique_ptr<lcm::LCM> bus = kitt::bus::open(lcm_url, "kitt-controller");
     lcm::LCM& lcm = *bus;
-    kitt::controller::ControllerNode node(lcm, controller, arm);
+    kitt::controller::ControllerNode node(lcm, controller, node_config);
 
     struct sigaction sa {};
     sa.sa_handler = &onSignal;

@@ -83,6 +83,27 @@ class NodeTest : public ::testing::Test {
   core::RobotStatus status_;
 };
 
+// --command-delay (for drake-iiwa-driver, which ends itself on a command within 250 ms of its
+// first status): statuses are stepped, and the first command answers the first status 0.3 s of
+// robot time after the first one; a bad delay is named.
+TEST_F(NodeTest, TheCommandDelayWithholdsTheFirstCommands) {
+  Controller controller(model_, defaultParams(7));
+  ControllerNodeConfig config;
+  config.channels.command = "DELAYED_COMMAND";  // beside the fixture's node, which answers all
+  config.command_delay = 0.3;
+  ControllerNode delayed(lcm_, controller, config);
+  Peer delayed_peer;
+  lcm_.subscribe("DELAYED_COMMAND", &Peer::onCommand, &delayed_peer);
+  for (int64_t t = 5'000'000; t <= 5'400'000; t += 1000) send(statusMsg(t));
+  ASSERT_EQ(delayed_peer.commands.size(), 101u);
+  EXPECT_EQ(delayed_peer.commands.front().utime, 5'300'000);
+  EXPECT_EQ(delayed.stats().commands_withheld, 300);
+  EXPECT_EQ(delayed.stats().statuses, 401);
+  EXPECT_EQ(peer_.commands.size(), 401u) << "without the delay every status is answered";
+  config.command_delay = -1.0;
+  KITT_EXPECT_THROW_MSG(ControllerNode(lcm_, controller, config), "--command-delay = -1");
+}
+
 TEST_F(NodeTest, AnswersEveryStatusAndHoldsOnBadInput) {
   send(statusMsg(1000));
   ASSERT_EQ(peer_.commands.size(), 1u);

@@ -83,7 +83,7 @@ class OtherArmLoop : public ::testing::Test {
         sim_node_(lcm_, sim_, simConfig()),
         controller_(model_, controller::loadParams(test::sourcePath("robots/controller.yaml"),
                                                    model_.numJoints())),
-        node_(lcm_, controller_, iiwaChannels()) {
+        node_(lcm_, controller_, controller::ControllerNodeConfig{.channels = iiwaChannels()}) {
     store_ = fs::temp_directory_path() / ("kitt_other_arm_" + std::to_string(::getpid()));
     fs::remove_all(store_);
     learner::LearnerNodeConfig lc;

@@ -82,15 +82,25 @@ struct NodeStats {
   int64_t replies_published = 0;  ///< first replies (not counting the repeated ones)
   int64_t primitive_requests = 0; ///< PRIMITIVE_REQUESTs sent
   int64_t handler_errors = 0;   ///< exceptions caught in a non-RT handler (e.g. bad_alloc)
+  int64_t commands_withheld = 0;  ///< statuses stepped but not answered (command_delay)
+};
+
+/// The node's set-up.
+struct ControllerNodeConfig {
+  /// The arm's channels (status in; command and impedance command out).
+  channels::ArmChannels channels;
+  /// Robot-clock seconds after the first status before the first command goes out, [0, 10]
+  /// (drake-iiwa-driver ends itself on a command within 250 ms of its first status; kitt-fri's
+  /// start guard ignores early commands instead). Statuses are stepped meanwhile.
+  double command_delay = 0.0;
 };
 
 class ControllerNode {
  public:
   /// Subscribes on @p lcm. @p lcm and @p controller must outlive the node.
-  /// @p arm: the arm's channels (status in; command and impedance command out).
-  /// @throws core::ConfigError for an invalid channel name.
+  /// @throws core::ConfigError for an invalid channel name or command delay.
   ControllerNode(lcm::LCM& lcm, Controller& controller,
-                 const channels::ArmChannels& arm = channels::ArmChannels{});
+                 const ControllerNodeConfig& config = ControllerNodeConfig{});
   ~ControllerNode();
   ControllerNode(const ControllerNode&) = delete;
   ControllerNode& operator=(const ControllerNode&) = delete;
@@ -130,6 +140,8 @@ class ControllerNode {
   kitt::gripper_command_t gripper_msg_;
   kitt::lwr_impedance_command_t impedance_msg_;
   channels::ArmChannels arm_;
+  int64_t command_delay_us_ = 0;
+  int64_t first_status_utime_ = -1;
   bool gripper_published_ = false;  // a GRIPPER_COMMAND was published
   int64_t gripper_utime_ = 0;       // utime of the last one, µs
   kitt::ttc_status_t ttc_msg_;
