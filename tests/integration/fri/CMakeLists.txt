@@ -8,3 +8,8 @@ kitt_add_test(NAME fri_impedance_emulator_test LABEL integration SOURCES impedan
 # the simulated arm in torque mode, in lockstep; the admittance fallback for comparison.
 kitt_add_test(NAME fri_gravity_teach_test LABEL integration SOURCES gravity_teach_test.cpp
   LIBS kitt::harness_fri kitt::fault_support kitt::controller kitt::sim TIMEOUT 120)
+# docs/real-robot.md's runbook, steps 4-10, against kitt-krc-emulator: processes over UDP and
+# udpm in a private network namespace (root).
+kitt_add_test(NAME fri_runbook_test LABEL integration SOURCES runbook_test.cpp
+  LIBS kitt::harness kitt::lcmtypes PkgConfig::LCM TIMEOUT 180)
+add_dependencies(fri_runbook_test kitt-fri kitt-krc-emulator kitt-controller)
