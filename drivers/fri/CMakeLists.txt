@@ -18,7 +18,7 @@ target_link_libraries(kitt_fri_udp PUBLIC kitt::core PRIVATE kitt::options)
 # kitt_fri_driver_core: the driver's pure step function and command admission (driver.cpp) on
 # plain structs; the wire codec and kitt::core only, no LCM (kitt_core_layer, and
 # fri_driver_core_no_lcm_test).
-add_library(kitt_fri_driver_core STATIC src/driver.cpp)
+add_library(kitt_fri_driver_core STATIC src/driver.cpp src/sign_check.cpp)
 add_library(kitt::fri_driver_core ALIAS kitt_fri_driver_core)
 target_include_directories(kitt_fri_driver_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(kitt_fri_driver_core PUBLIC kitt::fri_protocol kitt::core

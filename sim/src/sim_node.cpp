@@ -270,6 +270,8 @@ void SimNode::publishFriState() {
   m.impedance_clamped = 0;
   m.impedance_rate_limited = 0;
   m.strategy_switches = 0;
+  m.sign_check = 0;
+  m.sign_check_force = 0.0;
   double max_step = 1e300;
   for (int j = 0; j < n; ++j) {
     max_step = std::min(max_step, sim_.model().jointLimits(j).velocity * sim_.params().dt);

@@ -141,6 +141,7 @@ int32_t handshakeRequest(const DriverParams& p, State fri_state, Quality quality
                          bool strategy_ready, DriverState& s) {
   if (s.shutdown_requested) return kRequestStop;
   if (!p.auto_command) return kRequestNone;
+  if (s.start_blocked) return fri_state == State::kCmd ? kRequestStop : kRequestNone;
   // Another strategy is wanted: back to monitor mode, where the KRL program may switch.
   if (fri_state == State::kCmd) return strategy_ready ? kRequestStart : kRequestStop;
   if (fri_state != State::kMon) {

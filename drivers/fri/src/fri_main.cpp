@@ -148,6 +148,16 @@ int main(int argc, char** argv) {
       ->capture_default_str()->check(CLI::Range(1, 90));
   kitt::channels::ArmChannels arm;
   kitt::bus::addChannelOptions(app, arm);
+  std::string sign_check;
+  kitt::fri::SignCheckParams sign_params;
+  app.add_option("--sign-check", sign_check,
+                 "before the first command mode, wait for a push of the flange in this direction "
+                 "(up, down, +x, -x, +y, -y; base frame) and refuse to engage if the external "
+                 "torque has the wrong sign (docs/real-robot.md, step 5)");
+  app.add_option("--sign-check-force", sign_params.force, "N the push must reach along it")
+      ->capture_default_str();
+  app.add_option("--sign-check-hold", sign_params.hold, "s the push must last")
+      ->capture_default_str();
   CLI11_PARSE(app, argc, argv);
 
   try {
@@ -179,6 +189,12 @@ int main(int argc, char** argv) {
     config.port = static_cast<uint16_t>(port);
     config.fri_state_rate = fri_state_rate;
     config.channels = arm;
+    if (!sign_check.empty()) {
+      sign_params.enabled = true;
+      sign_params.direction_W = kitt::fri::SignCheckParams::directionFromName(sign_check);
+    }
+    config.sign_check = sign_params;
+    config.model = &model;
 
     const std::unique_ptr<lcm::LCM> bus = kitt::bus::open(lcm_url, "kitt-fri");
     lcm::LCM& lcm = *bus;
@@ -188,7 +204,21 @@ int main(int argc, char** argv) {
     std::signal(SIGTERM, onSignal);
     std::fprintf(stderr, "kitt-fri: listening on %s:%u, limits from %s\n", bind.c_str(),
                  node.port(), urdf.c_str());
+    if (sign_params.enabled) {
+      std::fprintf(stderr,
+                   "kitt-fri: sign check: push the flange %s with at least %.0f N for %.1f s "
+                   "(monitor mode); command mode only after that\n",
+                   sign_check.c_str(), sign_params.force, sign_params.hold);
+    }
     node.run(g_stop);
+    if (sign_params.enabled) {
+      const auto status = node.signCheck().status;
+      std::fprintf(stderr, "kitt-fri: sign check: %s%s\n", kitt::fri::toString(status),
+                   status == kitt::fri::SignCheckStatus::kWrongSign
+                       ? (ext_torque_sign > 0 ? ": restart with --ext-torque-sign -1"
+                                              : ": restart with --ext-torque-sign 1")
+                       : "");
+    }
     const auto& c = node.state().counters;
     std::fprintf(stderr,
                  "kitt-fri: stopped. datagrams %lld (rejected %lld, lost %lld), answers %lld, "

@@ -37,6 +37,14 @@ void NodeConfig::validate() const {
   }
   if (wrench_frame.empty()) throw core::ConfigError("kitt-fri: wrench_frame must not be empty");
   kitt::channels::validate(channels, "kitt-fri");
+  sign_check.validate();
+  if (sign_check.enabled && model == nullptr) {
+    throw core::ConfigError("kitt-fri: the sign check needs the arm's model (NodeConfig::model)");
+  }
+  if (sign_check.enabled && model->numJoints() != kNumJoints) {
+    throw core::ConfigError("kitt-fri: the sign check's model has " +
+                            std::to_string(model->numJoints()) + " joints: expected 7");
+  }
 }
 
 FriNode::FriNode(lcm::LCM& lcm, const DriverParams& params, const NodeConfig& config)
@@ -51,6 +59,13 @@ FriNode::FriNode(lcm::LCM& lcm, const DriverParams& params, const NodeConfig& co
   impedance_msg_.damping.reserve(core::kMaxJoints);
   impedance_msg_.torque.reserve(core::kMaxJoints);
   publish_buffer_.resize(kPublishBufferBytes);
+  if (config_.sign_check.enabled) {
+    sign_data_ = std::make_unique<core::KinematicData>(*config_.model);
+    sign_J_.resize(6, kNumJoints);
+    sign_q_.resize(kNumJoints);
+    sign_tau_.resize(kNumJoints);
+    state_.start_blocked = true;
+  }
   command_.resize(kNumJoints);
   fri_state_msg_.wrench_frame = config_.wrench_frame;
   fri_state_msg_.hold_reason.reserve(32);
@@ -149,6 +164,17 @@ void FriNode::processDatagram(long length, const Endpoint& from, int64_t host_us
     return;
   }
   krc_ = from;
+  if (config_.sign_check.enabled) {
+    // The guided sign check (sign_check.hpp) before the driver decides on friStart.
+    for (int j = 0; j < kNumJoints; ++j) {
+      sign_q_(j) = static_cast<double>(msr_.data.msr_jnt_pos[j]);
+      sign_tau_(j) = params_.ext_torque_sign * static_cast<double>(msr_.data.est_ext_jnt_trq[j]);
+    }
+    const SignCheckStatus sc =
+        signCheckStep(config_.sign_check, *config_.model, *sign_data_, sign_J_, sign_q_,
+                      sign_tau_, static_cast<double>(msr_.intf.timestamp), sign_state_);
+    state_.start_blocked = sc != SignCheckStatus::kPassed;
+  }
   const DriverInput input{host_us, &msr_};
   const StepStatus status = step(params_, input, state_, output_);
   stampCommandHeader(output_.answer, send_seq_, msr_.head.send_seq_count);
@@ -241,6 +267,8 @@ void FriNode::publishFriState(const MsrData& msr, int64_t utime) {
   m.impedance_clamped = c.impedance_clamped;
   m.impedance_rate_limited = c.impedance_rate_limited;
   m.strategy_switches = c.strategy_changes;
+  m.sign_check = static_cast<int8_t>(sign_state_.status);
+  m.sign_check_force = sign_state_.along;
   const int size = m.encode(publish_buffer_.data(), 0, static_cast<int>(publish_buffer_.size()));
   if (size > 0) lcm_.publish(config_.channels.fri_state, publish_buffer_.data(), static_cast<unsigned>(size));
   answered_since_fri_state_ = 0;

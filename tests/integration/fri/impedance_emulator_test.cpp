@@ -13,7 +13,9 @@
 #include "kitt/codec/codec.hpp"
 #include "kitt/core/channels.hpp"
 #include "kitt/fri/emulator.hpp"
+#include "kitt/core/kinematics.hpp"
 #include "kitt/fri/fri_node.hpp"
+#include "kitt/fri/sign_check.hpp"
 #include "kitt/harness/fri_lockstep.hpp"
 #include "kitt/lwr_command_t.hpp"
 #include "kitt/lwr_fri_state_t.hpp"
@@ -295,6 +297,57 @@ TEST_F(ImpedanceEmulatorTest, LossAndReorderBurstsKeepTheChangesBoundedAndRecove
   cycles(200);
   for (double k : krc_->impedance().stiffness) EXPECT_EQ(k, 300.0);
 }
+
+// The guided external-torque sign check (docs/real-robot.md step 5, kitt-fri --sign-check down):
+// kitt-fri stays in monitor mode until the flange is pushed down; with the right sign it then
+// engages, with the wrong one it never does, even after the push.
+class SignCheckEmulatorTest : public ::testing::TestWithParam<double> {};
+
+TEST_P(SignCheckEmulatorTest, CommandModeOnlyAfterAPushWithTheRightSign) {
+  lcm::LCM lcm("memq://");
+  const core::KinematicModel model =
+      core::KinematicModel::fromUrdfFile(test::lwrUrdfPath(), "link_0", "link_7");
+  DriverParams params = DriverParams::fromModel(model);
+  params.ext_torque_sign = GetParam();  // the KRC's torques are kitt's convention: +1 is right
+  SimplePlant plant(kHome, 0.0);
+  harness::FriLockstepConfig config{.params = params, .simulated_clock = true};
+  config.sign_check.enabled = true;  // down, 10 N for 0.5 s
+  config.model = &model;
+  harness::FriLockstep fri(lcm, plant, config);
+  KrcEmulator& krc = fri.krc();
+  fri.runUntil([] { return false; }, 1500);
+  EXPECT_EQ(krc.state(), State::kMon) << "no command mode before the push";
+  EXPECT_EQ(fri.node().signCheck().status, SignCheckStatus::kWaiting);
+  EXPECT_EQ(fri.node().state().krl_request, kRequestNone);
+  // The hand pushes the flange down with 20 N: tau_ext = J^T f.
+  core::KinematicData data(model);
+  core::JointVector q(7);
+  for (int j = 0; j < 7; ++j) q(j) = kHome[static_cast<size_t>(j)];
+  core::forwardKinematics(model, data, q);
+  core::Jacobian6 J(6, 7);
+  core::tipJacobian(model, data, J);
+  core::Vector6 f = core::Vector6::Zero();
+  f(2) = -20.0;
+  const core::JointVector tau = J.transpose() * f;
+  JointArray push{};
+  for (size_t j = 0; j < 7; ++j) push[j] = tau(static_cast<int>(j));
+  plant.setExternalTorque(push);
+  fri.runUntil([] { return false; }, 700);
+  plant.setExternalTorque({});
+  const bool right = GetParam() > 0;
+  // The estimate of the push when the check decided: 20 N along "down" (against it if wrong).
+  EXPECT_NEAR(fri.node().signCheck().along, right ? 20.0 : -20.0, 1e-3);
+  EXPECT_EQ(fri.node().signCheck().status,
+            right ? SignCheckStatus::kPassed : SignCheckStatus::kWrongSign);
+  const bool engaged = fri.runUntil([&] { return krc.state() == State::kCmd; }, 1500);
+  EXPECT_EQ(engaged, right);
+  EXPECT_EQ(krc.stats().interpolation_errors, 0);
+}
+
+INSTANTIATE_TEST_SUITE_P(Sign, SignCheckEmulatorTest, ::testing::Values(1.0, -1.0),
+                         [](const ::testing::TestParamInfo<double>& i) {
+                           return i.param > 0 ? std::string("Right") : std::string("Wrong");
+                         });
 
 }  // namespace
 }  // namespace kitt::fri

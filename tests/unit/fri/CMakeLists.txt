@@ -11,3 +11,4 @@ endif()
 # Built against the driver's core alone: fails to compile if an LCM header is reachable from it.
 kitt_add_test(NAME fri_driver_core_no_lcm_test LABEL unit SOURCES core_no_lcm_test.cpp
   LIBS kitt::fri_driver_core)
+kitt_add_test(NAME fri_sign_check_test LABEL unit SOURCES sign_check_test.cpp LIBS kitt::fri_driver)

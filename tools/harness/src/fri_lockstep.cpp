@@ -10,6 +10,8 @@ FriLockstep::FriLockstep(lcm::LCM& lcm, fri::Plant& plant, const FriLockstepConf
   nc.bind_address = "127.0.0.1";
   nc.port = 0;
   if (simulated_clock_) nc.host_clock = [this] { return host_us_; };
+  nc.sign_check = config.sign_check;
+  nc.model = config.model;
   node_ = std::make_unique<fri::FriNode>(lcm, config.params, nc);
   fri::EmulatorConfig ec;
   ec.remote = "127.0.0.1:" + std::to_string(node_->port());

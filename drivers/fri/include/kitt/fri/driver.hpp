@@ -252,6 +252,9 @@ struct DriverState {
   double quality_ok_since = 0.0;
   int32_t krl_request = kRequestNone;
   bool shutdown_requested = false;
+  /// Command mode is not to be asked for (the node's external-torque sign check has not passed,
+  /// sign_check.hpp): no friStart in monitor mode, friStop in command mode.
+  bool start_blocked = false;
 
   core::JointVector last_sent;       ///< rad, jntPos of the last answer
   core::JointVector last_sent_torque;  ///< Nm, addJntTrq of the last answer

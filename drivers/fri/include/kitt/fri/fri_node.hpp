@@ -23,11 +23,14 @@
 #include <atomic>
 #include <cstdint>
 #include <functional>
+#include <memory>
 #include <string>
 #include <vector>
 
 #include "kitt/core/channels.hpp"
+#include "kitt/core/kinematics.hpp"
 #include "kitt/fri/driver.hpp"
+#include "kitt/fri/sign_check.hpp"
 #include "kitt/fri/udp.hpp"
 #include "kitt/lwr_command_t.hpp"
 #include "kitt/lwr_fri_state_t.hpp"
@@ -42,6 +45,10 @@ struct NodeConfig {
   double fri_state_rate = 50.0;          ///< Hz of LWR_FRI_STATE (also sent on changes)
   std::string wrench_frame = "TASKFRAME";  ///< name of $STIFFNESS.TASKFRAME for the wrench
   kitt::channels::ArmChannels channels;  ///< the arm's channels (kitt/core/channels.hpp)
+  /// The guided external-torque sign check before the first command mode (sign_check.hpp);
+  /// needs @ref model (the chain of the driver's limits), which must outlive the node.
+  SignCheckParams sign_check;
+  const core::KinematicModel* model = nullptr;
   /// The host clock of the driver (µs; the time base of the published utime and of the link
   /// timeout). Empty: hostTimeMicros(). A test that steps the KRC emulator in lockstep gives a
   /// simulated clock that advances one FRI cycle per datagram, so that the controller's time
@@ -74,6 +81,7 @@ class FriNode {
   void run(const std::atomic<bool>& stop, double shutdown_timeout = 2.0);
 
   const DriverState& state() const { return state_; }
+  const SignCheckState& signCheck() const { return sign_state_; }
   uint16_t port() const { return socket_.localPort(); }
   /// Source of the last valid measurement datagram (where answers go).
   const Endpoint& krcEndpoint() const { return krc_; }
@@ -108,6 +116,12 @@ class FriNode {
   kitt::lwr_status_t status_msg_;
   kitt::lwr_fri_state_t fri_state_msg_;
   std::vector<uint8_t> publish_buffer_;
+
+  std::unique_ptr<core::KinematicData> sign_data_;
+  core::Jacobian6 sign_J_;
+  core::JointVector sign_q_;
+  core::JointVector sign_tau_;
+  SignCheckState sign_state_;
 
   int64_t answered_since_fri_state_ = 0;
   double answer_time_max_ = 0.0;

@@ -23,6 +23,9 @@ struct FriLockstepConfig {
   /// advance it more, e.g. a stall), so the controller's time does not depend on how the test is
   /// scheduled; false: the host's clock, as kitt-fri runs.
   bool simulated_clock = false;
+  /// kitt-fri's guided sign check (fri/sign_check.hpp) and the model it needs.
+  fri::SignCheckParams sign_check{};
+  const core::KinematicModel* model = nullptr;
 };
 
 class FriLockstep {
