@@ -2,7 +2,7 @@
 # the home pose). Used by `./kitt demo` until the simulated teaching session exists.
 add_executable(kitt-info info_main.cpp)
 kitt_setup_source(info_main.cpp)
-target_link_libraries(kitt-info PRIVATE kitt::core CLI11::CLI11 kitt::options)
+target_link_libraries(kitt-info PRIVATE kitt::core kitt::config CLI11::CLI11 kitt::options)
 
 # kitt_harness: child processes, private network namespaces, bus monitors (tools/harness/).
 add_subdirectory(harness)

@@ -59,8 +59,9 @@ int main(int argc, char** argv) {
     const kitt::config::RobotConfig robot =
         kitt::config::loadRobotConfig(kitt::core::resolveDataPath(robot_path));
     const std::string urdf_path = urdf.empty() ? robot.urdf : kitt::core::resolveDataPath(urdf);
-    const kitt::core::KinematicModel model = kitt::core::KinematicModel::fromUrdfFile(
-        urdf_path, base.empty() ? robot.base_link : base, tip.empty() ? robot.tip_link : tip);
+    // The robot configuration's tool joined at the tip (kitt/config/robot_config.hpp).
+    const kitt::core::KinematicModel model =
+        kitt::config::loadArm(robot, urdf.empty() ? "" : urdf_path, base, tip);
     const kitt::controller::ControllerParams params =
         kitt::controller::loadParams(kitt::core::resolveDataPath(config_path), model.numJoints());
     kitt::controller::Controller controller(model, params);

@@ -134,8 +134,9 @@ int main(int argc, char** argv) {
     using kitt::core::resolveDataPath;
     const kitt::config::RobotConfig rc = kitt::config::loadRobotConfig(resolveDataPath(config_path));
     const std::string urdf_path = urdf.empty() ? rc.urdf : resolveDataPath(urdf);
-    const kitt::core::KinematicModel model = kitt::core::KinematicModel::fromUrdfFile(
-        urdf_path, base.empty() ? rc.base_link : base, tip.empty() ? rc.tip_link : tip);
+    // The robot configuration's tool joined at the tip (kitt/config/robot_config.hpp).
+    const kitt::core::KinematicModel model =
+        kitt::config::loadArm(rc, urdf.empty() ? "" : urdf_path, base, tip);
     if (static_cast<int>(rc.home.size()) != model.numJoints()) {
       throw kitt::core::ConfigError(
           config_path + ": home has " + std::to_string(rc.home.size()) +

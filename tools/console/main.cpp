@@ -55,8 +55,7 @@ int main(int argc, char** argv) {
     urdf = urdf.empty() ? rc.urdf : resolveDataPath(urdf);
     if (base.empty()) base = rc.base_link;
     if (tip.empty()) tip = rc.tip_link;
-    const kitt::core::KinematicModel model =
-        kitt::core::KinematicModel::fromUrdfFile(urdf, base, tip);
+    const kitt::core::KinematicModel model = kitt::config::loadArm(rc, urdf, base, tip);
     config.urdf_path = urdf;
     config.joint_names = model.jointNames();
     kitt::console::ConsoleNode node(config);

@@ -166,7 +166,7 @@ int main(int argc, char** argv) {
     urdf = urdf.empty() ? rc.urdf : resolveDataPath(urdf);
     if (base.empty()) base = rc.base_link;
     if (tip.empty()) tip = rc.tip_link;
-    const auto model = kitt::core::KinematicModel::fromUrdfFile(urdf, base, tip);
+    const auto model = kitt::config::loadArm(rc, urdf, base, tip);
     kitt::fri::DriverParams params =
         kitt::fri::DriverParams::fromModel(model, ext_torque_fraction, torque_fraction);
     imp.max_torque = params.impedance.max_torque;
