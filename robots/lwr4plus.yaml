@@ -20,3 +20,7 @@ home: [0.0, 0.85, 0.0, -1.6, 0.0, 0.7, 0.0]
 # krc:
 #   tool: [0, 0, 120, 0, 0, 0]                 # $TOOL X Y Z (mm) A B C (deg)
 #   load: {mass: 0.8, cm: [0, 0, 50, 0, 0, 0], j: [0.002, 0.002, 0.001]}   # $LOAD M, CM, J
+# The cell's limits (none here): kitt-fri takes them unless its option is given; kitt-controller
+# refuses a velocity_scale above limits.velocity_scale (also by SET_PARAMS).
+# limits: {velocity_scale: 0.2, limit_margin_deg: 1, ext_torque_fraction: 0.4,
+#          torque_fraction: 0.1, max_stiffness: 2000}

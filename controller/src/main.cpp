@@ -62,8 +62,18 @@ int main(int argc, char** argv) {
     // The robot configuration's tool joined at the tip (kitt/config/robot_config.hpp).
     const kitt::core::KinematicModel model =
         kitt::config::loadArm(robot, urdf.empty() ? "" : urdf_path, base, tip);
-    const kitt::controller::ControllerParams params =
+    kitt::controller::ControllerParams params =
         kitt::controller::loadParams(kitt::core::resolveDataPath(config_path), model.numJoints());
+    // The robot configuration's velocity limit caps the controller's, also for SET_PARAMS.
+    if (robot.limits.velocity_scale) {
+      params.max_velocity_scale = *robot.limits.velocity_scale;
+      if (params.velocity_scale > params.max_velocity_scale) {
+        throw kitt::core::ConfigError(
+            kitt::controller::describeParam("velocity_scale", params.velocity_scale,
+                                            "at most " + std::to_string(params.max_velocity_scale) +
+                                                ", limits.velocity_scale of " + robot.path));
+      }
+    }
     kitt::controller::Controller controller(model, params);
 
     const std::unique_ptr<lcm::LCM> bus = kitt::bus::open(lcm_url, "kitt-controller");

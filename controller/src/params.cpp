@@ -40,6 +40,9 @@ bool forEachCheck(const ControllerParams& p, int n, F&& fail) {
             nonnegative("residual_margin", p.force.residual_margin) &&
             ((p.velocity_scale > 0.0 && p.velocity_scale <= 1.0) ||
              fail("velocity_scale", p.velocity_scale, "0 < value <= 1")) &&
+            (p.velocity_scale <= p.max_velocity_scale ||
+             fail("velocity_scale", p.velocity_scale,
+                  "at most the robot configuration's limits.velocity_scale")) &&
             positive("max_acceleration", p.max_acceleration) &&
             nonnegative("position_margin", p.position_margin) && positive("max_dt", p.max_dt) &&
             positive("step_budget", p.step_budget) &&

@@ -315,6 +315,26 @@ RobotConfig loadRobotConfig(const std::string& path) {
     c.home.push_back(v);
   }
   if (root["tool"]) c.tool = parseTool(path, root["tool"]);
+  if (const YAML::Node l = root["limits"]) {
+    if (!l.IsMap()) fail(path, "limits", "(not a map)", "a map of the cell's limits");
+    onlyKeys(path, l, "limits",
+             {"velocity_scale", "limit_margin_deg", "ext_torque_fraction", "torque_fraction",
+              "max_stiffness"});
+    auto bounded = [&](const char* key, double lo, bool lo_open, double hi, const char* range,
+                       std::optional<double>& out) {
+      if (!l[key]) return;
+      const double v = number(path, l[key], std::string("limits.") + key);
+      if (!((lo_open ? v > lo : v >= lo) && v <= hi)) {
+        fail(path, std::string("limits.") + key, num(v), range);
+      }
+      out = v;
+    };
+    bounded("velocity_scale", 0.0, true, 1.0, "(0, 1]", c.limits.velocity_scale);
+    bounded("limit_margin_deg", 0.0, false, 10.0, "[0, 10] deg", c.limits.limit_margin_deg);
+    bounded("ext_torque_fraction", 0.0, true, 1.0, "(0, 1]", c.limits.ext_torque_fraction);
+    bounded("torque_fraction", 0.0, false, 1.0, "[0, 1]", c.limits.torque_fraction);
+    bounded("max_stiffness", 0.0, true, 5000.0, "(0, 5000] Nm/rad", c.limits.max_stiffness);
+  }
   if (root["krc"]) {
     if (!c.tool) fail(path, "krc", "(given)", "a tool block for the KRC values to match");
     c.krc = parseKrc(path, root["krc"]);

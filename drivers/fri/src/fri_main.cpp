@@ -167,6 +167,15 @@ int main(int argc, char** argv) {
     if (base.empty()) base = rc.base_link;
     if (tip.empty()) tip = rc.tip_link;
     const auto model = kitt::config::loadArm(rc, urdf, base, tip);
+    // The robot configuration's limits, unless given on the command line.
+    auto cell = [&](const char* option, const std::optional<double>& limit, double& value) {
+      if (limit && app.count(option) == 0) value = *limit;
+    };
+    cell("--velocity-scale", rc.limits.velocity_scale, velocity_scale);
+    cell("--limit-margin", rc.limits.limit_margin_deg, limit_margin_deg);
+    cell("--ext-torque-fraction", rc.limits.ext_torque_fraction, ext_torque_fraction);
+    cell("--torque-fraction", rc.limits.torque_fraction, torque_fraction);
+    cell("--max-stiffness", rc.limits.max_stiffness, imp.max_stiffness);
     kitt::fri::DriverParams params =
         kitt::fri::DriverParams::fromModel(model, ext_torque_fraction, torque_fraction);
     imp.max_torque = params.impedance.max_torque;

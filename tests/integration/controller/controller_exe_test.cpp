@@ -76,6 +76,23 @@ TEST(ControllerExecutable, HelpAndConfigErrors) {
   const ProcessResult tip = shell(exe + " --lcm-url memq:// --tip no_such_link");
   EXPECT_EQ(tip.exit_code, 1);
   EXPECT_NE(tip.output.find("no_such_link"), std::string::npos) << tip.output;
+  // The robot configuration's cell limit caps the controller's velocity_scale (0.5 in
+  // robots/controller.yaml), and a bad channel name is refused before anything starts.
+  const std::string robot = std::string(::testing::TempDir()) + "/cell_controller_exe.yaml";
+  f = std::fopen(robot.c_str(), "w");
+  ASSERT_NE(f, nullptr);
+  std::fputs(("urdf: " + kitt::test::lwrUrdfPath() +
+              "\nbase_link: link_0\ntip_link: link_7\nhome: [0, 0.85, 0, -1.6, 0, 0.7, 0]\n"
+              "limits: {velocity_scale: 0.2}\n").c_str(), f);
+  std::fclose(f);
+  const ProcessResult cell = shell(exe + " --lcm-url memq:// --robot " + robot);
+  EXPECT_EQ(cell.exit_code, 1);
+  EXPECT_NE(cell.output.find("'velocity_scale' = 0.5: expected at most 0.2"), std::string::npos)
+      << cell.output;
+  const ProcessResult channel = shell(exe + " --lcm-url memq:// --command-channel 'A B'");
+  EXPECT_EQ(channel.exit_code, 1);
+  EXPECT_NE(channel.output.find("--command-channel = 'A B' is invalid"), std::string::npos)
+      << channel.output;
 }
 
 }  // namespace

@@ -18,6 +18,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <fstream>
 #include <memory>
 #include <string>
 #include <vector>
@@ -119,13 +120,23 @@ TEST_F(Runbook, StepsFourToTenAgainstTheKrcEmulator) {
   EXPECT_EQ(max_request_, 0) << "monitor-only never asks for friStart";
   // 6. Ctrl-C on kitt-fri.
   stopFri();
-  // 7. Command mode without a controller: holding, the robot still.
-  startFri({"--velocity-scale", "0.2"});
+  // 7. Command mode without a controller: holding, the robot still; the step limit from the
+  // robot configuration's cell limits (limits.velocity_scale 0.2).
+  const std::string cell = dir_ + "/cell.yaml";
+  {
+    std::ofstream out(cell);
+    out << "urdf: " << test::lwrUrdfPath()
+        << "\nbase_link: link_0\ntip_link: link_7\nhome: [0, 0.85, 0, -1.6, 0, 0.7, 0]\n"
+           "limits: {velocity_scale: 0.2}\n";
+  }
+  startFri({"--config", cell});
   ASSERT_TRUE(waitFor([&] {
     return fri().fri_state == F::FRI_STATE_CMD && fri().drive_power == 127 &&
            fri().hold_reason == "no_fresh_command";
   }, 30.0)) << "no command mode\n" << allLogs();
   EXPECT_TRUE(fri().holding);
+  // 0.2 x the smallest velocity limit (A1, A2: 110 deg/s) x the 4 ms cycle.
+  EXPECT_NEAR(fri().max_step, 0.2 * 1.919862177 * 0.004, 1e-9);
   EXPECT_LT(setpointMotion(1.0), 1e-6) << "the set-point moved without a controller";
   // 8. The controller: followed.
   startController();
@@ -141,7 +152,7 @@ TEST_F(Runbook, StepsFourToTenAgainstTheKrcEmulator) {
   // 10. Joint impedance: kitt-fri restarted with --strategy 30.
   stopFri();
   ASSERT_TRUE(waitFor([&] { return fri().fri_state == F::FRI_STATE_MON; }, 10.0));
-  startFri({"--velocity-scale", "0.2", "--strategy", "30"});
+  startFri({"--config", cell, "--strategy", "30"});
   ASSERT_TRUE(waitFor([&] {
     return fri().fri_state == F::FRI_STATE_CMD && fri().krl_strategy == 30 &&
            fri().control_mode == F::CONTROL_JNT_IMP && fri().hold_reason == "no_fresh_command";

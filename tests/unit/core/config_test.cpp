@@ -239,3 +239,17 @@ TEST_F(ToolConfig, BadToolDataIsNamed) {
                 .find("krc = (given): expected a tool block"),
             std::string::npos);
 }
+
+TEST_F(ToolConfig, TheCellsLimitsAreReadAndRangeChecked) {
+  const auto rc = loadRobotConfig(
+      write("l.yaml", robot("limits: {velocity_scale: 0.2, ext_torque_fraction: 0.3}\n")).string());
+  ASSERT_TRUE(rc.limits.velocity_scale.has_value());
+  EXPECT_EQ(*rc.limits.velocity_scale, 0.2);
+  EXPECT_EQ(*rc.limits.ext_torque_fraction, 0.3);
+  EXPECT_FALSE(rc.limits.max_stiffness.has_value());
+  EXPECT_NE(errorOf(write("b.yaml", robot("limits: {velocity_scale: 1.5}\n")))
+                .find("limits.velocity_scale = 1.5: expected (0, 1]"),
+            std::string::npos);
+  EXPECT_NE(errorOf(write("u.yaml", robot("limits: {speed: 1}\n"))).find("limits.speed = (unknown key)"),
+            std::string::npos);
+}

@@ -39,6 +39,9 @@ struct ControllerParams {
   // Joint velocity limit as a fraction of the URDF limits; joint acceleration limit of the
   // command, rad/s^2; margin kept from the position limits, rad.
   double velocity_scale = 0.5;
+  // The robot configuration's limits.velocity_scale (kitt/config/robot_config.hpp): the largest
+  // velocity_scale this cell allows, also for SET_PARAMS. Set from the robot file, not here.
+  double max_velocity_scale = 1.0;
   double max_acceleration = 20.0;
   double position_margin = 0.02;
   // Largest dt used for one step (a longer gap between statuses is integrated as this), s.

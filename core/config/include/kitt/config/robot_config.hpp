@@ -39,6 +39,16 @@ struct KrcToolLoad {
   std::array<double, 3> load_j{};   ///< kg m^2
 };
 
+/// The cell's limits (`limits:` block): what the driver and the controller may use at most.
+/// Unset fields leave the processes' own defaults and options.
+struct CellLimits {
+  std::optional<double> velocity_scale;       ///< (0, 1]: kitt-fri's step limit, the controller's cap
+  std::optional<double> limit_margin_deg;     ///< [0, 10] deg: kitt-fri --limit-margin
+  std::optional<double> ext_torque_fraction;  ///< (0, 1]: kitt-fri --ext-torque-fraction
+  std::optional<double> torque_fraction;      ///< [0, 1]: kitt-fri --torque-fraction
+  std::optional<double> max_stiffness;        ///< (0, 5000] Nm/rad: kitt-fri --max-stiffness
+};
+
 /// Contents of a robot configuration file.
 struct RobotConfig {
   std::string path;          ///< the file, for messages
@@ -48,6 +58,7 @@ struct RobotConfig {
   std::vector<double> home;  ///< rad, one per joint of the chain (the simulator's start pose)
   std::optional<ToolConfig> tool;  ///< `tool:`, when given
   std::optional<KrcToolLoad> krc;  ///< `krc:`, what is set on the KRC (checked against tool)
+  CellLimits limits;               ///< `limits:`
 };
 
 /// Loads a robot configuration: keys urdf, base_link, tip_link (strings), home (a list of
