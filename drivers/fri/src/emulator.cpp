@@ -35,7 +35,9 @@ void requireProbability(const char* field, double p) {
 
 void Plant::stepImpedance(double /*dt*/, const JointArray& /*q_set*/,
                           const JointImpedance& /*impedance*/) {
-  KITT_DEMAND(!"stepImpedance called on a plant without supportsImpedance()");
+  // Only called when supportsImpedance(), which this default denies: a programmer error.
+  const bool models_impedance = false;
+  KITT_DEMAND(models_impedance);
 }
 
 SimplePlant::SimplePlant(const JointArray& q0, double time_constant, double inertia,

@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <limits>
 
 #include "kitt/codec/codec.hpp"
 #include "kitt/core/check.hpp"
@@ -560,7 +561,6 @@ TEST_F(DriverTest, StepAndAdmissionDoNotAllocate) {
   EXPECT_EQ(counter.allocations(), 0);
 }
 
-}  // namespace
 // ---- joint impedance (strategy 30) ----------------------------------------------------------
 
 TEST_F(DriverTest, ImpedanceParamsValidateWithNamedFields) {
@@ -736,7 +736,7 @@ TEST_F(DriverTest, BadImpedanceCommandsAreRejectedAndCounted) {
   EXPECT_EQ(impedance(0.0, 0.7, 0.0), Admission::kGuarded);
   enterCommandMode();
   EXPECT_EQ(impedance(std::nan(""), 0.7, 0.0), Admission::kRejected);
-  EXPECT_EQ(impedance(0.0, 0.7, INFINITY), Admission::kRejected);
+  EXPECT_EQ(impedance(0.0, 0.7, std::numeric_limits<double>::infinity()), Admission::kRejected);
   EXPECT_EQ(impedance(0.0, 0.7, 0.0, kKrlStrategyCartImpedance), Admission::kRejected);
   ImpedanceCommand cmd;
   cmd.utime = out_.status.utime;
@@ -775,4 +775,5 @@ TEST_F(DriverTest, ImpedanceStepAndAdmissionDoNotAllocate) {
   EXPECT_EQ(state_.counters.impedance_accepted, 300);
 }
 
+}  // namespace
 }  // namespace kitt::fri
