@@ -164,6 +164,14 @@ void tipJacobian(const KinematicModel& model, const KinematicData& data, Jacobia
   pointJacobian(model, data, tip.body, tip.X_BL.translation(), J_WT);
 }
 
+Vector6 wrenchFromJointTorques(const Jacobian6& J, const Eigen::Ref<const Eigen::VectorXd>& tau) {
+  constexpr double kDamping2 = 1e-6;
+  Eigen::Matrix<double, 6, 6> A = J * J.transpose();
+  A.diagonal().array() += kDamping2;
+  const Vector6 b = J * tau;
+  return A.ldlt().solve(b);
+}
+
 void linkPointJacobian(const KinematicModel& model, const KinematicData& data, int link,
                        const Vector3& p_LP, Jacobian6& J_WP) {
   const LinkFrame& l = model.link(link);

@@ -416,12 +416,7 @@ void Simulator::measure() {
 
   out_.X_WT = core::tipPose(model_, obs_dyn_.kin);
   core::tipJacobian(model_, obs_dyn_.kin, J_);
-  // Tip wrench from tau_ext = J^T w: damped least squares w = (J J^T + l^2 I)^-1 J tau_ext.
-  constexpr double kDamping2 = 1e-6;
-  Eigen::Matrix<double, 6, 6> A = J_ * J_.transpose();
-  A.diagonal().array() += kDamping2;
-  const core::Vector6 b = J_ * s.tau_ext;
-  out_.wrench_tip_W = A.ldlt().solve(b);
+  out_.wrench_tip_W = core::wrenchFromJointTorques(J_, s.tau_ext);
   if (out_.gripper.part_held) out_.gripper.part_W = out_.X_WT * p_TPart_;
 }
 

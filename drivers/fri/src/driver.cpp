@@ -530,6 +530,8 @@ StepStatus step(const DriverParams& params, const DriverInput& input, DriverStat
 
   // ---- command decision -------------------------------------------------------------------
   const bool commanding = fri_state == State::kCmd && drivesOk(msr);
+  // A position or impedance command is used while younger than this (robot time).
+  const double max_age = std::max(params.command_timeout, 2.0 * cycle) + 1e-9;
   const bool was_following = state.following;
   core::JointVector target(kNumJoints);
   for (int j = 0; j < kNumJoints; ++j) target(j) = mirrorOf(msr, j);
@@ -540,7 +542,6 @@ StepStatus step(const DriverParams& params, const DriverInput& input, DriverStat
     state.following = false;
   } else {
     updateTrip(params, msr, state);
-    const double max_age = std::max(params.command_timeout, 2.0 * cycle) + 1e-9;
     if (state.command_valid && state.robot_time - state.command_time > max_age) {
       state.command_valid = false;
       ++c.commands_stale;
@@ -621,7 +622,6 @@ StepStatus step(const DriverParams& params, const DriverInput& input, DriverStat
   state.hold_reason = reason;
   if (!commanding) state.hold_latched = false;
   if (impedance) {
-    const double max_age = std::max(params.command_timeout, 2.0 * cycle) + 1e-9;
     if (state.impedance_valid && state.robot_time - state.impedance_time > max_age) {
       state.impedance_valid = false;
     }

@@ -56,12 +56,7 @@ SignCheckStatus signCheckStep(const SignCheckParams& params, const core::Kinemat
   if (!q.allFinite() || !tau_ext.allFinite()) return state.status;
   core::forwardKinematics(model, data, q);
   core::tipJacobian(model, data, J_WT);
-  // Damped least squares for the flange wrench, as kitt-sim's wrench estimate.
-  constexpr double kDamping2 = 1e-6;
-  Eigen::Matrix<double, 6, 6> A = J_WT * J_WT.transpose();
-  A.diagonal().array() += kDamping2;
-  const core::Vector6 b = J_WT * tau_ext;
-  const core::Vector6 w = A.ldlt().solve(b);
+  const core::Vector6 w = core::wrenchFromJointTorques(J_WT, tau_ext);
   state.along = w.head<3>().dot(params.direction_W);
   const int sign = state.along >= params.force ? 1 : state.along <= -params.force ? -1 : 0;
   if (sign != state.sign) {

@@ -193,6 +193,11 @@ void pointPositionJacobian(const KinematicModel& model, const KinematicData& dat
 /// Geometric Jacobian (6 x n, world) of the tip link's origin. @pre data.valid. RT-safe: yes.
 void tipJacobian(const KinematicModel& model, const KinematicData& data, Jacobian6& J_WT);
 
+/// The wrench w = [f; m] (N, Nm; world; moment about the Jacobian's point) that explains the
+/// joint torques tau = J^T w (Nm, size n), by damped least squares w = (J J^T + l^2 I)^-1 J tau
+/// with l^2 = 1e-6 (well-defined at singularities). RT-safe: yes (fixed-size 6 x 6).
+Vector6 wrenchFromJointTorques(const Jacobian6& J, const Eigen::Ref<const Eigen::VectorXd>& tau);
+
 /// Geometric Jacobian (6 x n, world) of point P given in the frame of link @p link (p_LP, m).
 /// @pre data.valid. RT-safe: yes.
 void linkPointJacobian(const KinematicModel& model, const KinematicData& data, int link,
